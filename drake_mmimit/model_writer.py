@@ -142,19 +142,21 @@ def translation(p) -> np.ndarray:
 def finger_segments(finger: str) -> list[tuple[np.ndarray, np.ndarray]]:
     """Centre-line segments (hand frame) of one rigid finger in the piano posture.
 
-    Our choice of posture: fingers slightly curled (phalanges 0, 15 and 30 degrees below
-    the palm plane), the middle fingertip's pad near (0.075, -0.006, -0.025), which is
-    the fingertip point used to lay out the scene (icub-facts.md).
+    Our choice of posture: the middle finger plays (phalanges 0, 20 and 40 degrees below
+    the palm plane, its pad near (0.071, -0.006, -0.034), about the fingertip point the
+    scene layout was derived with, icub-facts.md); the index, ring and little fingers and
+    the thumb are held nearly straight, their pads at least 2.5 cm higher, so that a press
+    with the middle finger sounds one key only.
     """
     lengths = np.array(K.FINGER_PHALANGES_MM[finger]) / 1000.0
     if finger == "thumb":
         root = np.array([-0.030, -0.030, 0.004])
-        # Thumb beside the index finger, its pad level with the fingertips' (a piano thumb).
-        dirs = [np.array([0.60, -0.50, -0.25]), np.array([0.90, -0.10, -0.30]), np.array([0.95, 0.10, -0.25])]
+        dirs = [np.array([0.60, -0.50, -0.12]), np.array([0.90, -0.10, -0.12]), np.array([0.95, 0.10, -0.10])]
     else:
         y = {"index": -0.01725, "middle": -0.00575, "ring": 0.00575, "little": 0.01725}[finger]
         root = np.array([0.0, y, 0.007])
-        dirs = [np.array([np.cos(a), 0.0, -np.sin(a)]) for a in np.deg2rad([0.0, 15.0, 30.0])]
+        bend = (0.0, 20.0, 40.0) if finger == "middle" else (0.0, 5.0, 10.0)
+        dirs = [np.array([np.cos(a), 0.0, -np.sin(a)]) for a in np.deg2rad(bend)]
     segments = []
     p = root
     for length, d in zip(lengths, dirs, strict=True):
@@ -260,7 +262,9 @@ def icub_left_arm_sdf() -> str:
     b = bodies
     b[0].add_world_capsule("shoulder_cap", shoulder + [0, 0.02, 0], shoulder + [0, -0.02, 0], 0.028, ARM_COLOR, False)
     set_segment_inertia(b[0], m[0], shoulder + [0, 0.02, 0], shoulder + [0, -0.02, 0], 0.028)
-    b[1].add_world_capsule("shoulder_ball", shoulder + [0.0, 0, 0.01], shoulder - [0.0, 0, 0.01], 0.034, ARM_COLOR, False)
+    b[1].add_world_capsule(
+        "shoulder_ball", shoulder + [0.0, 0, 0.01], shoulder - [0.0, 0, 0.01], 0.034, ARM_COLOR, False
+    )
     set_segment_inertia(b[1], m[1], shoulder + [0, 0, 0.01], shoulder - [0, 0, 0.01], 0.034)
     upper_end = 0.5 * (elbow_axis + elbow)
     b[2].add_world_capsule("upper_arm", shoulder - [0, 0, 0.03], upper_end, 0.030, ARM_COLOR)
@@ -343,16 +347,23 @@ def key_layout() -> list[dict]:
             i = WHITE_NOTES.index(name)
             keys.append(
                 dict(
-                    name=name, black=False, y=(i + 0.5) * K.WHITE_KEY_PITCH, x=-K.WHITE_KEY_LENGTH / 2,
-                    width=K.WHITE_KEY_WIDTH, length=K.WHITE_KEY_LENGTH,
+                    name=name,
+                    black=False,
+                    y=(i + 0.5) * K.WHITE_KEY_PITCH,
+                    x=-K.WHITE_KEY_LENGTH / 2,
+                    width=K.WHITE_KEY_WIDTH,
+                    length=K.WHITE_KEY_LENGTH,
                 )
             )
         else:
             left = dict(BLACK_NOTES)[name]
             keys.append(
                 dict(
-                    name=name, black=True, y=(left + 1) * K.WHITE_KEY_PITCH,
-                    x=-K.WHITE_KEY_LENGTH + K.BLACK_KEY_LENGTH / 2, width=K.BLACK_KEY_WIDTH,
+                    name=name,
+                    black=True,
+                    y=(left + 1) * K.WHITE_KEY_PITCH,
+                    x=-K.WHITE_KEY_LENGTH + K.BLACK_KEY_LENGTH / 2,
+                    width=K.BLACK_KEY_WIDTH,
                     length=K.BLACK_KEY_LENGTH,
                 )
             )
@@ -397,8 +408,18 @@ def piano_keyboard_sdf() -> str:
     parts = []
     bed = _Link("keybed", np.eye(4))
     bed.set_inertial(3.0, translation([-0.09, octave / 2, -0.05]), np.diag([0.01, 0.01, 0.01]))
-    bed.add("bed", translation([-0.09, octave / 2, -K.WHITE_KEY_HEIGHT - 0.016]), box([0.20, octave + 0.04, 0.02]), KEYBED_COLOR)
-    bed.add("back_rail", translation([-K.WHITE_KEY_LENGTH - 0.015, octave / 2, -0.004]), box([0.03, octave + 0.04, 0.05]), KEYBED_COLOR)
+    bed.add(
+        "bed",
+        translation([-0.09, octave / 2, -K.WHITE_KEY_HEIGHT - 0.016]),
+        box([0.20, octave + 0.04, 0.02]),
+        KEYBED_COLOR,
+    )
+    bed.add(
+        "back_rail",
+        translation([-K.WHITE_KEY_LENGTH - 0.015, octave / 2, -0.004]),
+        box([0.03, octave + 0.04, 0.05]),
+        KEYBED_COLOR,
+    )
     for side, y in (("low_cheek", -0.01), ("high_cheek", octave + 0.01)):
         bed.add(side, translation([-0.09, y, -0.01]), box([0.20, 0.02, 0.034]), KEYBED_COLOR)
     parts.append(bed.text())
@@ -416,7 +437,9 @@ def piano_keyboard_sdf() -> str:
             for k, (c, size) in enumerate(_white_key_boxes(key)):
                 link.add(("front", "tail")[k], translation(c), box(size), WHITE_KEY_COLOR)
             mass = K.WHITE_KEY_MASS
-            link.set_inertial(mass, translation([key["x"], key["y"], -K.WHITE_KEY_HEIGHT / 2]), np.diag([2e-5, 2e-5, 2e-5]))
+            link.set_inertial(
+                mass, translation([key["x"], key["y"], -K.WHITE_KEY_HEIGHT / 2]), np.diag([2e-5, 2e-5, 2e-5])
+            )
         parts.append(link.text())
         preload = K.KEY_DOWN_WEIGHT + mass * g
         reference = preload / K.KEY_SPRING_STIFFNESS  # spring rest position above the stop

@@ -8,14 +8,13 @@ arm's :class:`~drake_mmimit.arm.JointVelocityInterface` and the
 ``<instance>.<signal>``.
 """
 
-from __future__ import annotations
-
 import dataclasses
 import importlib.resources
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.geometry import (
     MakeRenderEngineVtk,
@@ -33,13 +32,15 @@ from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.arm import JointVelocityInterface
-from drake_mmimit.kinematics import eye_optical_frame, project
 from drake_mmimit.keyboard import KeyboardMonitor
+from drake_mmimit.kinematics import eye_optical_frame, project
 from drake_mmimit.model_writer import NOTE_NAMES
 
 ARM_INSTANCE = "icub"
 KEYBOARD_INSTANCE = "keyboard"
 RENDERER_NAME = "eye_renderer"
+LOCKED_KP_FACTOR = 50.0  # our choice: a brake, not a servo
+LOCKED_KD_FACTOR = 7.0
 
 
 class ScenarioError(ValueError):
@@ -85,7 +86,7 @@ class ArmConfig:
     controllers do. ``locked_joints`` name joints held at their start angle (broken).
     """
 
-    home_deg: list[float] = field(default_factory=lambda: [-12.0, 85.0, 60.0, 78.0, 1.0, -27.0, -19.0])
+    home_deg: list[float] = field(default_factory=lambda: [-14.0, 85.0, 59.0, 78.0, 1.0, -24.0, -19.0])
     kp: list[float] = field(default_factory=lambda: [30.0, 30.0, 20.0, 15.0, 3.0, 3.0, 3.0])
     kd: list[float] = field(default_factory=lambda: [3.0, 3.0, 2.0, 1.2, 0.1, 0.1, 0.1])
     velocity_limit_deg_s: float = K.VELOCITY_LIMIT_DEG_S
@@ -162,12 +163,42 @@ def LoadScenario(filename: str | Path | None = None, *, text: str | None = None)
             raise ScenarioError(f"scenario file: {path} does not exist (expected a YAML file)")
         text = path.read_text()
     try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{where}: malformed YAML: {' '.join(str(e).split())}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{where}: expected a mapping of Scenario fields, got {type(raw).__name__}")
+    _check_keys(raw, Scenario, "")
+    try:
         scenario = yaml_load_typed(schema=Scenario, data=text, defaults=Scenario())
     except Exception as e:  # Drake's yaml errors are long and multi-line
-        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise ScenarioError(f"{where}: {first}") from None
+        message = " ".join(str(e).split()) or type(e).__name__
+        raise ScenarioError(f"{where}: {message}") from None
     ValidateScenario(scenario)
     return scenario
+
+
+def _schema_fields(schema) -> dict | None:
+    if dataclasses.is_dataclass(schema):
+        return {f.name: f.type for f in dataclasses.fields(schema)}
+    fields = getattr(schema, "__fields__", None)
+    if fields is not None:
+        return {f.name: f.type for f in fields}
+    return None
+
+
+def _check_keys(raw: dict, schema, prefix: str) -> None:
+    """Unknown keys, named by their dotted path (Drake's loader does not say where)."""
+    fields = _schema_fields(schema)
+    if fields is None:
+        return
+    for key, value in raw.items():
+        if key not in fields:
+            raise ScenarioError(f"{prefix}{key}: unknown key, expected one of {sorted(fields)}")
+        if isinstance(value, dict) and _schema_fields(fields[key]) is not None:
+            _check_keys(value, fields[key], f"{prefix}{key}.")
 
 
 def ValidateScenario(scenario: Scenario) -> None:
@@ -276,8 +307,11 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
     if scenario.arm.gravity_compensated:
         plant.set_gravity_enabled(arm, False)
     for j, name in enumerate(K.ARM_JOINT_NAMES):
-        actuator = plant.GetJointActuatorByName(name, arm)
-        actuator.set_controller_gains(PdControllerGains(p=scenario.arm.kp[j], d=scenario.arm.kd[j]))
+        # A locked (broken) joint is held by a brake: its servo made much stiffer.
+        brake = name in scenario.arm.locked_joints
+        kp = scenario.arm.kp[j] * (LOCKED_KP_FACTOR if brake else 1.0)
+        kd = scenario.arm.kd[j] * (LOCKED_KD_FACTOR if brake else 1.0)
+        plant.GetJointActuatorByName(name, arm).set_controller_gains(PdControllerGains(p=kp, d=kd))
     plant.Finalize()
     home = np.deg2rad(scenario.arm.home_deg)
     plant.SetDefaultPositions(arm, home)

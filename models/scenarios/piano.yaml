@@ -5,4 +5,4 @@ plant_config:
   time_step: 0.001
   discrete_contact_approximation: sap
 arm:
-  home_deg: [-12.0, 85.0, 60.0, 78.0, 1.0, -27.0, -19.0]
+  home_deg: [-14.0, 85.0, 59.0, 78.0, 1.0, -24.0, -19.0]
