@@ -32,7 +32,11 @@ def _cmd_scene(args) -> int:
         f"(realtime factor {summary['realtime_factor']:.2f})"
     )
     print(f"notes played: {' '.join(summary['notes_played']) or '(none)'}")
-    for name in ("eye_image", "replay"):
+    print(
+        f"hand tracked in {100 * summary['tracked_hand_valid_fraction']:.0f}% of camera ticks, "
+        f"touch on {100 * summary['touch_fraction']:.0f}% of the time"
+    )
+    for name in ("eye_image", "replay", "hand_track"):
         print(f"wrote {summary['files'][name]}")
     print(f"wrote {Path(args.out) / 'scene.json'}")
     return 0

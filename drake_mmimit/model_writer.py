@@ -29,7 +29,7 @@ HAND_COLOR = "0.93 0.78 0.62 1"  # a skin-coloured hand, distinct from the sleev
 BODY_COLOR = "0.30 0.32 0.36 1"
 WHITE_KEY_COLOR = "0.96 0.96 0.93 1"
 BLACK_KEY_COLOR = "0.08 0.08 0.08 1"
-KEYBED_COLOR = "0.35 0.20 0.12 1"
+KEYBED_COLOR = "0.10 0.10 0.11 1"  # black lacquer: nothing in the scene but the hand is skin-coloured
 
 # Effort limits (N m) and PD-free joint damping (N m s/rad), our choices.
 ARM_EFFORT = (12.0, 12.0, 8.0, 6.0, 2.0, 2.0, 2.0)
@@ -102,11 +102,14 @@ class _Link:
             "</inertia></inertial>"
         )
 
-    def add(self, name: str, X_BG: np.ndarray, geometry: str, color: str, collide: bool = True) -> None:
+    def add(
+        self, name: str, X_BG: np.ndarray, geometry: str, color: str, collide: bool = True, texture: str = ""
+    ) -> None:
         pose = f"<pose>{pose_text(X_BG)}</pose>"
+        tex = f"<drake:diffuse_map>{texture}</drake:diffuse_map>" if texture else ""
         self.parts.append(
             f'<visual name="{name}_visual">{pose}<geometry>{geometry}</geometry>'
-            f"<material><diffuse>{color}</diffuse></material></visual>"
+            f"<material><diffuse>{color}</diffuse>{tex}</material></visual>"
         )
         if collide:
             self.parts.append(f'<collision name="{name}_collision">{pose}<geometry>{geometry}</geometry></collision>')
@@ -167,29 +170,55 @@ def finger_segments(finger: str) -> list[tuple[np.ndarray, np.ndarray]]:
     return segments
 
 
-def fingertip_taxels(finger: str) -> tuple[np.ndarray, np.ndarray]:
-    """12 taxel centres and normals (hand frame) on the pad and tip of one distal phalanx.
+def hand_centre() -> np.ndarray:
+    """The centre of the hand (palm and fingers) in the hand frame: the area-weighted
+    centroid of the palm's skin patch and the five fingers' centre lines."""
+    sx, sy, _ = K.PALM_SIZE
+    xs = np.linspace(-sx + 0.002, 0.002, 9)
+    ys = np.linspace(-sy / 2, sy / 2, 9)
+    palm = np.array([[x, y, K.PALM_SIZE[2] / 2] for x in xs for y in ys])
+    palm_w = np.full(len(palm), sx * sy / len(palm))
+    pts, w = [palm], [palm_w]
+    for finger in K.FINGER_NAMES:
+        for p0, p1 in finger_segments(finger):
+            n = max(2, int(np.linalg.norm(p1 - p0) / 0.002))
+            s = (np.arange(n) + 0.5) / n
+            pts.append(p0 + s[:, None] * (p1 - p0))
+            w.append(np.full(n, 2 * K.FINGER_RADIUS * np.linalg.norm(p1 - p0) / n))
+    pts, w = np.concatenate(pts), np.concatenate(w)
+    return (pts * w[:, None]).sum(axis=0) / w.sum()
 
-    Layout, our choice after iCubSkinGui's fingertip: three rings of four taxels on the
-    palmar half of the distal capsule, the first ring on the tip's hemisphere.
+
+def fingertip_taxels(finger: str) -> tuple[np.ndarray, np.ndarray]:
+    """12 taxel centres and normals (hand frame) on one fingertip's pad.
+
+    Layout, our choice after iCubSkinGui's fingertip: a 4 (along the finger) x 3 (around it)
+    grid at a 3.5 mm pitch on the distal capsule's surface, centred on the pad, the point
+    of the fingertip that is lowest when the palm faces down (where a key is pressed).
     """
     p0, p1 = finger_segments(finger)[-1]
     u = (p1 - p0) / np.linalg.norm(p1 - p0)
-    # Palmar normal: perpendicular to u, towards the palm side (-z of the hand).
     down = np.array([0.0, 0.0, -1.0])
-    n = down - down.dot(u) * u
+    n = down - down.dot(u) * u  # palmar normal, perpendicular to the finger's axis
     n /= np.linalg.norm(n)
     lateral = np.cross(u, n)
     r = K.FINGER_RADIUS
+    # Elevation of the pad from the palmar normal towards the tip (on the end cap if > 0).
+    elevation = np.arctan2(down.dot(u), down.dot(n))
+    pitch = TAXEL_PITCH
     pts, nrm = [], []
-    for ring, (back, elevation) in enumerate(((0.0, 40.0), (0.004, 0.0), (0.010, 0.0))):
-        del ring
-        c = p1 - back * u
-        el = np.deg2rad(elevation)
-        for phi in np.deg2rad([-60.0, -20.0, 20.0, 60.0]):
+    for along in (np.arange(4) - 1.5) * pitch:
+        s = r * max(elevation, 0.0) + along  # arc length from the cap's rim, + towards the tip
+        for around in (np.arange(3) - 1.0) * pitch:
+            phi = around / r
             radial = np.cos(phi) * n + np.sin(phi) * lateral
-            normal = np.cos(el) * radial + np.sin(el) * u
-            pts.append(c + r * normal)
+            if s >= 0:  # on the hemispherical end cap
+                e = min(s / r, np.pi / 2 - 0.05)
+                normal = np.sin(e) * u + np.cos(e) * radial
+                pts.append(p1 + r * normal)
+            else:  # on the cylinder, behind the cap
+                normal = radial
+                pts.append(p1 + s * u + r * normal)
             nrm.append(normal)
     return np.array(pts), np.array(nrm)
 
@@ -205,8 +234,28 @@ def palm_taxels() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return pts, nrm, thermal
 
 
-TAXEL_RADIUS_FINGERTIP = 0.005  # m, our choice: about one taxel pitch on the fingertip
+TAXEL_PITCH = 0.0035  # m, our choice: 12 taxels over a fingertip pad of about 1 cm x 1.4 cm
+TAXEL_RADIUS_FINGERTIP = 0.0055  # m, our choice: the pad's soft cover spreads a press over neighbours
 TAXEL_RADIUS_PALM = 0.004
+
+
+HAND_TEXTURE = "hand_skin.png"
+
+
+def hand_skin_texture(size: int = 128, seed: int = 7) -> np.ndarray:
+    """A skin texture (RGB uint8) for the hand's perception geometry: soft darker blotches
+    on white (multiplied by the skin colour when rendered), so that optical flow finds corners inside the hand, as it does
+    on a real hand's creases and seams (paper II-A tracks feature points on the hand)."""
+    import cv2
+
+    rng = np.random.default_rng(seed)
+    cells = rng.random((12, 12))
+    noise = cv2.resize(cells, (size, size), interpolation=cv2.INTER_CUBIC)
+    noise = (noise - noise.min()) / (noise.max() - noise.min())
+    shade = 0.62 + 0.38 * noise  # 0.62 .. 1.0 of the skin colour
+    # A grey map: the renderer multiplies it by the visual's diffuse (skin) colour.
+    grey = np.clip(shade * 255.0, 0, 255).astype(np.uint8)
+    return np.repeat(grey[..., None], 3, axis=2)
 
 
 def taxel_table_csv() -> str:
@@ -279,14 +328,21 @@ def icub_left_arm_sdf() -> str:
     hand = b[6]
     # Hand frame: x along the fingers, palm facing -z; the palm's skin is the plane z = 0.
     sx, sy, sz = K.PALM_SIZE
-    hand.add("palm", translation([-sx / 2 + 0.002, 0.0, sz / 2]), box(K.PALM_SIZE), HAND_COLOR)
+    hand.add("palm", translation([-sx / 2 + 0.002, 0.0, sz / 2]), box(K.PALM_SIZE), HAND_COLOR, texture=HAND_TEXTURE)
     # The wrist centre is at (-0.0625, 0, 0.026) of the hand frame: a short link to it.
-    hand.add("wrist_link", translation([-0.052, 0.0, 0.020]), box([0.024, 0.036, 0.014]), HAND_COLOR, False)
+    hand.add(
+        "wrist_link",
+        translation([-0.052, 0.0, 0.020]),
+        box([0.024, 0.036, 0.014]),
+        HAND_COLOR,
+        False,
+        texture=HAND_TEXTURE,
+    )
     for finger in K.FINGER_NAMES:
         for k, (p0, p1) in enumerate(finger_segments(finger)):
             part = ("proximal", "middle", "tip")[k]
             X_HG, length = segment_pose(p0, p1)
-            hand.add(f"{finger}_{part}", X_HG, capsule(K.FINGER_RADIUS, length), HAND_COLOR)
+            hand.add(f"{finger}_{part}", X_HG, capsule(K.FINGER_RADIUS, length), HAND_COLOR, texture=HAND_TEXTURE)
     hand.set_inertial(m[6], translation([-0.02, 0.0, 0.012]), np.diag([1.62e-4, 4.31e-4, 3.05e-4]))
     links.extend(bodies)
 
@@ -480,11 +536,16 @@ def generated_files() -> dict[str, str]:
 
 
 def main(out_dir: Path = MODEL_DIR) -> None:
-    from drake_mmimit.io import write_text_atomic
+    import cv2
+
+    from drake_mmimit.io import write_bytes_atomic, write_text_atomic
 
     for name, text in generated_files().items():
         write_text_atomic(Path(out_dir) / name, text)
         print(f"wrote {Path(out_dir) / name}")
+    ok, png = cv2.imencode(".png", hand_skin_texture()[:, :, ::-1])
+    write_bytes_atomic(Path(out_dir) / HAND_TEXTURE, png.tobytes())
+    print(f"wrote {Path(out_dir) / HAND_TEXTURE}")
 
 
 if __name__ == "__main__":

@@ -35,6 +35,7 @@ from drake_mmimit.arm import JointVelocityInterface
 from drake_mmimit.keyboard import KeyboardMonitor
 from drake_mmimit.kinematics import eye_optical_frame, project
 from drake_mmimit.model_writer import NOTE_NAMES
+from drake_mmimit.senses import SensesConfig
 
 ARM_INSTANCE = "icub"
 KEYBOARD_INSTANCE = "keyboard"
@@ -145,6 +146,7 @@ class Scenario:
     arm: ArmConfig = field(default_factory=ArmConfig)
     keyboard: KeyboardConfig = field(default_factory=KeyboardConfig)
     eye: EyeConfig = field(default_factory=EyeConfig)
+    senses: SensesConfig = field(default_factory=SensesConfig)
 
 
 def LoadScenario(filename: str | Path | None = None, *, text: str | None = None) -> Scenario:

@@ -5,8 +5,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, Sphere
+from pydrake.math import RigidTransform
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+from pydrake.systems.framework import LeafSystem
 
 from drake_mmimit.io import write_text_atomic
 
@@ -41,3 +45,52 @@ def save_replay(visualizer: MeshcatVisualizer, meshcat: Meshcat, path: str | Pat
     visualizer.StopRecording()
     visualizer.PublishRecording()
     return write_text_atomic(path, meshcat.StaticHtml())
+
+
+class TaxelVisualizer(LeafSystem):
+    """Draws the skin's taxels on the hand in Meshcat, lit (red) when on.
+
+    Publishes every ``period`` s: one transform for the hand's taxel group and a
+    visibility change for each taxel whose state changed (recorded with the animation).
+
+    .. pydrake_system::
+
+        name: TaxelVisualizer
+        input_ports:
+        - taxels
+        - body_poses
+    """
+
+    def __init__(
+        self,
+        meshcat: Meshcat,
+        table,
+        plant,
+        hand_body_name: str = "hand",
+        period: float = 1 / 30,
+        prefix: str = "/taxels",
+    ):
+        super().__init__()
+        self._meshcat = meshcat
+        self._prefix = prefix
+        self._hand = int(plant.GetBodyByName(hand_body_name).index())
+        L = len(table.parts)
+        self._lit = np.zeros(L, bool)
+        self._paths_on = [f"{prefix}/{i:03d}/on" for i in range(L)]
+        for i, (p, r) in enumerate(zip(table.positions, table.radii, strict=True)):
+            base = f"{prefix}/{i:03d}"
+            meshcat.SetObject(f"{base}/off", Sphere(0.0015), Rgba(0.2, 0.3, 0.9, 1.0))
+            meshcat.SetObject(f"{base}/on", Sphere(min(float(r), 0.003)), Rgba(1.0, 0.1, 0.1, 1.0))
+            meshcat.SetTransform(base, RigidTransform(p))
+            meshcat.SetProperty(f"{base}/on", "visible", False)
+        self._taxels = self.DeclareVectorInputPort("taxels", L)
+        self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
+
+    def _publish(self, context) -> None:
+        t = context.get_time()
+        self._meshcat.SetTransform(self._prefix, self._poses.Eval(context)[self._hand], t)
+        lit = self._taxels.Eval(context) > 0.5
+        for i in np.flatnonzero(lit != self._lit):
+            self._meshcat.SetProperty(self._paths_on[i], "visible", bool(lit[i]), t)
+        self._lit[:] = lit

@@ -1,5 +1,6 @@
-"""``drake-mmimit scene``: the station at its home pose, the middle finger pressing the
-key below it once, the left-eye image and a Meshcat replay written to files."""
+"""``drake-mmimit scene``: the station and its senses at the home pose, the middle finger
+pressing the key below it once; the left-eye image (with the tracked hand marked), the
+tracked trajectory and a Meshcat replay (taxels lit on the fingertips) written to files."""
 
 from __future__ import annotations
 
@@ -11,13 +12,14 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import TrajectorySource
+from pydrake.systems.primitives import Multiplexer, TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 from tqdm import tqdm
 
-from drake_mmimit.io import write_bytes_atomic, write_json_atomic
+from drake_mmimit.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from drake_mmimit.keyboard import notes_played
 from drake_mmimit.scripted import pad_velocity_to_joint_velocity
+from drake_mmimit.senses import AddSenses
 from drake_mmimit.station import ARM_INSTANCE, MakeStation, Scenario, scenario_dict
 from drake_mmimit.viz import find_visualizer, save_replay
 
@@ -33,6 +35,13 @@ def press_command(scenario: Scenario, seconds: float) -> TrajectorySource:
     breaks = [0.0, 0.6 * half, half, 1.6 * half, seconds]
     values = np.column_stack([v_down, np.zeros(7), -v_down, np.zeros(7), np.zeros(7)])
     return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, values))
+
+
+def draw_tracked_hand(image: np.ndarray, centre_px: np.ndarray, valid: bool) -> None:
+    """A marker at the tracked hand centre (green when valid, red when held)."""
+    colour = (0, 220, 0) if valid else (230, 0, 0)
+    x, y = (int(round(c)) for c in centre_px)
+    cv2.drawMarker(image, (x, y), colour, cv2.MARKER_CROSS, 14, 2)
 
 
 def encode_png(rgba: np.ndarray) -> bytes:
@@ -52,6 +61,14 @@ def run_scene(scenario: Scenario, seconds: float, out: str | Path, meshcat: Mesh
     station = builder.AddNamedSystem("station", MakeStation(scenario, meshcat=meshcat))
     command = builder.AddNamedSystem("press_command", press_command(scenario, seconds))
     builder.Connect(command.get_output_port(), station.GetInputPort(f"{ARM_INSTANCE}.velocity_commanded"))
+    senses = AddSenses(builder, station, scenario, meshcat=meshcat, export=False)
+    period = scenario.senses.tracker.period
+    hand_log = builder.AddNamedSystem("hand_log", VectorLogSink(4, publish_period=period))
+    mux = builder.AddSystem(Multiplexer([2, 1, 1]))
+    builder.Connect(senses.hand_tracker.GetOutputPort("hand_position"), mux.get_input_port(0))
+    builder.Connect(senses.hand_tracker.GetOutputPort("valid"), mux.get_input_port(1))
+    builder.Connect(senses.tactile_binarizer.GetOutputPort("touch"), mux.get_input_port(2))
+    builder.Connect(mux.get_output_port(), hand_log.get_input_port())
     diagram = builder.Build()
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
@@ -66,8 +83,19 @@ def run_scene(scenario: Scenario, seconds: float, out: str | Path, meshcat: Mesh
     wall = time.perf_counter() - wall
     station_context = station.GetMyContextFromRoot(context)
     # Render once, at the end of the run: the camera is only ever read on purpose.
-    image = station.GetOutputPort("camera.rgb_image").Eval(station_context).data
+    image = station.GetOutputPort("camera.rgb_image").Eval(station_context).data[:, :, :3].copy()
+    tracker_context = senses.hand_tracker.GetMyContextFromRoot(context)
+    size = np.array([image.shape[1], image.shape[0]])
+    tracked = senses.hand_tracker.GetOutputPort("hand_position").Eval(tracker_context) * size
+    tracked_valid = bool(senses.hand_tracker.GetOutputPort("valid").Eval(tracker_context)[0])
+    draw_tracked_hand(image, tracked, tracked_valid)
     eye_png = write_bytes_atomic(out / "eye.png", encode_png(image))
+    log = hand_log.FindLog(context)
+    rows = np.column_stack([log.sample_times(), log.data().T])
+    track_csv = write_text_atomic(
+        out / "hand_track.csv",
+        "time,hand_x,hand_y,valid,touch\n" + "".join(",".join(f"{v:.6g}" for v in r) + "\n" for r in rows),
+    )
     html = save_replay(visualizer, meshcat, out / "scene.html")
     events = station.GetOutputPort("keyboard.note_events").Eval(station_context)
     q = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured").Eval(station_context)
@@ -79,7 +107,10 @@ def run_scene(scenario: Scenario, seconds: float, out: str | Path, meshcat: Mesh
         "note_events": [e._asdict() for e in events],
         "final_joint_angles_deg": np.rad2deg(q).tolist(),
         "scenario": scenario_dict(scenario),
-        "files": {"eye_image": str(eye_png), "replay": str(html)},
+        "tracked_hand_px": tracked.tolist(),
+        "tracked_hand_valid_fraction": float(log.data()[2].mean()) if rows.size else 0.0,
+        "touch_fraction": float(log.data()[3].mean()) if rows.size else 0.0,
+        "files": {"eye_image": str(eye_png), "replay": str(html), "hand_track": str(track_csv)},
     }
     write_json_atomic(out / "scene.json", summary)
     return summary

@@ -1,0 +1,143 @@
+"""The senses in the station (issue #3, items 2, 3 and 5)."""
+
+import numpy as np
+from helpers import add_station, press_plan, random_babble, set_arm_start
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import VectorLogSink
+from pydrake.systems.sensors import ImageRgba8U
+
+from drake_mmimit import icub_constants as K
+from drake_mmimit.kinematics import project
+from drake_mmimit.model_writer import hand_centre
+from drake_mmimit.perception.hand_tracking import HandTracker
+from drake_mmimit.perception.proprioception import Proprioception
+from drake_mmimit.senses import AddSenses
+from drake_mmimit.station import Scenario, X_WEye, intrinsics
+
+
+def _log(builder, port, size, period):
+    sink = builder.AddSystem(VectorLogSink(size, publish_period=period))
+    builder.Connect(port, sink.get_input_port())
+    return sink
+
+
+def test_tracked_hand_follows_the_projected_hand_while_babbling():
+    scenario = Scenario()
+    builder = DiagramBuilder()
+    station = add_station(builder, scenario)
+    senses = AddSenses(builder, station, scenario)
+    babble = builder.AddSystem(random_babble(10.0, d=2.0, scale_deg_s=[8, 8, 8, 10, 15, 15, 10], seed=3))
+    builder.Connect(babble.get_output_port(), station.GetInputPort("icub.velocity_commanded"))
+    period = scenario.senses.tracker.period
+    hand = _log(builder, senses.hand_tracker.GetOutputPort("hand_position"), 2, period)
+    valid = _log(builder, senses.hand_tracker.GetOutputPort("valid"), 1, period)
+    joints = _log(builder, station.GetOutputPort("icub.position_measured"), 7, period)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(10.0)
+    context = simulator.get_context()
+    tracked = hand.FindLog(context).data().T * [320, 240]
+    ok = valid.FindLog(context).data()[0] > 0.5
+    q = joints.FindLog(context).data().T
+    plant = station.GetSubsystemByName("plant")
+    pc = plant.CreateDefaultContext()
+    arm = plant.GetModelInstanceByName("icub")
+    body = plant.GetBodyByName("hand", arm)
+    centre = hand_centre()
+    projected = []
+    for qk in q:
+        plant.SetPositions(pc, arm, qk)
+        projected.append(
+            project(X_WEye(scenario), plant.EvalBodyPoseInWorld(pc, body).multiply(centre), *intrinsics(scenario))
+        )
+    projected = np.array(projected)
+    assert ok[1:].mean() > 0.95
+    error = np.linalg.norm(tracked - projected, axis=1)[ok]
+    assert error.mean() < 20.0, error.mean()
+    lag = int(round(0.5 / period))
+    both = ok[lag:] & ok[:-lag]
+    d_tracked = (tracked[lag:] - tracked[:-lag])[both]
+    d_projected = (projected[lag:] - projected[:-lag])[both]
+    assert np.ptp(projected[:, 0]) > 20 and np.ptp(projected[:, 1]) > 20  # the hand did move
+    for axis in (0, 1):
+        r = np.corrcoef(d_tracked[:, axis], d_projected[:, axis])[0, 1]
+        assert r >= 0.9, (axis, r)
+
+
+def test_a_fingertip_press_lights_that_fingertip_and_touch_follows_within_200ms():
+    scenario = Scenario()
+    builder = DiagramBuilder()
+    station = add_station(builder, scenario)
+    senses = AddSenses(builder, station, scenario)
+    q0, command = press_plan(scenario, "E4")
+    builder.AddSystem(command)
+    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity_commanded"))
+    period = scenario.senses.skin.period
+    taxels = _log(builder, senses.tactile_skin.GetOutputPort("taxels"), 60, period)
+    touch = _log(builder, senses.tactile_binarizer.GetOutputPort("touch"), 1, period)
+    simulator = Simulator(builder.Build())
+    set_arm_start(simulator, station, q0)
+    simulator.AdvanceTo(1.2)
+    context = simulator.get_context()
+    tx_log = taxels.FindLog(context)
+    p = tx_log.data().T
+    t = tx_log.sample_times()
+    touched = np.flatnonzero(p.any(axis=1))
+    assert touched.size, "no taxel came on"
+    lit = np.flatnonzero(p.any(axis=0))
+    assert set(lit) <= set(range(12, 24)), lit  # the middle fingertip's taxels only
+    assert p.sum(axis=1).max() >= 4
+    tc_log = touch.FindLog(context)
+    touch_on = tc_log.sample_times()[np.flatnonzero(tc_log.data()[0] > 0.5)]
+    assert touch_on.size and touch_on[0] - t[touched[0]] <= 0.2 + 1e-9
+    assert tc_log.data()[0][-1] == 0.0  # released at the end
+
+
+def test_blinking_skin_without_contact_never_makes_a_touch():
+    scenario = Scenario()
+    scenario.senses.skin.blink_probability = 0.05
+    builder = DiagramBuilder()
+    station = add_station(builder, scenario)
+    senses = AddSenses(builder, station, scenario)
+    period = scenario.senses.skin.period
+    pressure = _log(builder, senses.tactile_skin.GetOutputPort("pressure"), 1, period)
+    touch = _log(builder, senses.tactile_binarizer.GetOutputPort("touch"), 1, period)
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(10.0)
+    context = simulator.get_context()
+    p = pressure.FindLog(context).data()[0]
+    assert 0.03 < p.mean() < 0.07  # it did blink
+    assert touch.FindLog(context).data().max() == 0.0
+
+
+def test_proprioception_system_maps_limits_to_0_and_1():
+    lim = np.deg2rad(K.ARM_LIMITS_DEG)
+    dut = Proprioception(lim[:, 0], lim[:, 1])
+    context = dut.CreateDefaultContext()
+    dut.get_input_port().FixValue(context, lim[:, 0])
+    np.testing.assert_allclose(dut.get_output_port().Eval(context), 0.0)
+    dut.get_input_port().FixValue(context, lim[:, 1])
+    np.testing.assert_allclose(dut.get_output_port().Eval(context), 1.0)
+
+
+def test_hand_tracker_given_a_wrong_sized_image_goes_invalid_and_keeps_running():
+    dut = HandTracker(320, 240)
+    context = dut.CreateDefaultContext()
+    dut.GetInputPort("color_image").FixValue(context, ImageRgba8U(100, 80))
+    simulator = Simulator(dut, context)
+    simulator.AdvanceTo(0.5)
+    assert dut.GetOutputPort("valid").Eval(context)[0] == 0.0
+    np.testing.assert_allclose(dut.GetOutputPort("hand_position").Eval(context), [0.5, 0.5])
+
+
+def test_taxels_are_drawn_on_the_hand_in_meshcat():
+    scenario = Scenario()
+    meshcat = Meshcat()
+    builder = DiagramBuilder()
+    station = add_station(builder, scenario)
+    AddSenses(builder, station, scenario, meshcat=meshcat)
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(0.1)
+    assert meshcat.HasPath("/taxels/000/on") and meshcat.HasPath("/taxels/059/off")
