@@ -42,6 +42,43 @@ def _cmd_scene(args) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return value
+
+
+def _cmd_explore(args) -> int:
+    from drake_mmimit.experiments.explore import run_exploration, write_exploration
+
+    scenario = _scenario(args.scenario)
+    if args.seed is not None:
+        scenario.random_seed = args.seed
+    if args.duration is not None:
+        scenario.exploration.duration = args.duration
+    run = run_exploration(scenario, args.primitives)
+    summary = write_exploration(run, args.out)
+    print(
+        f"babbled {summary['n_primitives']} primitives of d = {summary['duration']:g} s "
+        f"(seed {summary['seed']}): {summary['simulated_seconds']:.1f} s simulated in "
+        f"{summary['wall_seconds']:.1f} s wall"
+    )
+    print(
+        f"valid columns {summary['valid_columns']}/{summary['n_primitives']}, touch changes "
+        f"{summary['touch_changes']}, mean |dS_V| {summary['mean_abs_vision_displacement_px']:.2f} px, "
+        f"hand tracked {100 * summary['tracker_valid_fraction']:.1f}% of ticks, within joint limits: "
+        f"{summary['within_joint_limits']}"
+    )
+    for path in summary["files"].values():
+        print(f"wrote {path}")
+    print(f"wrote {Path(args.out) / 'exploration.json'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="drake-mmimit", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -50,6 +87,13 @@ def build_parser() -> argparse.ArgumentParser:
     scene.add_argument("--out", required=True, help="output folder")
     scene.add_argument("--scenario", default=None, help="scenario YAML (default: built-in)")
     scene.set_defaults(func=_cmd_scene)
+    explore = sub.add_parser("explore", help="babble actuation primitives and record S and A (paper II-A)")
+    explore.add_argument("--primitives", type=_positive_int, required=True, help="N, the number of primitives")
+    explore.add_argument("--duration", type=_positive_float, default=None, help="d, each primitive's duration (s)")
+    explore.add_argument("--seed", type=int, default=None, help="the scenario's random_seed")
+    explore.add_argument("--out", required=True, help="output folder")
+    explore.add_argument("--scenario", default=None, help="scenario YAML (default: built-in)")
+    explore.set_defaults(func=_cmd_explore)
     return parser
 
 
@@ -59,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         return args.func(args)
-    except (ScenarioError, ValueError, FileNotFoundError) as e:
+    except (ScenarioError, ValueError, FileNotFoundError) as e:  # DatasetError is a ValueError
         print(f"drake-mmimit {args.command}: error: {e}", file=sys.stderr)
         return 2
 

@@ -244,8 +244,9 @@ HAND_TEXTURE = "hand_skin.png"
 
 def hand_skin_texture(size: int = 128, seed: int = 7) -> np.ndarray:
     """A skin texture (RGB uint8) for the hand's perception geometry: soft darker blotches
-    on white (multiplied by the skin colour when rendered), so that optical flow finds corners inside the hand, as it does
-    on a real hand's creases and seams (paper II-A tracks feature points on the hand)."""
+    on white (multiplied by the skin colour when rendered), so that optical flow finds
+    corners inside the hand, as it does on a real hand's creases and seams (paper II-A
+    tracks feature points on the hand)."""
     import cv2
 
     rng = np.random.default_rng(seed)

@@ -32,6 +32,7 @@ from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.arm import JointVelocityInterface
+from drake_mmimit.exploration.config import ExplorationConfig
 from drake_mmimit.keyboard import KeyboardMonitor
 from drake_mmimit.kinematics import eye_optical_frame, project
 from drake_mmimit.model_writer import NOTE_NAMES
@@ -59,7 +60,7 @@ def add_package(parser: Parser) -> None:
 
 # ---------------------------------------------------------------------------- scenario
 def _default_plant_config() -> MultibodyPlantConfig:
-    return MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap", contact_model="point")
+    return MultibodyPlantConfig(time_step=0.002, discrete_contact_approximation="sap", contact_model="point")
 
 
 def _default_camera_config() -> CameraConfig:
@@ -147,6 +148,7 @@ class Scenario:
     keyboard: KeyboardConfig = field(default_factory=KeyboardConfig)
     eye: EyeConfig = field(default_factory=EyeConfig)
     senses: SensesConfig = field(default_factory=SensesConfig)
+    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
 
 
 def LoadScenario(filename: str | Path | None = None, *, text: str | None = None) -> Scenario:

@@ -1,0 +1,278 @@
+"""SensorimotorDataset: the learned sensorimotor representation (paper Eq. 2-6).
+
+Pure numpy, no pydrake. Named modality blocks S_m (rows_m x N), the actuation primitives
+matrix A (J x N), the return-stroke samples beside them, and what is needed to use or
+compare them: joint names and limits, the normalisation of each modality, the primitive
+duration, and where they came from (scenario, seed). Saved as .npz with a schema
+version, read with allow_pickle=False, written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from drake_mmimit.io import write_atomic
+
+SCHEMA_VERSION = 1
+
+
+class DatasetError(ValueError):
+    """A dataset that cannot be used; the message names the field."""
+
+
+@dataclass
+class SensorimotorDataset:
+    blocks: dict[str, np.ndarray]
+    A: np.ndarray
+    joint_names: list[str]
+    joint_lower: np.ndarray
+    joint_upper: np.ndarray
+    duration: float
+    normalisation: dict[str, str] = field(default_factory=dict)
+    valid: np.ndarray | None = None
+    return_blocks: dict[str, np.ndarray] = field(default_factory=dict)
+    A_return: np.ndarray | None = None
+    return_valid: np.ndarray | None = None
+    provenance: list[dict] = field(default_factory=list)  # [{"seed":..., "scenario":..., "n":...}]
+
+    def __post_init__(self):
+        self.A = np.asarray(self.A, dtype=float)
+        self.blocks = {k: np.atleast_2d(np.asarray(v, dtype=float)) for k, v in self.blocks.items()}
+        self.return_blocks = {k: np.atleast_2d(np.asarray(v, dtype=float)) for k, v in self.return_blocks.items()}
+        self.joint_lower = np.asarray(self.joint_lower, dtype=float)
+        self.joint_upper = np.asarray(self.joint_upper, dtype=float)
+        self.joint_names = list(self.joint_names)
+        if self.valid is None:
+            self.valid = np.ones(self.N, dtype=bool)
+        self.valid = np.asarray(self.valid, dtype=bool)
+        if self.A_return is None:
+            self.A_return = np.zeros((self.J, 0))
+        self.A_return = np.asarray(self.A_return, dtype=float).reshape(self.J, -1)
+        if self.return_valid is None:
+            self.return_valid = np.ones(self.A_return.shape[1], dtype=bool)
+        self.return_valid = np.asarray(self.return_valid, dtype=bool)
+        self.validate()
+
+    # -- shape and checks --------------------------------------------------------------
+    @property
+    def N(self) -> int:
+        return self.A.shape[1]
+
+    @property
+    def J(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def modalities(self) -> list[str]:
+        return list(self.blocks)
+
+    @property
+    def seed(self) -> int | None:
+        return self.provenance[0].get("seed") if self.provenance else None
+
+    def validate(self) -> None:
+        if self.A.ndim != 2:
+            raise DatasetError(f"A: expected a J x N matrix, got shape {self.A.shape}")
+        if not self.blocks:
+            raise DatasetError("blocks: expected at least one modality")
+        if len(self.joint_names) != self.J:
+            raise DatasetError(f"joint_names: expected {self.J} names (rows of A), got {len(self.joint_names)}")
+        for name in ("joint_lower", "joint_upper"):
+            if getattr(self, name).shape != (self.J,):
+                raise DatasetError(f"{name}: expected {self.J} values, got shape {getattr(self, name).shape}")
+        for name, block in self.blocks.items():
+            if block.shape[1] != self.N:
+                raise DatasetError(f"blocks[{name!r}]: expected {self.N} columns (as A), got {block.shape[1]}")
+        if self.valid.shape != (self.N,):
+            raise DatasetError(f"valid: expected {self.N} flags, got shape {self.valid.shape}")
+        n_ret = self.A_return.shape[1]
+        if self.return_blocks and set(self.return_blocks) != set(self.blocks):
+            raise DatasetError(f"return_blocks: expected the modalities {self.modalities}")
+        for name, block in self.return_blocks.items():
+            if block.shape != (self.blocks[name].shape[0], n_ret):
+                raise DatasetError(f"return_blocks[{name!r}]: expected shape {(self.blocks[name].shape[0], n_ret)}")
+        if self.return_valid.shape != (n_ret,):
+            raise DatasetError(f"return_valid: expected {n_ret} flags, got shape {self.return_valid.shape}")
+        arrays = {
+            "A": self.A,
+            "A_return": self.A_return,
+            "joint_lower": self.joint_lower,
+            "joint_upper": self.joint_upper,
+        }
+        arrays.update({f"blocks[{k!r}]": v for k, v in self.blocks.items()})
+        arrays.update({f"return_blocks[{k!r}]": v for k, v in self.return_blocks.items()})
+        for name, array in arrays.items():
+            if not np.all(np.isfinite(array)):
+                raise DatasetError(f"{name}: contains NaN or infinite values")
+        if not self.duration > 0:
+            raise DatasetError(f"duration: expected d > 0 s, got {self.duration}")
+
+    # -- the paper's matrices ----------------------------------------------------------
+    def S(self, modalities: Sequence[str] | None = None, include_return: bool = False) -> np.ndarray:
+        """The multimodal sensory matrix of Eq. 5: the chosen blocks stacked (rows), with the
+        return-stroke columns appended when ``include_return``."""
+        names = self.modalities if modalities is None else list(modalities)
+        unknown = [n for n in names if n not in self.blocks]
+        if unknown:
+            raise DatasetError(f"modalities: unknown {unknown}, expected some of {self.modalities}")
+        S = np.vstack([self.blocks[n] for n in names])
+        if include_return and self.A_return.shape[1]:
+            S = np.hstack([S, np.vstack([self.return_blocks[n] for n in names])])
+        return S
+
+    def actions(self, include_return: bool = False) -> np.ndarray:
+        """A (Eq. 6), with the return strokes' -v appended when ``include_return``."""
+        return np.hstack([self.A, self.A_return]) if include_return else self.A
+
+    def rows(self, modality: str) -> slice:
+        """Where ``modality``'s rows sit in S() (all modalities, in order)."""
+        start = 0
+        for name in self.modalities:
+            n = self.blocks[name].shape[0]
+            if name == modality:
+                return slice(start, start + n)
+            start += n
+        raise DatasetError(f"modality: unknown {modality!r}, expected one of {self.modalities}")
+
+    # -- combining ---------------------------------------------------------------------
+    def merge(self, other: SensorimotorDataset) -> SensorimotorDataset:
+        """The columns of both datasets (of the same robot, modalities and duration)."""
+        if other.joint_names != self.joint_names:
+            raise DatasetError(f"joint_names: cannot merge datasets of other joints ({other.joint_names})")
+        if not (
+            np.array_equal(other.joint_lower, self.joint_lower) and np.array_equal(other.joint_upper, self.joint_upper)
+        ):
+            raise DatasetError("joint_lower/joint_upper: cannot merge datasets with other joint limits")
+        if other.modalities != self.modalities:
+            raise DatasetError(f"blocks: cannot merge modalities {other.modalities} into {self.modalities}")
+        for name in self.modalities:
+            if other.blocks[name].shape[0] != self.blocks[name].shape[0]:
+                raise DatasetError(f"blocks[{name!r}]: cannot merge blocks of different sizes")
+        if other.duration != self.duration:
+            raise DatasetError(f"duration: cannot merge primitives of {other.duration} s into {self.duration} s")
+        if bool(other.return_blocks) != bool(self.return_blocks):
+            raise DatasetError("return_blocks: one dataset has return strokes and the other not")
+        return SensorimotorDataset(
+            blocks={n: np.hstack([self.blocks[n], other.blocks[n]]) for n in self.modalities},
+            A=np.hstack([self.A, other.A]),
+            joint_names=self.joint_names,
+            joint_lower=self.joint_lower,
+            joint_upper=self.joint_upper,
+            duration=self.duration,
+            normalisation={**other.normalisation, **self.normalisation},
+            valid=np.r_[self.valid, other.valid],
+            return_blocks={n: np.hstack([self.return_blocks[n], other.return_blocks[n]]) for n in self.return_blocks},
+            A_return=np.hstack([self.A_return, other.A_return]),
+            return_valid=np.r_[self.return_valid, other.return_valid],
+            provenance=self.provenance + other.provenance,
+        )
+
+    def only_valid(self) -> SensorimotorDataset:
+        """The columns whose every sensed modality was valid at both samples."""
+        keep, keep_ret = self.valid, self.return_valid
+        return SensorimotorDataset(
+            blocks={n: b[:, keep] for n, b in self.blocks.items()},
+            A=self.A[:, keep],
+            joint_names=self.joint_names,
+            joint_lower=self.joint_lower,
+            joint_upper=self.joint_upper,
+            duration=self.duration,
+            normalisation=self.normalisation,
+            return_blocks={n: b[:, keep_ret] for n, b in self.return_blocks.items()},
+            A_return=self.A_return[:, keep_ret],
+            provenance=self.provenance,
+        )
+
+    def equals(self, other: SensorimotorDataset) -> bool:
+        """Bit-for-bit equality of every array and field."""
+        if not isinstance(other, SensorimotorDataset):
+            return False
+        same = (
+            self.modalities == other.modalities
+            and self.joint_names == other.joint_names
+            and self.duration == other.duration
+            and self.normalisation == other.normalisation
+            and self.provenance == other.provenance
+            and set(self.return_blocks) == set(other.return_blocks)
+        )
+        arrays = [
+            (self.A, other.A),
+            (self.A_return, other.A_return),
+            (self.valid, other.valid),
+            (self.return_valid, other.return_valid),
+            (self.joint_lower, other.joint_lower),
+            (self.joint_upper, other.joint_upper),
+        ]
+        arrays += [(self.blocks[n], other.blocks[n]) for n in self.modalities if n in other.blocks]
+        arrays += [
+            (self.return_blocks[n], other.return_blocks[n]) for n in self.return_blocks if n in other.return_blocks
+        ]
+        return same and all(a.shape == b.shape and np.array_equal(a, b) for a, b in arrays)
+
+    # -- files ---------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Writes an .npz (atomically: an interrupted save leaves the previous file)."""
+        arrays = {
+            "schema_version": np.array(SCHEMA_VERSION),
+            "modalities": np.array(self.modalities, dtype=str),
+            "A": self.A,
+            "A_return": self.A_return,
+            "valid": self.valid,
+            "return_valid": self.return_valid,
+            "joint_names": np.array(self.joint_names, dtype=str),
+            "joint_lower": self.joint_lower,
+            "joint_upper": self.joint_upper,
+            "duration": np.array(self.duration),
+            "normalisation_json": np.array(json.dumps(self.normalisation, sort_keys=True)),
+            "provenance_json": np.array(json.dumps(self.provenance, sort_keys=True)),
+            "has_return": np.array(bool(self.return_blocks)),
+        }
+        for i, name in enumerate(self.modalities):
+            arrays[f"block_{i}"] = self.blocks[name]
+            if self.return_blocks:
+                arrays[f"return_block_{i}"] = self.return_blocks[name]
+        return write_atomic(path, lambda f: np.savez(f, **arrays), mode="wb")
+
+    @staticmethod
+    def load(path: str | Path) -> SensorimotorDataset:
+        """Reads a dataset written by :meth:`save`; a one-line DatasetError if it cannot."""
+        path = Path(path)
+        if not path.is_file():
+            raise DatasetError(f"dataset file: {path} does not exist")
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                data = {k: npz[k] for k in npz.files}
+        except (zipfile.BadZipFile, EOFError, OSError, ValueError) as e:
+            raise DatasetError(f"dataset file {path}: truncated or not a dataset .npz ({type(e).__name__})") from None
+        if "schema_version" not in data:
+            raise DatasetError(f"dataset file {path}: schema_version missing (not a drake_mmimit dataset)")
+        version = int(data["schema_version"])
+        if version != SCHEMA_VERSION:
+            raise DatasetError(f"schema_version: expected {SCHEMA_VERSION}, got {version} in {path}")
+        try:
+            names = [str(n) for n in data["modalities"]]
+            has_return = bool(data["has_return"])
+            return SensorimotorDataset(
+                blocks={n: data[f"block_{i}"] for i, n in enumerate(names)},
+                A=data["A"],
+                joint_names=[str(n) for n in data["joint_names"]],
+                joint_lower=data["joint_lower"],
+                joint_upper=data["joint_upper"],
+                duration=float(data["duration"]),
+                normalisation=json.loads(str(data["normalisation_json"])),
+                valid=data["valid"],
+                return_blocks={n: data[f"return_block_{i}"] for i, n in enumerate(names)} if has_return else {},
+                A_return=data["A_return"],
+                return_valid=data["return_valid"],
+                provenance=json.loads(str(data["provenance_json"])),
+            )
+        except KeyError as e:
+            raise DatasetError(f"dataset file {path}: field {e.args[0]} missing") from None
+        except DatasetError as e:
+            raise DatasetError(f"dataset file {path}: {e}") from None

@@ -1,0 +1,108 @@
+"""Exploration on the iCub station (issue #4, items 2, 3 and 5) and its CLI."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_mmimit import icub_constants as K
+from drake_mmimit.cli import main
+from drake_mmimit.experiments.explore import explore, run_exploration, sample_primitives
+from drake_mmimit.kinematics import project
+from drake_mmimit.station import MakeStation, Scenario, X_WEye, intrinsics
+
+
+def _projected_palm(scenario, q_rows):
+    plant = MakeStation(scenario).GetSubsystemByName("plant")
+    context = plant.CreateDefaultContext()
+    arm = plant.GetModelInstanceByName("icub")
+    hand = plant.GetBodyByName("hand", arm)
+    out = []
+    for q in q_rows:
+        plant.SetPositions(context, arm, q)
+        out.append(
+            project(X_WEye(scenario), plant.EvalBodyPoseInWorld(context, hand).translation(), *intrinsics(scenario))
+        )
+    return np.array(out)
+
+
+def test_explore_20_builds_S_and_A_of_the_papers_shapes_with_vision_signs_right():
+    scenario = Scenario()
+    run = run_exploration(scenario, 20, progress=False)
+    d = run.dataset
+    assert d.blocks["proprioception"].shape == (7, 20)
+    assert d.blocks["vision"].shape == (2, 20)
+    assert d.blocks["touch"].shape == (1, 20)
+    assert d.A.shape == (7, 20)
+    assert np.array_equal(d.A, sample_primitives(scenario, 20).A)  # every column is the commanded v_i
+    assert d.valid.all()
+    # Vision columns agree in sign with the palm's projected motion over each first half.
+    t = run.times
+    t0 = run.primitives.start_times
+    i0 = np.array([np.argmin(np.abs(t - s)) for s in t0])
+    i1 = np.array([np.argmin(np.abs(t - (s + d.duration / 2))) for s in t0])
+    palm = _projected_palm(scenario, np.vstack([run.joint_positions[i0], run.joint_positions[i1]]))
+    moved = palm[20:] - palm[:20]  # px
+    S_V = d.blocks["vision"].T * [K.EYE_WIDTH, K.EYE_HEIGHT]
+    checked = 0
+    for i in range(20):
+        if np.linalg.norm(moved[i]) <= 5.0:
+            continue
+        for axis in (0, 1):
+            if abs(moved[i, axis]) > 5.0:
+                assert np.sign(S_V[i, axis]) == np.sign(moved[i, axis]), (i, axis, S_V[i], moved[i])
+                checked += 1
+    assert checked >= 10
+
+
+def test_explore_50_touches_keys_and_never_leaves_the_joint_limits():
+    run = run_exploration(Scenario(), 50, progress=False)
+    assert np.count_nonzero(run.dataset.blocks["touch"]) >= 5
+    lim = np.deg2rad(K.ARM_LIMITS_DEG)
+    q = run.joint_positions
+    assert np.all(q >= lim[:, 0] - 1e-6) and np.all(q <= lim[:, 1] + 1e-6)
+    assert run.summary()["within_joint_limits"]
+
+
+def test_same_seed_gives_a_bit_identical_dataset_and_another_seed_another():
+    a = explore(Scenario(random_seed=11), 3, progress=False)
+    b = explore(Scenario(random_seed=11), 3, progress=False)
+    c = explore(Scenario(random_seed=12), 3, progress=False)
+    assert a.equals(b)
+    assert not np.array_equal(a.A, c.A) and not np.array_equal(a.S(), c.S())
+
+
+def test_explore_rejects_a_modality_the_station_does_not_have():
+    with pytest.raises(ValueError, match="modalities: unknown"):
+        explore(Scenario(), 2, modalities=("proprioception", "smell"), progress=False)
+
+
+def test_cli_explore_writes_the_dataset_and_figures(tmp_path, capsys):
+    assert main(["explore", "--primitives", "2", "--duration", "1.0", "--seed", "3", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    assert "babbled 2 primitives" in printed and "dataset.npz" in printed
+    for name in ("dataset.npz", "fig2_exploration.png", "fig4_visual_trajectories.png", "exploration.json"):
+        assert (tmp_path / name).stat().st_size > 0
+    summary = json.loads((tmp_path / "exploration.json").read_text())
+    assert summary["n_primitives"] == 2 and summary["seed"] == 3 and summary["duration"] == 1.0
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--primitives", "0"], "expected a whole number >= 1"),
+        (["--primitives", "2", "--duration", "0"], "expected a number > 0"),
+    ],
+)
+def test_cli_explore_rejects_bad_arguments_with_one_line(tmp_path, capsys, argv, message):
+    with pytest.raises(SystemExit):
+        main(["explore", *argv, "--out", str(tmp_path)])
+    assert message in capsys.readouterr().err
+
+
+def test_cli_explore_rejects_vmin_above_vmax(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("exploration: {vmin_deg_s: [20, 0, 0, 0, 0, 0, 0]}\n")
+    assert main(["explore", "--primitives", "2", "--out", str(tmp_path), "--scenario", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "vmin[0]" in err and len(err.splitlines()) == 1

@@ -1,0 +1,156 @@
+"""Actuation primitives (Eq. 1, 6) and the dataset's files (issue #4, items 4 and bad input)."""
+
+import zipfile
+
+import numpy as np
+import pytest
+
+from drake_mmimit.exploration.dataset import DatasetError, SensorimotorDataset
+from drake_mmimit.exploration.primitives import ActuationPrimitives
+
+
+def _dataset(n=6, seed=0):
+    rng = np.random.default_rng(seed)
+    return SensorimotorDataset(
+        blocks={
+            "proprioception": rng.normal(size=(3, n)),
+            "vision": rng.normal(size=(2, n)),
+            "touch": rng.integers(-1, 2, (1, n)),
+        },
+        A=rng.normal(size=(3, n)),
+        joint_names=["a", "b", "c"],
+        joint_lower=[-1, -1, -1],
+        joint_upper=[1, 1, 1],
+        duration=2.0,
+        normalisation={"vision": "px / size"},
+        return_blocks={
+            "proprioception": rng.normal(size=(3, n)),
+            "vision": rng.normal(size=(2, n)),
+            "touch": np.zeros((1, n)),
+        },
+        A_return=rng.normal(size=(3, n)),
+        provenance=[{"seed": seed, "n": n}],
+    )
+
+
+def test_primitives_follow_eq_1():
+    dut = ActuationPrimitives(np.array([[1.0, -2.0], [0.5, 0.25]]), duration=2.0, start=0.2)
+    np.testing.assert_array_equal(dut.command(0.1), [0, 0])
+    np.testing.assert_array_equal(dut.command(0.2), [1.0, -2.0])
+    np.testing.assert_array_equal(dut.command(1.19), [1.0, -2.0])
+    np.testing.assert_array_equal(dut.command(1.2), [-1.0, 2.0])
+    np.testing.assert_array_equal(dut.command(2.2), [0.5, 0.25])
+    np.testing.assert_array_equal(dut.command(3.7), [-0.5, -0.25])
+    np.testing.assert_array_equal(dut.command(4.2), [0, 0])
+    np.testing.assert_array_equal(dut.A, [[1.0, 0.5], [-2.0, 0.25]])
+    np.testing.assert_allclose(dut.start_times, [0.2, 2.2])
+
+
+def test_sampled_magnitudes_lie_in_their_ranges_and_repeat_with_the_seed():
+    vmin, vmax = [-1.0, 0.0, 2.0], [1.0, 0.5, 2.0]
+    a = ActuationPrimitives.sample(200, vmin, vmax, 1.0, np.random.default_rng(4))
+    b = ActuationPrimitives.sample(200, vmin, vmax, 1.0, np.random.default_rng(4))
+    assert np.array_equal(a.magnitudes, b.magnitudes)
+    assert np.all(a.magnitudes >= vmin) and np.all(a.magnitudes <= vmax)
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(n=5, vmin=[1.0, 0.0], vmax=[0.0, 1.0], duration=1.0), "vmin[0]"),
+        (dict(n=0, vmin=[0.0], vmax=[1.0], duration=1.0), "n_primitives"),
+        (dict(n=5, vmin=[0.0], vmax=[1.0], duration=0.0), "duration"),
+        (dict(n=5, vmin=[0.0], vmax=[1.0, 2.0], duration=1.0), "vmin/vmax"),
+    ],
+)
+def test_bad_primitive_parameters_name_the_field(kwargs, field):
+    with pytest.raises(ValueError) as info:
+        ActuationPrimitives.sample(rng=np.random.default_rng(0), **kwargs)
+    assert field in str(info.value) and "\n" not in str(info.value)
+
+
+def test_S_stacks_the_chosen_blocks_as_eq_5():
+    d = _dataset()
+    np.testing.assert_array_equal(d.S(["vision", "touch"]), np.vstack([d.blocks["vision"], d.blocks["touch"]]))
+    assert d.S().shape == (6, 6) and d.S(include_return=True).shape == (6, 12)
+    assert d.rows("vision") == slice(3, 5)
+    with pytest.raises(DatasetError, match="modalities"):
+        d.S(["smell"])
+
+
+def test_save_then_load_gives_an_equal_dataset(tmp_path):
+    d = _dataset()
+    loaded = SensorimotorDataset.load(d.save(tmp_path / "d.npz"))
+    assert loaded.equals(d)
+    with np.load(tmp_path / "d.npz", allow_pickle=False) as npz:  # no pickled objects inside
+        assert "A" in npz.files
+
+
+def test_a_truncated_file_gives_a_clear_error(tmp_path):
+    path = _dataset().save(tmp_path / "d.npz")
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(DatasetError, match="truncated"):
+        SensorimotorDataset.load(path)
+
+
+def test_another_schema_version_gives_a_clear_error(tmp_path):
+    path = _dataset().save(tmp_path / "d.npz")
+    with np.load(path, allow_pickle=False) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    arrays["schema_version"] = np.array(99)
+    np.savez(path, **arrays)
+    with pytest.raises(DatasetError, match="schema_version: expected 1, got 99"):
+        SensorimotorDataset.load(path)
+
+
+def test_nan_and_mismatched_columns_give_clear_errors(tmp_path):
+    path = _dataset().save(tmp_path / "d.npz")
+    with np.load(path, allow_pickle=False) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    nan = dict(arrays)
+    nan["block_1"] = nan["block_1"].copy()
+    nan["block_1"][0, 2] = np.nan
+    np.savez(tmp_path / "nan.npz", **nan)
+    with pytest.raises(DatasetError, match=r"blocks\['vision'\]: contains NaN"):
+        SensorimotorDataset.load(tmp_path / "nan.npz")
+    cut = dict(arrays)
+    cut["block_0"] = cut["block_0"][:, :4]
+    np.savez(tmp_path / "cut.npz", **cut)
+    with pytest.raises(DatasetError, match=r"blocks\['proprioception'\]: expected 6 columns"):
+        SensorimotorDataset.load(tmp_path / "cut.npz")
+
+
+def test_an_interrupted_save_leaves_the_previous_file_intact(tmp_path, monkeypatch):
+    path = tmp_path / "d.npz"
+    first = _dataset(seed=1)
+    first.save(path)
+
+    def crash(f, **arrays):
+        with zipfile.ZipFile(f, "w") as z:
+            z.writestr("A.npy", b"partial")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez", crash)
+    with pytest.raises(KeyboardInterrupt):
+        _dataset(seed=2).save(path)
+    monkeypatch.undo()
+    assert SensorimotorDataset.load(path).equals(first)
+    assert [p.name for p in tmp_path.iterdir()] == ["d.npz"]  # no temporary left behind
+
+
+def test_merge_concatenates_columns_of_the_same_robot():
+    a, b = _dataset(4, seed=1), _dataset(3, seed=2)
+    m = a.merge(b)
+    assert m.N == 7 and m.A_return.shape == (3, 7)
+    np.testing.assert_array_equal(m.S()[:, 4:], b.S())
+    assert [p["seed"] for p in m.provenance] == [1, 2]
+    other = _dataset(3)
+    other.joint_names = ["x", "y", "z"]
+    with pytest.raises(DatasetError, match="joint_names"):
+        a.merge(other)
+
+
+def test_missing_dataset_file_names_it(tmp_path):
+    with pytest.raises(DatasetError, match="does not exist"):
+        SensorimotorDataset.load(tmp_path / "nope.npz")
