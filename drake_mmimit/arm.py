@@ -96,8 +96,7 @@ class JointVelocityInterface(LeafSystem):
 
     def _update(self, context, discrete_state) -> None:
         J = self._J
-        xd_old = context.get_discrete_state(self._xd).value()
-        q_d = xd_old[:J]
+        q_d = context.get_discrete_state(self._xd).value()[:J]
         q = self._state.Eval(context)[:J]
         v = self._v
         if self._command.HasValue(context):
@@ -120,8 +119,10 @@ class JointVelocityInterface(LeafSystem):
         # Free joints: within the limits and near the measured position; locked: held.
         q_new[self._free] = np.clip(q_new[self._free], self._lo[self._free], self._hi[self._free])
         q_new[self._locked] = q_d[self._locked]
-        xd = discrete_state.get_mutable_vector(self._xd)
-        xd.SetFromVector(np.concatenate([q_new, (q_new - q_d) / self._period]))
+        xd = discrete_state.get_mutable_vector(self._xd).get_mutable_value()
+        np.subtract(q_new, q_d, out=xd[J:])
+        xd[J:] /= self._period
+        xd[:J] = q_new
 
 
 def velocity_interface_for(plant, model_instance, **kwargs) -> JointVelocityInterface:

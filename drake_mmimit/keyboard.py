@@ -67,6 +67,8 @@ class KeyboardMonitor(LeafSystem):
         self._on = sound_fraction * dip
         self._off = release_fraction * dip
         self._capacity = int(capacity)
+        self._was = np.zeros(n, dtype=bool)
+        self._now = np.zeros(n, dtype=bool)
         self._input = self.DeclareVectorInputPort("keyboard_state", 2 * n)
         # [travel (n), sounding (n)]; log: [count, dropped, (time, key, on) x capacity].
         self._keys = self.DeclareDiscreteState(2 * n)
@@ -88,11 +90,15 @@ class KeyboardMonitor(LeafSystem):
     def _update(self, context, discrete_state) -> None:
         n = self._n
         x = self._input.Eval(context)
-        travel = np.maximum(-x[:n], 0.0)
-        keys = context.get_discrete_state(self._keys).value()
-        was = keys[n:] > 0.5
-        now = np.where(was, travel > self._off, travel > self._on)
-        discrete_state.get_mutable_vector(self._keys).SetFromVector(np.concatenate([travel, now.astype(float)]))
+        keys = discrete_state.get_mutable_vector(self._keys).get_mutable_value()
+        travel = keys[:n]
+        np.negative(x[:n], out=travel)
+        np.maximum(travel, 0.0, out=travel)
+        was = self._was
+        np.greater(keys[n:], 0.5, out=was)
+        now = self._now
+        np.copyto(now, np.where(was, travel > self._off, travel > self._on))
+        keys[n:] = now
         changed = np.flatnonzero(now != was)
         if changed.size:
             log = discrete_state.get_mutable_vector(self._log)

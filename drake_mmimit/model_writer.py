@@ -398,7 +398,6 @@ def key_layout() -> list[dict]:
     (x, y), width, length and the y-extent of the cut-outs for neighbouring black keys.
     """
     keys = []
-    gap = K.WHITE_KEY_PITCH - K.WHITE_KEY_WIDTH
     for name in NOTE_NAMES:
         if "#" not in name:
             i = WHITE_NOTES.index(name)
@@ -424,7 +423,6 @@ def key_layout() -> list[dict]:
                     length=K.BLACK_KEY_LENGTH,
                 )
             )
-    del gap
     return keys
 
 
@@ -433,7 +431,6 @@ def _white_key_boxes(key: dict) -> list[tuple[np.ndarray, tuple]]:
     clear = 0.0008
     y_lo = key["y"] - key["width"] / 2
     y_hi = key["y"] + key["width"] / 2
-    i = WHITE_NOTES.index(key["name"])
     blacks_y = [(left + 1) * K.WHITE_KEY_PITCH for _, left in BLACK_NOTES]
     tail_lo, tail_hi = y_lo, y_hi
     for yb in blacks_y:
@@ -441,7 +438,6 @@ def _white_key_boxes(key: dict) -> list[tuple[np.ndarray, tuple]]:
             tail_lo = yb + K.BLACK_KEY_WIDTH / 2 + clear
         if abs(yb - y_hi) < K.WHITE_KEY_PITCH / 2:
             tail_hi = yb - K.BLACK_KEY_WIDTH / 2 - clear
-    del i
     h = K.WHITE_KEY_HEIGHT
     front_len = K.WHITE_KEY_LENGTH - K.BLACK_KEY_LENGTH
     front = (np.array([-front_len / 2, key["y"], -h / 2]), (front_len, key["width"], h))

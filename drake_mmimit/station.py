@@ -73,7 +73,6 @@ def _default_camera_config() -> CameraConfig:
     c.clipping_near, c.clipping_far = 0.01, 5.0
     c.z_near, c.z_far = 0.05, 3.0
     c.renderer_name = RENDERER_NAME
-    c.background = c.background  # Drake's default sky colour
     return c
 
 

@@ -10,19 +10,6 @@ from drake_mmimit.scripted import pad_velocity_to_joint_velocity, pose_with_pad_
 from drake_mmimit.station import MakeStation, X_WKeyboard
 
 
-def random_babble(seconds: float, d: float, scale_deg_s, seed: int) -> TrajectorySource:
-    """+v then -v half-strokes of d/2 with v ~ U(-scale, scale) per joint (like Eq. 1)."""
-    rng = np.random.default_rng(seed)
-    n = int(np.ceil(seconds / d))
-    values = []
-    for _ in range(n):
-        v = rng.uniform(-1, 1, 7) * np.deg2rad(scale_deg_s)
-        values += [v, -v]
-    values.append(np.zeros(7))
-    breaks = np.arange(len(values)) * d / 2
-    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, np.array(values).T))
-
-
 def press_plan(scenario, note: str, down: float = 0.025, t_down: float = 0.4, t_hold: float = 0.2):
     """A start pose with the pad 1 cm above ``note`` and a command pressing it ``down`` m."""
     key = next(k for k in key_layout() if k["name"] == note)

@@ -8,7 +8,6 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
 from drake_mmimit.perception.optical_flow import (
-    FlowResult,
     FlowTracker,
     FlowTrackerConfig,
     FlowTrackerState,
@@ -105,7 +104,3 @@ class HandTracker(LeafSystem):
 
     def _calc_features(self, context, output) -> None:
         output.set_value(context.get_abstract_state(self._features).get_value())
-
-
-def result_to_vector(result: FlowResult, width: int, height: int) -> np.ndarray:
-    return np.r_[normalise(result.centre_px, width, height), result.num_features, float(result.valid)]

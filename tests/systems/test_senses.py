@@ -1,7 +1,6 @@
 """The senses in the station (issue #3, items 2, 3 and 5)."""
 
 import numpy as np
-from helpers import add_station, press_plan, random_babble, set_arm_start
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -9,12 +8,15 @@ from pydrake.systems.primitives import VectorLogSink
 from pydrake.systems.sensors import ImageRgba8U
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.experiments.explore import sample_primitives
+from drake_mmimit.exploration.babbling import BabblingSource
 from drake_mmimit.kinematics import project
 from drake_mmimit.model_writer import hand_centre
 from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.senses import AddSenses
 from drake_mmimit.station import Scenario, X_WEye, intrinsics
+from helpers import add_station, press_plan, set_arm_start
 
 
 def _log(builder, port, size, period):
@@ -28,15 +30,16 @@ def test_tracked_hand_follows_the_projected_hand_while_babbling():
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
     senses = AddSenses(builder, station, scenario)
-    babble = builder.AddSystem(random_babble(10.0, d=2.0, scale_deg_s=[8, 8, 8, 10, 15, 15, 10], seed=3))
-    builder.Connect(babble.get_output_port(), station.GetInputPort("icub.velocity_commanded"))
+    babbling = builder.AddSystem(BabblingSource(sample_primitives(scenario, 5)))  # 10 s of the default babbling
+    builder.Connect(babbling.GetOutputPort("velocity_command"), station.GetInputPort("icub.velocity_commanded"))
+    builder.Connect(babbling.GetOutputPort("command_timestamp"), station.GetInputPort("icub.command_timestamp"))
     period = scenario.senses.tracker.period
     hand = _log(builder, senses.hand_tracker.GetOutputPort("hand_position"), 2, period)
     valid = _log(builder, senses.hand_tracker.GetOutputPort("valid"), 1, period)
     joints = _log(builder, station.GetOutputPort("icub.position_measured"), 7, period)
     diagram = builder.Build()
     simulator = Simulator(diagram)
-    simulator.AdvanceTo(10.0)
+    simulator.AdvanceTo(10.2)
     context = simulator.get_context()
     tracked = hand.FindLog(context).data().T * [320, 240]
     ok = valid.FindLog(context).data()[0] > 0.5

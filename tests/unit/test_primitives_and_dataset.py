@@ -33,6 +33,13 @@ def _dataset(n=6, seed=0):
     )
 
 
+def _saved_arrays(tmp_path):
+    """A saved dataset's path and its raw arrays, to tamper with."""
+    path = _dataset().save(tmp_path / "d.npz")
+    with np.load(path, allow_pickle=False) as npz:
+        return path, {k: npz[k] for k in npz.files}
+
+
 def test_primitives_follow_eq_1():
     dut = ActuationPrimitives(np.array([[1.0, -2.0], [0.5, 0.25]]), duration=2.0, start=0.2)
     np.testing.assert_array_equal(dut.command(0.1), [0, 0])
@@ -95,9 +102,7 @@ def test_a_truncated_file_gives_a_clear_error(tmp_path):
 
 
 def test_another_schema_version_gives_a_clear_error(tmp_path):
-    path = _dataset().save(tmp_path / "d.npz")
-    with np.load(path, allow_pickle=False) as npz:
-        arrays = {k: npz[k] for k in npz.files}
+    path, arrays = _saved_arrays(tmp_path)
     arrays["schema_version"] = np.array(99)
     np.savez(path, **arrays)
     with pytest.raises(DatasetError, match="schema_version: expected 1, got 99"):
@@ -105,9 +110,7 @@ def test_another_schema_version_gives_a_clear_error(tmp_path):
 
 
 def test_nan_and_mismatched_columns_give_clear_errors(tmp_path):
-    path = _dataset().save(tmp_path / "d.npz")
-    with np.load(path, allow_pickle=False) as npz:
-        arrays = {k: npz[k] for k in npz.files}
+    path, arrays = _saved_arrays(tmp_path)
     nan = dict(arrays)
     nan["block_1"] = nan["block_1"].copy()
     nan["block_1"][0, 2] = np.nan
