@@ -243,6 +243,20 @@ def ValidateScenario(scenario: Scenario) -> None:
             "eye (neck_pitch_deg/neck_yaw_deg/eyes_tilt_deg/...): expected the keyboard in view, "
             f"its centre projects to ({u:.0f}, {v:.0f}) px outside the {cam.width}x{cam.height} image"
         )
+    ex = scenario.exploration
+    for name in ("vmin_deg_s", "vmax_deg_s"):
+        if len(getattr(ex, name)) != 7:
+            raise ScenarioError(
+                f"exploration.{name}: expected 7 values (one per arm joint), got {len(getattr(ex, name))}"
+            )
+    for j, (lo, hi) in enumerate(zip(ex.vmin_deg_s, ex.vmax_deg_s, strict=True)):
+        if lo > hi:
+            raise ScenarioError(f"exploration.vmin_deg_s[{j}]: expected <= vmax_deg_s[{j}] = {hi}, got {lo}")
+    for name in ("duration", "send_period"):
+        if not getattr(ex, name) > 0:
+            raise ScenarioError(f"exploration.{name}: expected > 0 s, got {getattr(ex, name)}")
+    if ex.start < 0:
+        raise ScenarioError(f"exploration.start: expected >= 0 s, got {ex.start}")
     if scenario.plant_config.time_step <= 0:
         raise ScenarioError("plant_config.time_step: expected > 0 (a discrete plant, for SAP and PD actuators)")
 

@@ -105,4 +105,4 @@ def test_cli_explore_rejects_vmin_above_vmax(tmp_path, capsys):
     bad.write_text("exploration: {vmin_deg_s: [20, 0, 0, 0, 0, 0, 0]}\n")
     assert main(["explore", "--primitives", "2", "--out", str(tmp_path), "--scenario", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
-    assert "vmin[0]" in err and len(err.splitlines()) == 1
+    assert "exploration.vmin_deg_s[0]" in err and len(err.splitlines()) == 1

@@ -132,6 +132,8 @@ def test_shipped_scenario_loads():
         ("keyboard: {sound_fraction: 1.5}", "keyboard.sound_fraction"),
         ("arm: [1, 2", "malformed YAML"),
         ("random_seed: abc", "scenario text"),
+        ("exploration: {duration: 0}", "exploration.duration"),
+        ("exploration: {vmax_deg_s: [1, 2]}", "exploration.vmax_deg_s"),
     ],
 )
 def test_bad_scenario_gives_one_line_error_naming_the_field(text, field):
