@@ -259,6 +259,11 @@ def ValidateScenario(scenario: Scenario) -> None:
         raise ScenarioError(f"exploration.start: expected >= 0 s, got {ex.start}")
     if scenario.plant_config.time_step <= 0:
         raise ScenarioError("plant_config.time_step: expected > 0 (a discrete plant, for SAP and PD actuators)")
+    if scenario.plant_config.discrete_contact_approximation not in ("sap", "lagged", "similar"):
+        raise ScenarioError(
+            "plant_config.discrete_contact_approximation: expected sap, lagged or similar (the arm's PD "
+            f"actuators need a SAP-family solver), got {scenario.plant_config.discrete_contact_approximation!r}"
+        )
 
 
 def intrinsics(scenario: Scenario) -> tuple[float, float, float, float]:

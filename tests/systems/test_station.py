@@ -133,6 +133,7 @@ def test_shipped_scenario_loads():
         ("arm: [1, 2", "malformed YAML"),
         ("random_seed: abc", "scenario text"),
         ("exploration: {duration: 0}", "exploration.duration"),
+        ("plant_config: {discrete_contact_approximation: tamsi}", "plant_config.discrete_contact_approximation"),
         ("exploration: {vmax_deg_s: [1, 2]}", "exploration.vmax_deg_s"),
     ],
 )
