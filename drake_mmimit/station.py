@@ -402,12 +402,6 @@ def _add_eye_camera(builder, plant, scene_graph, scenario: Scenario) -> RgbdSens
     return sensor
 
 
-def arm_joint_indices(plant, instance_name: str = ARM_INSTANCE) -> list[int]:
-    """Position indices (in the plant's q) of the arm joints, in iKin order."""
-    arm = plant.GetModelInstanceByName(instance_name)
-    return [plant.GetJointByName(n, arm).position_start() for n in K.ARM_JOINT_NAMES]
-
-
 def scenario_dict(scenario: Scenario) -> dict:
     """A plain summary of the scenario (for results files)."""
     return {

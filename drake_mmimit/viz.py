@@ -50,7 +50,7 @@ def save_replay(visualizer: MeshcatVisualizer, meshcat: Meshcat, path: str | Pat
 class TaxelVisualizer(LeafSystem):
     """Draws the skin's taxels on the hand in Meshcat, lit (red) when on.
 
-    Publishes every ``period`` s: one transform for the hand's taxel group and a
+    Publishes every ``period`` s (and on ForcedPublish): one transform for the hand's taxel group and a
     visibility change for each taxel whose state changed (recorded with the animation).
 
     .. pydrake_system::
@@ -86,6 +86,7 @@ class TaxelVisualizer(LeafSystem):
         self._taxels = self.DeclareVectorInputPort("taxels", L)
         self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
+        self.DeclareForcedPublishEvent(self._publish)
 
     def _publish(self, context) -> None:
         t = context.get_time()
@@ -93,4 +94,5 @@ class TaxelVisualizer(LeafSystem):
         lit = self._taxels.Eval(context) > 0.5
         for i in np.flatnonzero(lit != self._lit):
             self._meshcat.SetProperty(self._paths_on[i], "visible", bool(lit[i]), t)
+        # A cache of what Meshcat shows (not episode data): only changes are sent.
         self._lit[:] = lit

@@ -1,4 +1,3 @@
-import numpy as np
 import pytest
 
 from drake_mmimit.station import Scenario
@@ -7,7 +6,3 @@ from drake_mmimit.station import Scenario
 @pytest.fixture
 def scenario() -> Scenario:
     return Scenario()
-
-
-def deg(x):
-    return np.deg2rad(np.asarray(x, dtype=float))

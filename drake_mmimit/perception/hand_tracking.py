@@ -72,10 +72,6 @@ class HandTracker(LeafSystem):
     def period(self) -> float:
         return self._period
 
-    @property
-    def core(self) -> FlowTracker:
-        return self._core
-
     def _update(self, context, state) -> EventStatus:
         image = self._image.Eval(context)
         frame = getattr(image, "data", None)

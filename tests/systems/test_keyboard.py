@@ -7,11 +7,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_mmimit import icub_constants as K
 from drake_mmimit.keyboard import KeyboardMonitor, notes_played
-from drake_mmimit.model_writer import NOTE_NAMES, key_layout
-from drake_mmimit.scripted import pad_velocity_to_joint_velocity, pose_with_pad_at
-from drake_mmimit.station import MakeStation, Scenario, X_WKeyboard
+from drake_mmimit.model_writer import NOTE_NAMES
+from drake_mmimit.station import Scenario
+from helpers import add_station, press_plan, set_arm_start
 
 
 def test_dut_sounds_past_70_percent_and_releases_with_hysteresis():
@@ -36,37 +35,36 @@ def test_dut_sounds_past_70_percent_and_releases_with_hysteresis():
     assert 0.08 < events[0].time < 0.1 and 0.2 < events[1].time < 0.3
 
 
-def _key(name):
-    return next(k for k in key_layout() if k["name"] == name)
+def test_dut_counts_the_events_its_log_has_no_room_for():
+    dut = KeyboardMonitor(["A"], dip=0.01, period=0.01, capacity=1)
+    source = TrajectorySource(PiecewisePolynomial.FirstOrderHold([0, 0.1, 0.2], np.array([[0, -0.009, 0], [0, 0, 0]])))
+    builder = DiagramBuilder()
+    builder.AddSystem(source)
+    builder.AddSystem(dut)
+    builder.Connect(source.get_output_port(), dut.get_input_port())
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(0.3)
+    context = dut.GetMyContextFromRoot(simulator.get_context())
+    assert [(e.note, e.on) for e in dut.note_events(context)] == [("A", True)]
+    assert dut.dropped_events(context) == 1
 
 
 @pytest.mark.parametrize("note", ["E4", "A#4"])
 def test_pressing_a_key_with_a_fingertip_sounds_that_note_only(note):
     scenario = Scenario()
-    key = _key(note)
-    x_front = -0.03 if not key["black"] else key["x"]  # press the front of a white key
-    top = K.BLACK_KEY_RISE if key["black"] else 0.0
-    above = X_WKeyboard(scenario).multiply([x_front, key["y"], top + 0.01])
-    q0 = pose_with_pad_at(above, np.deg2rad(scenario.arm.home_deg))
-    v = pad_velocity_to_joint_velocity(q0, [0, 0, -0.025 / 0.4])  # 2.5 cm down in 0.4 s
-    command = TrajectorySource(
-        PiecewisePolynomial.ZeroOrderHold([0, 0.4, 0.6, 1.0, 1.4], np.column_stack([v, 0 * v, -v, 0 * v, 0 * v]))
-    )
+    q0, command = press_plan(scenario, note)  # 1 cm above the key, 2.5 cm down in 0.4 s, held 0.2 s
     builder = DiagramBuilder()
-    station = builder.AddSystem(MakeStation(scenario))
+    station = add_station(builder, scenario)
     builder.AddSystem(command)
     builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity_commanded"))
     simulator = Simulator(builder.Build())
     context = station.GetMyContextFromRoot(simulator.get_mutable_context())
-    plant = station.GetSubsystemByName("plant")
-    plant.SetPositions(
-        plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()), plant.GetModelInstanceByName("icub"), q0
-    )
+    set_arm_start(simulator, station, q0)
     simulator.Initialize()
     simulator.AdvanceTo(0.55)
     sounding = station.GetOutputPort("keyboard.notes_sounding").Eval(context)
     assert [NOTE_NAMES[i] for i in np.flatnonzero(sounding)] == [note]
-    simulator.AdvanceTo(1.4)
+    simulator.AdvanceTo(1.6)
     events = station.GetOutputPort("keyboard.note_events").Eval(context)
     assert [(e.note, e.on) for e in events] == [(note, True), (note, False)]
     assert notes_played(events) == [note]

@@ -14,8 +14,10 @@ from drake_mmimit.kinematics import project
 from drake_mmimit.model_writer import hand_centre
 from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.proprioception import Proprioception
+from drake_mmimit.perception.touch import TaxelTable
 from drake_mmimit.senses import AddSenses
-from drake_mmimit.station import Scenario, X_WEye, intrinsics
+from drake_mmimit.station import MakeStation, Scenario, X_WEye, intrinsics, models_dir
+from drake_mmimit.viz import TaxelVisualizer
 from helpers import add_station, press_plan, set_arm_start
 
 
@@ -133,6 +135,47 @@ def test_hand_tracker_given_a_wrong_sized_image_goes_invalid_and_keeps_running()
     simulator.AdvanceTo(0.5)
     assert dut.GetOutputPort("valid").Eval(context)[0] == 0.0
     np.testing.assert_allclose(dut.GetOutputPort("hand_position").Eval(context), [0.5, 0.5])
+
+
+class RecordingMeshcat:
+    """Keeps what was asked of Meshcat: the last value of every property and transform."""
+
+    def __init__(self):
+        self.objects, self.properties, self.transforms = set(), {}, {}
+
+    def SetObject(self, path, shape, rgba):
+        self.objects.add(path)
+
+    def SetTransform(self, path, X, time_in_recording=0.0):
+        self.transforms[path] = X
+
+    def SetProperty(self, path, name, value, time_in_recording=0.0):
+        self.properties[(path, name)] = value
+
+
+def test_taxels_light_in_meshcat_when_on_and_follow_the_hand():
+    scenario = Scenario()
+    station = MakeStation(scenario)
+    plant = station.GetSubsystemByName("plant")
+    table = TaxelTable.load(models_dir() / "icub_left_hand_taxels.csv").select(False)
+    meshcat = RecordingMeshcat()
+    dut = TaxelVisualizer(meshcat, table, plant)
+    assert {f"/taxels/{i:03d}/on" for i in range(60)} <= meshcat.objects
+    context = dut.CreateDefaultContext()
+    lit = np.zeros(60)
+    lit[[12, 13, 20]] = 1.0
+    dut.GetInputPort("taxels").FixValue(context, lit)
+    plant_context = plant.CreateDefaultContext()
+    dut.GetInputPort("body_poses").FixValue(context, plant.get_body_poses_output_port().Eval(plant_context))
+    dut.ForcedPublish(context)
+    visible = [meshcat.properties[(f"/taxels/{i:03d}/on", "visible")] for i in range(60)]
+    assert [i for i, v in enumerate(visible) if v] == [12, 13, 20]
+    X_WH = plant.EvalBodyPoseInWorld(plant_context, plant.GetBodyByName("hand"))
+    np.testing.assert_allclose(meshcat.transforms["/taxels"].GetAsMatrix4(), X_WH.GetAsMatrix4())
+    lit[:] = 0.0
+    dut.GetInputPort("taxels").FixValue(context, lit)
+    dut.ForcedPublish(context)
+    assert not any(meshcat.properties[(f"/taxels/{i:03d}/on", "visible")] for i in range(60))
 
 
 def test_taxels_are_drawn_on_the_hand_in_meshcat():

@@ -46,3 +46,23 @@ def test_taxel_table_has_60_fingertip_and_48_palm_taxels():
         assert parts[12 * i : 12 * (i + 1)] == [finger] * 12
     assert parts[60:] == ["palm"] * 48
     assert sum(line.endswith("thermal") for line in lines) == 4
+
+
+def test_at_home_only_the_middle_pad_is_low_enough_to_press():
+    """One press sounds one key: at the home pose every other fingertip is at least 2 cm
+    above the middle finger's pad, and that pad is about 3 cm above the key tops."""
+    from drake_mmimit.model_writer import finger_segments
+    from drake_mmimit.scripted import pad_position
+    from drake_mmimit.station import Scenario
+
+    scenario = Scenario()
+    q = np.deg2rad(scenario.arm.home_deg)
+    X = palm_pose(q)
+    middle = pad_position(q)[2]
+    assert 0.025 < middle - scenario.keyboard.z < 0.035
+    for finger in K.FINGER_NAMES:
+        if finger == "middle":
+            continue
+        for p0, p1 in finger_segments(finger):
+            lowest = min((X @ np.r_[p, 1.0])[2] for p in (p0, p1)) - K.FINGER_RADIUS
+            assert lowest - middle >= 0.02, finger

@@ -157,3 +157,12 @@ def test_merge_concatenates_columns_of_the_same_robot():
 def test_missing_dataset_file_names_it(tmp_path):
     with pytest.raises(DatasetError, match="does not exist"):
         SensorimotorDataset.load(tmp_path / "nope.npz")
+
+
+def test_only_valid_keeps_the_columns_sensed_at_both_ends():
+    d = _dataset(5)
+    d.valid = np.array([True, False, True, True, False])
+    kept = d.only_valid()
+    assert kept.N == 3 and kept.valid.all()
+    np.testing.assert_array_equal(kept.S(), d.S()[:, [0, 2, 3]])
+    np.testing.assert_array_equal(kept.A, d.A[:, [0, 2, 3]])
