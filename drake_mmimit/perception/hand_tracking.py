@@ -28,7 +28,8 @@ class HandTracker(LeafSystem):
     average of the feature points found by using the OpenCV optical flow algorithm",
     normalised "according to the frame dimensions"), ``num_features`` and ``valid``
     (1 when at least ``min_features`` features were tracked; when 0 the last position is
-    held). A wrong-sized or wrong-typed image sets ``valid`` to 0 and keeps running.
+    held). All four outputs are read from the one state the core carries. A wrong-sized
+    or wrong-typed image sets ``valid`` to 0 and keeps running.
 
     .. pydrake_system::
 
@@ -52,12 +53,11 @@ class HandTracker(LeafSystem):
         self._size = np.array([width, height], float)
         self._period = float(period)
         self._image = self.DeclareAbstractInputPort("color_image", AbstractValue.Make(ImageRgba8U(width, height)))
-        self._track_state = self.DeclareAbstractState(AbstractValue.Make(FlowTrackerState()))
-        self._features = self.DeclareAbstractState(AbstractValue.Make(np.zeros((0, 2), np.float32)))
-        # [x, y (normalised), num_features, valid]; starts invalid at the image centre.
-        self._out = self.DeclareDiscreteState(np.array([0.5, 0.5, 0.0, 0.0]))
+        # The only state: the flow core's. It starts invalid at the image centre.
+        initial = FlowTrackerState(centre=self._size / 2.0)
+        self._track_state = self.DeclareAbstractState(AbstractValue.Make(initial))
         self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, 0.0, self._update)
-        ticket = {self.discrete_state_ticket(self._out)}
+        ticket = {self.abstract_state_ticket(self._track_state)}
         self.DeclareVectorOutputPort("hand_position", 2, self._calc_position, prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("num_features", 1, self._calc_count, prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("valid", 1, self._calc_valid, prerequisites_of_calc=ticket)
@@ -65,38 +65,35 @@ class HandTracker(LeafSystem):
             "features",
             lambda: AbstractValue.Make(np.zeros((0, 2), np.float32)),
             self._calc_features,
-            prerequisites_of_calc={self.abstract_state_ticket(self._features)},
+            prerequisites_of_calc=ticket,
         )
 
     @property
     def period(self) -> float:
         return self._period
 
+    def _tracked(self, context) -> FlowTrackerState:
+        return context.get_abstract_state(self._track_state).get_value()
+
     def _update(self, context, state) -> EventStatus:
-        image = self._image.Eval(context)
-        frame = getattr(image, "data", None)
-        previous: FlowTrackerState = context.get_abstract_state(self._track_state).get_value()
-        new_state, result = self._core.step(previous, frame)
-        # The port value is a view into the renderer's buffer: the core keeps its own copy
-        # (the gray frame it made), never the view.
+        frame = getattr(self._image.Eval(context), "data", None)
+        # The port value is a view into the renderer's buffer: the core keeps only the gray
+        # frame it makes from it, never the view. A new state object each tick (no aliasing
+        # between cloned contexts).
+        new_state, _ = self._core.step(self._tracked(context), frame)
         state.get_mutable_abstract_state(self._track_state).set_value(new_state)
-        state.get_mutable_abstract_state(self._features).set_value(result.points.copy())
-        out = state.get_mutable_discrete_state(self._out)
-        if np.all(np.isfinite(result.centre_px)):
-            xy = normalise(result.centre_px, *self._size)
-        else:
-            xy = context.get_discrete_state(self._out).value()[:2]
-        out.SetFromVector(np.array([xy[0], xy[1], result.num_features, float(result.valid)]))
         return EventStatus.Succeeded()
 
     def _calc_position(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._out).value()[:2])
+        output.SetFromVector(normalise(self._tracked(context).centre, *self._size))
 
     def _calc_count(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._out).value()[2:3])
+        points = self._tracked(context).points
+        output.SetAtIndex(0, 0 if points is None else len(points))
 
     def _calc_valid(self, context, output) -> None:
-        output.SetFromVector(context.get_discrete_state(self._out).value()[3:4])
+        output.SetAtIndex(0, float(self._tracked(context).valid))
 
     def _calc_features(self, context, output) -> None:
-        output.set_value(context.get_abstract_state(self._features).get_value())
+        points = self._tracked(context).points
+        output.set_value(np.zeros((0, 2), np.float32) if points is None else points)

@@ -145,7 +145,8 @@ class FlowTracker:
         problem = self.check_frame(frame)
         if problem is not None:
             held = FlowResult(state.centre.copy(), 0, False, np.zeros((0, 2), np.float32))
-            return FlowTrackerState(state.gray, state.points, state.centre.copy(), False), held
+            # Nothing was tracked on this frame: the next good frame starts a new set.
+            return FlowTrackerState(None, None, state.centre.copy(), False), held
         rgb = np.ascontiguousarray(frame[:, :, :3])
         gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
         mask = self.region(rgb, gray, state.gray)
