@@ -148,8 +148,8 @@ def finger_segments(finger: str) -> list[tuple[np.ndarray, np.ndarray]]:
     Our choice of posture: the middle finger plays (phalanges 0, 20 and 40 degrees below
     the palm plane, its pad near (0.071, -0.006, -0.034), about the fingertip point the
     scene layout was derived with, icub-facts.md); the index, ring and little fingers and
-    the thumb are held nearly straight, their pads at least 2.5 cm higher, so that a press
-    with the middle finger sounds one key only.
+    the thumb are held nearly straight, at least 2 cm higher at the home pose (a test
+    checks it), so that a press with the middle finger sounds one key only.
     """
     lengths = np.array(K.FINGER_PHALANGES_MM[finger]) / 1000.0
     if finger == "thumb":

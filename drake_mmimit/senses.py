@@ -11,7 +11,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
+from drake_mmimit.perception.proprioception import Proprioception
+from drake_mmimit.perception.tactile import TactileBinarizer, TactileSkin
+from drake_mmimit.perception.touch import TaxelTable
+from drake_mmimit.seeding import derive_seed
+from drake_mmimit.viz import TaxelVisualizer
 
 
 @dataclass
@@ -52,12 +58,7 @@ class Senses:
 def AddSenses(builder, station, scenario, meshcat=None, export: bool = True) -> Senses:
     """Adds and wires the senses of ``scenario`` to ``station`` (a MakeStation diagram
     already added to ``builder``); exports their outputs when ``export``."""
-    from drake_mmimit.perception.hand_tracking import HandTracker
-    from drake_mmimit.perception.proprioception import Proprioception
-    from drake_mmimit.perception.tactile import TactileBinarizer, TactileSkin
-    from drake_mmimit.perception.touch import TaxelTable
-    from drake_mmimit.seeding import derive_seed
-    from drake_mmimit.station import ARM_INSTANCE, models_dir
+    from drake_mmimit.station import ARM_INSTANCE, models_dir  # station imports this module
 
     cfg = scenario.senses
     cam = scenario.eye.camera
@@ -94,8 +95,6 @@ def AddSenses(builder, station, scenario, meshcat=None, export: bool = True) -> 
     builder.Connect(station.GetOutputPort(f"{ARM_INSTANCE}.position_measured"), proprioception.get_input_port())
 
     if meshcat is not None:
-        from drake_mmimit.viz import TaxelVisualizer
-
         viz = builder.AddNamedSystem("taxel_visualizer", TaxelVisualizer(meshcat, skin.table, plant))
         builder.Connect(skin.GetOutputPort("taxels"), viz.GetInputPort("taxels"))
         builder.Connect(station.GetOutputPort("body_poses"), viz.GetInputPort("body_poses"))

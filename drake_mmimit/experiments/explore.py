@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Multiplexer, VectorLogSink
 from tqdm import tqdm
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.experiments.logs import PortLog
 from drake_mmimit.exploration.babbling import ActuationPrimitives, BabblingSource
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.recorder import SensorimotorRecorder
@@ -122,11 +122,16 @@ class ExplorationRun:
     primitive_index: np.ndarray  # (T,)
     joint_positions: np.ndarray  # (T, J) rad
     wall_seconds: float
+    image_size: tuple[int, int]  # (width, height) px of the camera the vision block was normalised by
     final_image: np.ndarray | None = None
 
     def summary(self) -> dict:
         d = self.dataset
-        S_V = d.blocks["vision"] * [[K.EYE_WIDTH], [K.EYE_HEIGHT]] if "vision" in d.blocks else np.zeros((2, 0))
+        S_V = (
+            d.blocks["vision"] * np.asarray(self.image_size, float)[:, None]
+            if "vision" in d.blocks
+            else np.zeros((2, 0))
+        )
         lim = np.c_[d.joint_lower, d.joint_upper]
         q = self.joint_positions
         return {
@@ -179,22 +184,20 @@ def run_exploration(
         send_period,
     )
     # One log of everything the figures draw, at the tracker's rate.
-    parts = [
-        babbling.GetOutputPort("velocity_command"),
-        senses.hand_tracker.GetOutputPort("hand_position"),
-        senses.hand_tracker.GetOutputPort("valid"),
-        senses.tactile_binarizer.GetOutputPort("touch"),
-        senses.proprioception.get_output_port(),
-        babbling.GetOutputPort("primitive_index"),
-        station.GetOutputPort(f"{ARM_INSTANCE}.position_measured"),
-    ]
-    mux = builder.AddSystem(Multiplexer([p.size() for p in parts]))
-    for i, port in enumerate(parts):
-        builder.Connect(port, mux.get_input_port(i))
-    log = builder.AddNamedSystem(
-        "exploration_log", VectorLogSink(mux.get_output_port().size(), scenario.senses.tracker.period)
+    log = PortLog(
+        builder,
+        "exploration_log",
+        {
+            "command": babbling.GetOutputPort("velocity_command"),
+            "hand_position": senses.hand_tracker.GetOutputPort("hand_position"),
+            "hand_valid": senses.hand_tracker.GetOutputPort("valid"),
+            "touch": senses.tactile_binarizer.GetOutputPort("touch"),
+            "proprioception": senses.proprioception.get_output_port(),
+            "primitive_index": babbling.GetOutputPort("primitive_index"),
+            "joint_positions": station.GetOutputPort(f"{ARM_INSTANCE}.position_measured"),
+        },
+        scenario.senses.tracker.period,
     )
-    builder.Connect(mux.get_output_port(), log.get_input_port())
     diagram = builder.Build()
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
@@ -218,21 +221,20 @@ def run_exploration(
     dataset = dataset_from_recorder(
         recorder, context, K.ARM_JOINT_NAMES, lim[:, 0], lim[:, 1], primitives.duration, NORMALISATION, provenance
     )
-    data = log.FindLog(context).data().T
-    cuts = np.cumsum([0] + [p.size() for p in parts])
-    cols = [data[:, a:b] for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+    logged = log.read(context)
     image = station.GetOutputPort("camera.rgb_image").Eval(station.GetMyContextFromRoot(context)).data[:, :, :3].copy()
     return ExplorationRun(
         dataset=dataset,
         primitives=primitives,
-        times=log.FindLog(context).sample_times().copy(),
-        command=cols[0],
-        hand_position=cols[1],
-        hand_valid=cols[2][:, 0] > 0.5,
-        touch=cols[3][:, 0],
-        proprioception=cols[4],
-        primitive_index=cols[5][:, 0].astype(int),
-        joint_positions=cols[6],
+        times=logged["time"],
+        command=logged["command"],
+        hand_position=logged["hand_position"],
+        hand_valid=logged["hand_valid"][:, 0] > 0.5,
+        touch=logged["touch"][:, 0],
+        proprioception=logged["proprioception"],
+        primitive_index=logged["primitive_index"][:, 0].astype(int),
+        joint_positions=logged["joint_positions"],
+        image_size=(scenario.eye.camera.width, scenario.eye.camera.height),
         wall_seconds=wall,
         final_image=image,
     )
@@ -269,11 +271,12 @@ def figure_2(run: ExplorationRun, joints: Sequence[int] = (0, 3)) -> bytes:
     for i in range(run.primitives.N):
         sel = (run.primitive_index == i) & run.hand_valid
         if sel.any():
-            xy = run.hand_position[sel] * [K.EYE_WIDTH, K.EYE_HEIGHT]
+            xy = run.hand_position[sel] * run.image_size
             ax[0, 1].plot(xy[:, 0], xy[:, 1], color=cmap(i % 20), lw=1.2)
+    width, height = run.image_size
     ax[0, 1].set(
-        xlim=(0, K.EYE_WIDTH),
-        ylim=(K.EYE_HEIGHT, 0),
+        xlim=(0, width),
+        ylim=(height, 0),
         xlabel="x (px)",
         ylabel="y (px)",
         title="hand in the left eye's image",
@@ -305,11 +308,10 @@ def figure_4(run: ExplorationRun) -> bytes:
     for i in range(run.primitives.N):
         sel = (run.primitive_index == i) & run.hand_valid
         if sel.any():
-            xy = run.hand_position[sel] * [K.EYE_WIDTH, K.EYE_HEIGHT]
+            xy = run.hand_position[sel] * run.image_size
             ax.plot(xy[:, 0], xy[:, 1], color=cmap(i / max(1, run.primitives.N)), alpha=0.6, lw=1.5)
-    ax.set(
-        xlim=(0, K.EYE_WIDTH), ylim=(K.EYE_HEIGHT, 0), title=f"explored visual trajectories (N = {run.primitives.N})"
-    )
+    width, height = run.image_size
+    ax.set(xlim=(0, width), ylim=(height, 0), title=f"explored visual trajectories (N = {run.primitives.N})")
     fig.tight_layout()
     data = _png(fig)
     plt.close(fig)

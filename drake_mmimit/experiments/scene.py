@@ -12,10 +12,11 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Multiplexer, TrajectorySource, VectorLogSink
+from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 from tqdm import tqdm
 
+from drake_mmimit.experiments.logs import PortLog
 from drake_mmimit.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from drake_mmimit.keyboard import notes_played
 from drake_mmimit.scripted import pad_velocity_to_joint_velocity
@@ -63,12 +64,16 @@ def run_scene(scenario: Scenario, seconds: float, out: str | Path, meshcat: Mesh
     builder.Connect(command.get_output_port(), station.GetInputPort(f"{ARM_INSTANCE}.velocity_commanded"))
     senses = AddSenses(builder, station, scenario, meshcat=meshcat, export=False)
     period = scenario.senses.tracker.period
-    hand_log = builder.AddNamedSystem("hand_log", VectorLogSink(4, publish_period=period))
-    mux = builder.AddSystem(Multiplexer([2, 1, 1]))
-    builder.Connect(senses.hand_tracker.GetOutputPort("hand_position"), mux.get_input_port(0))
-    builder.Connect(senses.hand_tracker.GetOutputPort("valid"), mux.get_input_port(1))
-    builder.Connect(senses.tactile_binarizer.GetOutputPort("touch"), mux.get_input_port(2))
-    builder.Connect(mux.get_output_port(), hand_log.get_input_port())
+    hand_log = PortLog(
+        builder,
+        "hand_log",
+        {
+            "hand_position": senses.hand_tracker.GetOutputPort("hand_position"),
+            "valid": senses.hand_tracker.GetOutputPort("valid"),
+            "touch": senses.tactile_binarizer.GetOutputPort("touch"),
+        },
+        period,
+    )
     diagram = builder.Build()
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
@@ -90,8 +95,8 @@ def run_scene(scenario: Scenario, seconds: float, out: str | Path, meshcat: Mesh
     tracked_valid = bool(senses.hand_tracker.GetOutputPort("valid").Eval(tracker_context)[0])
     draw_tracked_hand(image, tracked, tracked_valid)
     eye_png = write_bytes_atomic(out / "eye.png", encode_png(image))
-    log = hand_log.FindLog(context)
-    rows = np.column_stack([log.sample_times(), log.data().T])
+    log = hand_log.read(context)
+    rows = np.column_stack([log["time"], log["hand_position"], log["valid"], log["touch"]])
     track_csv = write_text_atomic(
         out / "hand_track.csv",
         "time,hand_x,hand_y,valid,touch\n" + "".join(",".join(f"{v:.6g}" for v in r) + "\n" for r in rows),
@@ -108,8 +113,8 @@ def run_scene(scenario: Scenario, seconds: float, out: str | Path, meshcat: Mesh
         "final_joint_angles_deg": np.rad2deg(q).tolist(),
         "scenario": scenario_dict(scenario),
         "tracked_hand_px": tracked.tolist(),
-        "tracked_hand_valid_fraction": float(log.data()[2].mean()) if rows.size else 0.0,
-        "touch_fraction": float(log.data()[3].mean()) if rows.size else 0.0,
+        "tracked_hand_valid_fraction": float(log["valid"].mean()) if rows.size else 0.0,
+        "touch_fraction": float(log["touch"].mean()) if rows.size else 0.0,
         "files": {"eye_image": str(eye_png), "replay": str(html), "hand_track": str(track_csv)},
     }
     write_json_atomic(out / "scene.json", summary)

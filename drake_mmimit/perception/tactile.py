@@ -113,10 +113,9 @@ class TactileSkin(LeafSystem):
         if self._blink > 0:
             tick = int(round(context.get_time() / self._period))
             active = blink(active, self._blink, np.random.default_rng([self._seed, tick]))
-        value = np.empty(len(active) + 1)
+        value = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         value[:-1] = active
         value[-1] = active[:FINGERTIP_TAXELS].mean()
-        discrete_state.get_mutable_vector(self._state).SetFromVector(value)
 
     def _calc_taxels(self, context, output) -> None:
         output.SetFromVector(context.get_discrete_state(self._state).value()[:-1])

@@ -1,0 +1,32 @@
+"""Several vector output ports logged together at one period, read back by name."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Multiplexer, VectorLogSink
+
+
+class PortLog:
+    """One Multiplexer and one VectorLogSink for ``ports`` (name -> OutputPort)."""
+
+    def __init__(self, builder: DiagramBuilder, name: str, ports: Mapping[str, object], period: float):
+        self.names = list(ports)
+        sizes = [ports[n].size() for n in self.names]
+        self._cuts = np.cumsum([0, *sizes])
+        mux = builder.AddNamedSystem(f"{name}_mux", Multiplexer(sizes))
+        for i, n in enumerate(self.names):
+            builder.Connect(ports[n], mux.get_input_port(i))
+        self._sink = builder.AddNamedSystem(name, VectorLogSink(int(self._cuts[-1]), publish_period=period))
+        builder.Connect(mux.get_output_port(), self._sink.get_input_port())
+
+    def read(self, root_context) -> dict[str, np.ndarray]:
+        """``time`` (T,) and each port's samples (T, size)."""
+        log = self._sink.FindLog(root_context)
+        data = log.data().T
+        out = {"time": log.sample_times().copy()}
+        for n, a, b in zip(self.names, self._cuts[:-1], self._cuts[1:], strict=True):
+            out[n] = data[:, a:b].copy()
+        return out
