@@ -15,36 +15,23 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from tqdm import tqdm
 
 from drake_mmimit.experiments.explore import sample_primitives
+from drake_mmimit.experiments.harness import BuildRun, StartRig
 from drake_mmimit.exploration.babbling import BabblingSource
 from drake_mmimit.io import write_json_atomic
-from drake_mmimit.senses import AddSenses
-from drake_mmimit.station import MakeStation, Scenario
-
-
-def build(scenario: Scenario, seconds: float, senses: bool):
-    n = max(1, int(np.ceil((seconds - scenario.exploration.start) / scenario.exploration.duration)))
-    builder = DiagramBuilder()
-    station = builder.AddNamedSystem("station", MakeStation(scenario))
-    babbling = builder.AddNamedSystem("babbling", BabblingSource(sample_primitives(scenario, n)))
-    builder.Connect(babbling.GetOutputPort("velocity_command"), station.GetInputPort("icub.velocity_commanded"))
-    builder.Connect(babbling.GetOutputPort("command_timestamp"), station.GetInputPort("icub.command_timestamp"))
-    found = AddSenses(builder, station, scenario, export=False) if senses else None
-    return builder.Build(), station, found
+from drake_mmimit.scenario import Scenario
+from drake_mmimit.station import MakeStation
 
 
 def run(scenario: Scenario, seconds: float, senses: bool) -> float:
-    diagram, _, _ = build(scenario, seconds, senses)
-    simulator = Simulator(diagram)
-    simulator.Initialize()
-    start = time.perf_counter()
-    for t in tqdm(np.arange(0.5, seconds + 1e-9, 0.5), desc="senses" if senses else "plant", leave=False):
-        simulator.AdvanceTo(t)
-    return time.perf_counter() - start
+    """Wall time of ``seconds`` of babbling, with or without the senses."""
+    n = max(1, int(np.ceil((seconds - scenario.exploration.start) / scenario.exploration.duration)))
+    rig = StartRig(scenario, senses=senses)
+    babbling = rig.builder.AddNamedSystem("babbling", BabblingSource(sample_primitives(scenario, n)))
+    rig.builder.Connect(babbling.GetOutputPort("velocity"), rig.station.GetInputPort("icub.velocity"))
+    rig.builder.Connect(babbling.GetOutputPort("command_timestamp"), rig.station.GetInputPort("icub.command_timestamp"))
+    return BuildRun(rig, scenario).advance(seconds, step=0.5, desc="senses" if senses else "plant")
 
 
 def render_ms(scenario: Scenario, frames: int = 30) -> float:

@@ -12,6 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_mmimit.errors import ConfigError
+
 
 class JointVelocityInterface(LeafSystem):
     """Velocity command -> desired state of the arm's PD-controlled actuators.
@@ -22,7 +24,7 @@ class JointVelocityInterface(LeafSystem):
     finger held by a key's hard stop). A command older than ``timeout`` (judged by the
     ``command_timestamp`` input: the time its sender last sent it) is treated as zero, as
     the real iCub does after 100 ms; with ``command_timestamp`` unconnected the command is
-    taken as continuously streamed. An unconnected ``velocity_commanded`` is zero.
+    taken as continuously streamed. An unconnected ``velocity`` is zero.
     Locked joints (a broken joint) keep their initial desired position whatever the
     command. q_d starts at the measured position (an initialization event).
 
@@ -30,14 +32,17 @@ class JointVelocityInterface(LeafSystem):
 
         name: JointVelocityInterface
         input_ports:
-        - velocity_commanded
+        - velocity
         - command_timestamp
         - state
         output_ports:
         - desired_state
+        - velocity_commanded
 
-    Units: rad, rad/s, s. ``desired_state`` = [q_d, v_d] (2J), published from discrete
-    state (no direct feedthrough).
+    Units: rad, rad/s, s. ``desired_state`` = [q_d, v_d] (2J); ``velocity_commanded`` is
+    the command as applied at the last tick (J): after the timeout, the velocity limit and
+    the locks, as Drake's drivers echo their ``*_commanded`` values. Both are published
+    from discrete state (no direct feedthrough).
     """
 
     def __init__(
@@ -55,17 +60,17 @@ class JointVelocityInterface(LeafSystem):
         self._upper = np.asarray(upper, dtype=float).copy()
         J = len(self._lower)
         if self._upper.shape != (J,) or np.any(self._upper < self._lower):
-            raise ValueError(f"upper: expected {J} joint upper limits >= lower limits, got {upper!r}")
+            raise ConfigError(f"upper: expected {J} joint upper limits >= lower limits, got {upper!r}")
         self._vmax = np.broadcast_to(np.asarray(velocity_limit, dtype=float), (J,)).copy()
         if np.any(self._vmax <= 0):
-            raise ValueError(f"velocity_limit: expected > 0, got {velocity_limit!r}")
+            raise ConfigError(f"velocity_limit: expected > 0, got {velocity_limit!r}")
         if period <= 0:
-            raise ValueError(f"period: expected > 0 s, got {period!r}")
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
         if timeout <= 0:
-            raise ValueError(f"timeout: expected > 0 s, got {timeout!r}")
+            raise ConfigError(f"timeout: expected > 0 s, got {timeout!r}")
         self._locked = np.zeros(J, dtype=bool) if locked is None else np.asarray(locked, dtype=bool).copy()
         if self._locked.shape != (J,):
-            raise ValueError(f"locked: expected {J} booleans, got {locked!r}")
+            raise ConfigError(f"locked: expected {J} booleans, got {locked!r}")
         self._free = ~self._locked
         self._J = J
         self._period = float(period)
@@ -76,13 +81,15 @@ class JointVelocityInterface(LeafSystem):
         self._lo = np.zeros(J)
         self._hi = np.zeros(J)
 
-        self._command = self.DeclareVectorInputPort("velocity_commanded", J)
+        self._command = self.DeclareVectorInputPort("velocity", J)
         self._stamp = self.DeclareVectorInputPort("command_timestamp", 1)
         self._state = self.DeclareVectorInputPort("state", 2 * J)
         self._xd = self.DeclareDiscreteState(2 * J)
+        self._applied = self.DeclareDiscreteState(J)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.DeclareStateOutputPort("desired_state", self._xd)
+        self.DeclareStateOutputPort("velocity_commanded", self._applied)
 
     @property
     def period(self) -> float:
@@ -109,6 +116,7 @@ class JointVelocityInterface(LeafSystem):
             v[:] = 0.0
         np.clip(v, -self._vmax, self._vmax, out=v)
         v[self._locked] = 0.0
+        discrete_state.get_mutable_vector(self._applied).SetFromVector(v)
         q_new = self._q_new
         np.multiply(v, self._period, out=q_new)
         q_new += q_d
@@ -125,7 +133,7 @@ class JointVelocityInterface(LeafSystem):
         xd[:J] = q_new
 
 
-def velocity_interface_for(plant, model_instance, **kwargs) -> JointVelocityInterface:
+def MakeJointVelocityInterface(plant, model_instance, **kwargs) -> JointVelocityInterface:
     """A JointVelocityInterface with the limits of ``model_instance``'s 1-dof joints."""
     idx = [
         plant.get_joint(j).position_start()

@@ -1,4 +1,5 @@
-"""Atomic file writing: every result is written to a temporary file, then renamed."""
+"""Atomic file writing (every result goes to a temporary file, then is renamed) and the
+check of an output folder where it enters."""
 
 from __future__ import annotations
 
@@ -9,11 +10,36 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from drake_mmimit.errors import OutputPathError
+
+
+def _umask() -> int:
+    # The process umask can only be read by setting it; put it straight back.
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def ensure_output_dir(path: str | Path) -> Path:
+    """The output folder ``path``, created if needed; a one-line OutputPathError when it is
+    an existing file or cannot be created or written. Call it before any work is done."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputPathError(f"--out: {path} is an existing file (expected a folder, new or existing)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputPathError(f"--out: cannot create the folder {path} ({e.strerror or type(e).__name__})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise OutputPathError(f"--out: the folder {path} is not writable")
+    return path
+
 
 def write_atomic(path: str | Path, write: Callable[[Any], None], mode: str = "w") -> Path:
     """Call ``write(f)`` on a temporary file beside ``path``, then rename it over ``path``.
 
-    An interrupted write leaves the previous file intact.
+    An interrupted write leaves the previous file intact. The file gets the usual mode of a
+    new file (0666 less the umask, as ``open()`` gives), not mkstemp's private 0600.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -23,6 +49,7 @@ def write_atomic(path: str | Path, write: Callable[[Any], None], mode: str = "w"
             write(f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

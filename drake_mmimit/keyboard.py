@@ -10,6 +10,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
+from drake_mmimit.errors import ConfigError
+
 
 class NoteEvent(NamedTuple):
     """One note-on (on=True) or note-off event, at simulated time ``time`` (s)."""
@@ -53,14 +55,14 @@ class KeyboardMonitor(LeafSystem):
     ):
         super().__init__()
         if not 0.0 < release_fraction <= sound_fraction < 1.0:
-            raise ValueError(
+            raise ConfigError(
                 f"release_fraction: expected 0 < release_fraction <= sound_fraction < 1, "
                 f"got {release_fraction!r} and {sound_fraction!r}"
             )
         if dip <= 0:
-            raise ValueError(f"dip: expected > 0 m, got {dip!r}")
+            raise ConfigError(f"dip: expected > 0 m, got {dip!r}")
         if period <= 0:
-            raise ValueError(f"period: expected > 0 s, got {period!r}")
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
         self.note_names = tuple(note_names)
         n = len(self.note_names)
         self._n = n

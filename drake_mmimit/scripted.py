@@ -10,11 +10,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 from scipy.optimize import least_squares
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.errors import ConfigError
 from drake_mmimit.kinematics import palm_pose
-from drake_mmimit.model_writer import finger_segments
+from drake_mmimit.layout import finger_segments, key_layout
+from drake_mmimit.scenario import Scenario, X_WKeyboard
 
 PLAYING_FINGER = "middle"
 
@@ -43,7 +47,7 @@ def pose_with_pad_at(target: Sequence[float], q0: Sequence[float]) -> np.ndarray
     sol = least_squares(residual, q0, bounds=(lim[:, 0] + margin, lim[:, 1] - margin))
     err = np.linalg.norm(pad_position(sol.x) - target)
     if err > 2e-3:
-        raise ValueError(f"target: the pad cannot reach {target.tolist()} palm-down (misses by {err * 1000:.1f} mm)")
+        raise ConfigError(f"target: the pad cannot reach {target.tolist()} palm-down (misses by {err * 1000:.1f} mm)")
     return sol.x
 
 
@@ -61,3 +65,24 @@ def pad_velocity_to_joint_velocity(q: Sequence[float], pad_velocity: Sequence[fl
         dR = palm_pose(q + dq)[:3, :3] @ X0[:3, :3].T
         J[3:, j] = np.array([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]]) / (2 * eps)
     return np.linalg.pinv(J) @ np.r_[np.asarray(pad_velocity, float), 0.0, 0.0, 0.0]
+
+
+def press_plan(
+    scenario: Scenario, note: str, down: float = 0.025, t_down: float = 0.4, t_hold: float = 0.2
+) -> tuple[np.ndarray, TrajectorySource]:
+    """A start pose (rad) with the pad 1 cm above ``note`` and a velocity command that
+    presses it ``down`` m in ``t_down`` s, holds ``t_hold`` s and lifts back (then zero)."""
+    keys = {k["name"]: k for k in key_layout()}
+    if note not in keys:
+        raise ConfigError(f"note: expected one of {list(keys)}, got {note!r}")
+    key = keys[note]
+    x = key["x"] if key["black"] else -0.03
+    top = K.BLACK_KEY_RISE if key["black"] else 0.0
+    above = X_WKeyboard(scenario).multiply([x, key["y"], top + 0.01])
+    q0 = pose_with_pad_at(above, np.deg2rad(scenario.arm.home_deg))
+    v = pad_velocity_to_joint_velocity(q0, [0, 0, -down / t_down])
+    t1, t2, t3 = t_down, t_down + t_hold, 2 * t_down + t_hold
+    command = TrajectorySource(
+        PiecewisePolynomial.ZeroOrderHold([0, t1, t2, t3, t3 + 1.0], np.column_stack([v, 0 * v, -v, 0 * v, 0 * v]))
+    )
+    return q0, command

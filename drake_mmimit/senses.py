@@ -1,65 +1,130 @@
-"""The robot's three senses of the paper (section II-A) wired to a station.
+"""The robot's three senses of the paper (section II-A) wired to a station, and the
+vocabulary of modalities that the dataset, the demonstration and imitation share.
 
-``AddSenses(builder, station, scenario)`` adds the HandTracker (vision), TactileSkin and
-TactileBinarizer (touch) and Proprioception, connected to the station's ports, and exports
-``hand_position``, ``touch``, ``taxels``, ``proprioception`` (and ``pressure``,
-``hand_position_valid``, ``num_features``).
+``AddSenses(builder=..., station=..., scenario=...)`` adds the HandTracker (vision),
+TactileSkin and TactileBinarizer (touch) and Proprioception, connected to the station's
+ports, and exports ``hand_position``, ``touch``, ``taxels``, ``proprioception`` (and
+``pressure``, ``hand_position_valid``, ``num_features``).
+
+Each modality is normalised as the paper does; :func:`ModalityNormalisation` gives that
+normalisation as data (the joint limits, the image size, the touch filter), so that a
+dataset and a demonstration can be compared by a machine, not by reading prose.
 """
 
-from dataclasses import dataclass, field
+from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry import GeometryId, Meshcat
+from pydrake.systems.framework import DiagramBuilder, OutputPort
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.perception.hand_tracking import HandTracker
-from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.tactile import TactileBinarizer, TactileSkin
 from drake_mmimit.perception.touch import TaxelTable
+from drake_mmimit.plumbing import ARM_INSTANCE, TAXEL_TABLE, models_dir
+from drake_mmimit.scenario import Scenario
 from drake_mmimit.seeding import derive_seed
 from drake_mmimit.viz import TaxelVisualizer
 
+#: The paper's modalities on the iCub station and their sizes (rows of S_m, Eq. 2-4).
+ICUB_MODALITIES: dict[str, int] = {"proprioception": len(K.ARM_JOINT_NAMES), "vision": 2, "touch": 1}
 
-@dataclass
-class TrackerConfig:
-    """HandTracker: its rate (the camera renders only on these ticks) and the flow core."""
-
-    period: float = 1.0 / 15.0
-    flow: FlowTrackerConfig = field(default_factory=FlowTrackerConfig)
-
-
-@dataclass
-class SkinConfig:
-    """TactileSkin and TactileBinarizer (the paper's p_l, p and p~)."""
-
-    period: float = 0.02
-    include_palm: bool = False
-    blink_probability: float = 0.0
-    window: int = 10
-    threshold: float = 0.1
+#: How the iCub's fingertip collision geometries are named in our model: ``<part>_tip_collision``.
+TIP_GEOMETRY_SUFFIX = "_tip_collision"
+PALM_GEOMETRY = "palm_collision"
 
 
-@dataclass
-class SensesConfig:
-    tracker: TrackerConfig = field(default_factory=TrackerConfig)
-    skin: SkinConfig = field(default_factory=SkinConfig)
+def ModalityNormalisation(scenario: Scenario) -> dict[str, dict]:
+    """The normalisation of each iCub modality as machine-readable data (paper II-A).
+
+    - proprioception: ``(q - lower) / (upper - lower)`` per joint (``lower``, ``upper`` in rad);
+    - vision: the hand's centre in pixels / (``width``, ``height``) of the eye's image;
+    - touch: p~, the mean of the fingertip taxels filtered over ``window`` samples of
+      ``period`` s and thresholded at ``threshold``, in {0, 1}.
+    """
+    lim = np.deg2rad(K.ARM_LIMITS_DEG)
+    skin = scenario.senses.skin
+    cam = scenario.eye.camera
+    return {
+        "proprioception": {
+            "kind": "joint_limits",
+            "formula": "(q - lower) / (upper - lower)",
+            "joint_names": list(K.ARM_JOINT_NAMES),
+            "lower": lim[:, 0].tolist(),
+            "upper": lim[:, 1].tolist(),
+        },
+        "vision": {
+            "kind": "image",
+            "formula": "pixel / (width, height)",
+            "width": int(cam.width),
+            "height": int(cam.height),
+        },
+        "touch": {
+            "kind": "binary",
+            "formula": "mean of the taxels, filtered over window samples, > threshold",
+            "taxels": K.TAXELS_PER_FINGERTIP * len(K.FINGER_NAMES),
+            "window": int(skin.window),
+            "period": float(skin.period),
+            "threshold": float(skin.threshold),
+        },
+    }
 
 
 @dataclass
 class Senses:
     """The sense systems added by :func:`AddSenses`."""
 
-    hand_tracker: object
-    tactile_skin: object
-    tactile_binarizer: object
-    proprioception: object
+    hand_tracker: HandTracker
+    tactile_skin: TactileSkin
+    tactile_binarizer: TactileBinarizer
+    proprioception: Proprioception
+
+    def modality_ports(self) -> dict[str, OutputPort]:
+        """Each modality of :data:`ICUB_MODALITIES` -> the output port that senses it."""
+        return {
+            "proprioception": self.proprioception.GetOutputPort("proprioception"),
+            "vision": self.hand_tracker.GetOutputPort("hand_position"),
+            "touch": self.tactile_binarizer.GetOutputPort("touch"),
+        }
+
+    def validity_ports(self) -> dict[str, OutputPort]:
+        """The modalities whose sample can be invalid -> the port that says so (1 = valid)."""
+        return {"vision": self.hand_tracker.GetOutputPort("valid")}
 
 
-def AddSenses(builder, station, scenario, meshcat=None, export: bool = True) -> Senses:
+def FingertipGeometries(plant, scene_graph, hand_body, parts) -> dict[GeometryId, str]:
+    """The collision geometries of our iCub hand that carry taxels: ``<part>_tip_collision``
+    for each fingertip part and ``palm_collision`` for the palm (the names
+    :mod:`drake_mmimit.model_writer` gives them). Another robot passes its own mapping to
+    :class:`~drake_mmimit.perception.tactile.TactileSkin`."""
+    inspector = scene_graph.model_inspector()
+    found = {}
+    for gid in plant.GetCollisionGeometriesForBody(hand_body):
+        name = inspector.GetName(gid).split("::")[-1]
+        if name.endswith(TIP_GEOMETRY_SUFFIX):
+            part = name[: -len(TIP_GEOMETRY_SUFFIX)]
+        elif name == PALM_GEOMETRY:
+            part = "palm"
+        else:
+            continue
+        if part in parts:
+            found[gid] = part
+    return found
+
+
+def AddSenses(
+    *,
+    builder: DiagramBuilder,
+    station,
+    scenario: Scenario,
+    meshcat: Meshcat | None = None,
+    export: bool = True,
+) -> Senses:
     """Adds and wires the senses of ``scenario`` to ``station`` (a MakeStation diagram
     already added to ``builder``); exports their outputs when ``export``."""
-    from drake_mmimit.station import ARM_INSTANCE, models_dir  # station imports this module
-
     cfg = scenario.senses
     cam = scenario.eye.camera
     tracker = builder.AddNamedSystem(
@@ -69,16 +134,15 @@ def AddSenses(builder, station, scenario, meshcat=None, export: bool = True) -> 
 
     plant = station.GetSubsystemByName("plant")
     scene_graph = station.GetSubsystemByName("scene_graph")
-    table = TaxelTable.load(models_dir() / "icub_left_hand_taxels.csv")
+    table = TaxelTable.load(models_dir() / TAXEL_TABLE).select(cfg.skin.include_palm)
+    hand = plant.GetBodyByName("hand", plant.GetModelInstanceByName(ARM_INSTANCE))
     skin = builder.AddNamedSystem(
         "tactile_skin",
         TactileSkin(
-            plant,
-            scene_graph,
             table,
-            model_instance_name=ARM_INSTANCE,
+            FingertipGeometries(plant, scene_graph, hand, set(table.parts)),
+            int(hand.index()),
             period=cfg.skin.period,
-            include_palm=cfg.skin.include_palm,
             blink_probability=cfg.skin.blink_probability,
             seed=derive_seed(scenario.random_seed, "tactile_skin.blink"),
         ),

@@ -3,6 +3,8 @@ replay of a recorded simulation (opens with no network)."""
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +17,25 @@ from pydrake.systems.framework import LeafSystem
 from drake_mmimit.io import write_text_atomic
 
 VISUALIZER_NAME = "meshcat_visualizer"
+
+
+def OfflineMeshcat() -> Meshcat:
+    """A Meshcat for recording a replay file only: Drake's "listening at http://..." line is
+    not printed, since nobody is meant to connect to this server (it is gone when the run
+    ends). Use ``Meshcat()`` for a live view."""
+    logger = logging.getLogger("drake")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        return Meshcat()
+    finally:
+        logger.setLevel(level)
+
+
+def LookAt(meshcat: Meshcat, target: Sequence[float], camera: Sequence[float]) -> None:
+    """Points Meshcat's camera (and so a replay's opening view) from ``camera`` at
+    ``target``, both in the world frame (m)."""
+    meshcat.SetCameraPose(np.asarray(camera, float), np.asarray(target, float))
 
 
 def AddMeshcat(builder, plant, scene_graph, meshcat: Meshcat, publish_period: float = 1 / 30) -> MeshcatVisualizer:

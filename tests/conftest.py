@@ -1,6 +1,6 @@
 import pytest
 
-from drake_mmimit.station import Scenario
+from drake_mmimit.scenario import Scenario
 
 
 @pytest.fixture

@@ -1,33 +1,35 @@
 """``drake-mmimit scene``: the station and its senses at the home pose, the middle finger
-pressing the key below it once; the left-eye image (with the tracked hand marked), the
-tracked trajectory and a Meshcat replay (taxels lit on the fingertips) written to files."""
+pressing the key below it once; the left eye's image (raw, and with the tracked hand
+marked), the tracked trajectory and a Meshcat replay (taxels lit on the fingertips)
+written to files."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import cv2
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
-from tqdm import tqdm
 
-from drake_mmimit.experiments.logs import PortLog
-from drake_mmimit.io import write_bytes_atomic, write_json_atomic, write_text_atomic
+from drake_mmimit.errors import ConfigError
+from drake_mmimit.experiments.harness import BuildRun, StartRig
+from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_text_atomic
 from drake_mmimit.keyboard import notes_played
+from drake_mmimit.logs import PortLog
+from drake_mmimit.plumbing import ARM_INSTANCE
+from drake_mmimit.scenario import DumpScenario, Scenario, keyboard_centre
 from drake_mmimit.scripted import pad_velocity_to_joint_velocity
-from drake_mmimit.senses import AddSenses
-from drake_mmimit.station import ARM_INSTANCE, MakeStation, Scenario, scenario_dict
-from drake_mmimit.viz import find_visualizer, save_replay
+from drake_mmimit.viz import LookAt, OfflineMeshcat
 
 PRESS_DEPTH = 0.042  # m: the 3 cm gap from home to the key tops plus the key's dip, and a little
+# The replay opens looking at the keyboard from in front of the robot, a little to its
+# left and above (world frame: x backwards, y to the robot's right, z up).
+REPLAY_CAMERA_OFFSET = np.array([-0.42, -0.30, 0.30])
 
 
-def press_command(scenario: Scenario, seconds: float) -> TrajectorySource:
+def MakePressCommand(scenario: Scenario, seconds: float) -> TrajectorySource:
     """Velocity command: the pad down by PRESS_DEPTH in the first half, back up in the second."""
     q = np.deg2rad(scenario.arm.home_deg)
     half = seconds / 2
@@ -45,65 +47,58 @@ def draw_tracked_hand(image: np.ndarray, centre_px: np.ndarray, valid: bool) -> 
     cv2.drawMarker(image, (x, y), colour, cv2.MARKER_CROSS, 14, 2)
 
 
-def encode_png(rgba: np.ndarray) -> bytes:
-    ok, buf = cv2.imencode(".png", cv2.cvtColor(np.ascontiguousarray(rgba[:, :, :3]), cv2.COLOR_RGB2BGR))
+def encode_png(rgb: np.ndarray) -> bytes:
+    ok, buf = cv2.imencode(".png", cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2BGR))
     if not ok:
         raise RuntimeError("could not encode the eye image as PNG")
     return buf.tobytes()
 
 
 def run_scene(scenario: Scenario, seconds: float, out: str | Path, meshcat: Meshcat | None = None) -> dict:
-    """Simulates ``seconds`` of the scene, writes eye.png, scene.html and scene.json in ``out``."""
+    """Simulates ``seconds`` of the scene; writes eye.png (the raw image), eye_tracked.png
+    (with the tracked hand marked), hand_track.csv, scene.html and scene.json in ``out``."""
     if not seconds > 0:
-        raise ValueError(f"seconds: expected > 0, got {seconds}")
-    out = Path(out)
-    meshcat = meshcat or Meshcat()
-    builder = DiagramBuilder()
-    station = builder.AddNamedSystem("station", MakeStation(scenario, meshcat=meshcat))
-    command = builder.AddNamedSystem("press_command", press_command(scenario, seconds))
-    builder.Connect(command.get_output_port(), station.GetInputPort(f"{ARM_INSTANCE}.velocity_commanded"))
-    senses = AddSenses(builder, station, scenario, meshcat=meshcat, export=False)
-    period = scenario.senses.tracker.period
+        raise ConfigError(f"seconds: expected > 0, got {seconds}")
+    out = ensure_output_dir(out)
+    meshcat = meshcat or OfflineMeshcat()
+    target = keyboard_centre(scenario)
+    LookAt(meshcat, target, target + REPLAY_CAMERA_OFFSET)
+    rig = StartRig(scenario, meshcat=meshcat)
+    command = rig.builder.AddNamedSystem("press_command", MakePressCommand(scenario, seconds))
+    rig.builder.Connect(command.get_output_port(), rig.station.GetInputPort(f"{ARM_INSTANCE}.velocity"))
+    tracker = rig.senses.hand_tracker
     hand_log = PortLog(
-        builder,
+        rig.builder,
         "hand_log",
         {
-            "hand_position": senses.hand_tracker.GetOutputPort("hand_position"),
-            "valid": senses.hand_tracker.GetOutputPort("valid"),
-            "touch": senses.tactile_binarizer.GetOutputPort("touch"),
+            "hand_position": tracker.GetOutputPort("hand_position"),
+            "valid": tracker.GetOutputPort("valid"),
+            "touch": rig.senses.tactile_binarizer.GetOutputPort("touch"),
         },
-        period,
+        scenario.senses.tracker.period,
     )
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    ApplySimulatorConfig(scenario.simulator_config, simulator)
-    visualizer = find_visualizer(station)
-    context = simulator.get_mutable_context()
-    visualizer.StartRecording(False)
-    simulator.Initialize()
-    wall = time.perf_counter()
-    steps = max(1, int(np.ceil(seconds / 0.05)))
-    for k in tqdm(range(1, steps + 1), desc="scene", unit="tick", leave=False):
-        simulator.AdvanceTo(min(seconds, k * 0.05))
-    wall = time.perf_counter() - wall
-    station_context = station.GetMyContextFromRoot(context)
+    run = BuildRun(rig, scenario, record=True)
+    wall = run.advance(seconds, step=0.05, desc="scene")
     # Render once, at the end of the run: the camera is only ever read on purpose.
-    image = station.GetOutputPort("camera.rgb_image").Eval(station_context).data[:, :, :3].copy()
-    tracker_context = senses.hand_tracker.GetMyContextFromRoot(context)
-    size = np.array([image.shape[1], image.shape[0]])
-    tracked = senses.hand_tracker.GetOutputPort("hand_position").Eval(tracker_context) * size
-    tracked_valid = bool(senses.hand_tracker.GetOutputPort("valid").Eval(tracker_context)[0])
-    draw_tracked_hand(image, tracked, tracked_valid)
+    image = run.eye_image()
     eye_png = write_bytes_atomic(out / "eye.png", encode_png(image))
-    log = hand_log.read(context)
+    tracker_context = tracker.GetMyContextFromRoot(run.context)
+    size = np.array([image.shape[1], image.shape[0]])
+    tracked = tracker.GetOutputPort("hand_position").Eval(tracker_context) * size
+    tracked_valid = bool(tracker.GetOutputPort("valid").Eval(tracker_context)[0])
+    annotated = image.copy()
+    draw_tracked_hand(annotated, tracked, tracked_valid)
+    tracked_png = write_bytes_atomic(out / "eye_tracked.png", encode_png(annotated))
+    log = hand_log.read(run.context)
     rows = np.column_stack([log["time"], log["hand_position"], log["valid"], log["touch"]])
     track_csv = write_text_atomic(
         out / "hand_track.csv",
         "time,hand_x,hand_y,valid,touch\n" + "".join(",".join(f"{v:.6g}" for v in r) + "\n" for r in rows),
     )
-    html = save_replay(visualizer, meshcat, out / "scene.html")
-    events = station.GetOutputPort("keyboard.note_events").Eval(station_context)
-    q = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured").Eval(station_context)
+    html = run.save_replay(out / "scene.html")
+    station_context = run.station_context()
+    events = rig.station.GetOutputPort("keyboard.note_events").Eval(station_context)
+    q = rig.station.GetOutputPort(f"{ARM_INSTANCE}.position_measured").Eval(station_context)
     summary = {
         "simulated_seconds": seconds,
         "wall_seconds": wall,
@@ -111,11 +106,17 @@ def run_scene(scenario: Scenario, seconds: float, out: str | Path, meshcat: Mesh
         "notes_played": notes_played(events),
         "note_events": [e._asdict() for e in events],
         "final_joint_angles_deg": np.rad2deg(q).tolist(),
-        "scenario": scenario_dict(scenario),
+        "scenario_yaml": DumpScenario(scenario),
         "tracked_hand_px": tracked.tolist(),
         "tracked_hand_valid_fraction": float(log["valid"].mean()) if rows.size else 0.0,
         "touch_fraction": float(log["touch"].mean()) if rows.size else 0.0,
-        "files": {"eye_image": str(eye_png), "replay": str(html), "hand_track": str(track_csv)},
+        "files": {
+            "eye_image": str(eye_png),
+            "eye_image_tracked": str(tracked_png),
+            "replay": str(html),
+            "hand_track": str(track_csv),
+            "summary": str(out / "scene.json"),
+        },
     }
     write_json_atomic(out / "scene.json", summary)
     return summary

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.primitives import ActuationPrimitives
-
-__all__ = ["ActuationPrimitives", "BabblingSource"]
 
 
 class BabblingSource(LeafSystem):
@@ -23,9 +22,12 @@ class BabblingSource(LeafSystem):
 
         name: BabblingSource
         output_ports:
-        - velocity_command
+        - velocity
         - command_timestamp
         - primitive_index
+
+    The output names match the station's inputs (``icub.velocity``,
+    ``icub.command_timestamp``), so either this source or the imitation controller plugs in.
     """
 
     def __init__(self, primitives: ActuationPrimitives, send_period: float = 0.05):
@@ -33,7 +35,9 @@ class BabblingSource(LeafSystem):
         half = primitives.duration / 2
         ticks = half / send_period if send_period > 0 else 0
         if not send_period > 0 or abs(ticks - round(ticks)) > 1e-9 * max(1.0, ticks):
-            raise ValueError(f"send_period: expected a divisor of d/2 = {half} s, got {send_period}")
+            raise ConfigError(
+                f"send_period: expected a divisor of d/2 = {half} s (see send_period_for), got {send_period}"
+            )
         self._p = primitives
         self._period = float(send_period)
         J = primitives.J
@@ -45,13 +49,17 @@ class BabblingSource(LeafSystem):
         # source sends nothing (the arm holds still, as with a zero command).
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, primitives.start, self._update)
         ticket = {self.discrete_state_ticket(self._state)}
-        self.DeclareVectorOutputPort("velocity_command", J, self._calc_v, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("velocity", J, self._calc_v, prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("command_timestamp", 1, self._calc_stamp, prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("primitive_index", 1, self._calc_index, prerequisites_of_calc=ticket)
 
     @property
     def primitives(self) -> ActuationPrimitives:
         return self._p
+
+    @property
+    def send_period(self) -> float:
+        return self._period
 
     def _update(self, context, discrete_state) -> None:
         t = context.get_time()

@@ -2,9 +2,13 @@
 
 Pure numpy, no pydrake. Named modality blocks S_m (rows_m x N), the actuation primitives
 matrix A (J x N), the return-stroke samples beside them, and what is needed to use or
-compare them: joint names and limits, the normalisation of each modality, the primitive
-duration, and where they came from (scenario, seed). Saved as .npz with a schema
-version, read with allow_pickle=False, written atomically.
+compare them: joint names and limits, the normalisation of each modality as data (e.g.
+vision: ``{"kind": "image", "width": 320, "height": 240}``, see
+:func:`drake_mmimit.senses.ModalityNormalisation`), the primitive duration, and where they
+came from (provenance: the seed and the whole scenario as YAML, which
+``LoadScenario(data=...)`` rebuilds). Saved as .npz with a schema version, read with
+allow_pickle=False, written atomically; every malformed field is a one-line
+:class:`~drake_mmimit.errors.DatasetError` naming it.
 """
 
 from __future__ import annotations
@@ -17,13 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_mmimit.errors import DatasetError
 from drake_mmimit.io import write_atomic
 
-SCHEMA_VERSION = 1
-
-
-class DatasetError(ValueError):
-    """A dataset that cannot be used; the message names the field."""
+SCHEMA_VERSION = 2  # 2: normalisation as data (a mapping per modality), not prose
 
 
 @dataclass
@@ -34,15 +35,29 @@ class SensorimotorDataset:
     joint_lower: np.ndarray
     joint_upper: np.ndarray
     duration: float
-    normalisation: dict[str, str] = field(default_factory=dict)
+    normalisation: dict[str, dict] = field(default_factory=dict)
     valid: np.ndarray | None = None
     return_blocks: dict[str, np.ndarray] = field(default_factory=dict)
     A_return: np.ndarray | None = None
     return_valid: np.ndarray | None = None
-    provenance: list[dict] = field(default_factory=list)  # [{"seed":..., "scenario":..., "n":...}]
+    provenance: list[dict] = field(default_factory=list)  # [{"seed":..., "scenario_yaml":..., "n":...}]
 
     def __post_init__(self):
-        self.A = np.asarray(self.A, dtype=float)
+        self.A = _matrix(self.A, "A")
+        if not isinstance(self.blocks, dict) or not isinstance(self.return_blocks, dict):
+            raise DatasetError("blocks/return_blocks: expected mappings of modality name -> matrix")
+        for name, block in [*self.blocks.items(), *self.return_blocks.items()]:
+            _matrix(np.atleast_2d(np.asarray(block, dtype=float)), f"blocks[{name!r}]")
+        if self.A_return is not None:
+            A_return = np.asarray(self.A_return, dtype=float)
+            if A_return.size and (A_return.ndim != 2 or A_return.shape[0] != self.A.shape[0]):
+                raise DatasetError(f"A_return: expected a {self.A.shape[0]} x n matrix, got shape {A_return.shape}")
+        if not isinstance(self.normalisation, dict) or not all(
+            isinstance(v, dict) for v in self.normalisation.values()
+        ):
+            raise DatasetError("normalisation: expected a mapping of modality -> mapping (see ModalityNormalisation)")
+        if not isinstance(self.provenance, list) or not all(isinstance(p, dict) for p in self.provenance):
+            raise DatasetError("provenance: expected a list of mappings")
         self.blocks = {k: np.atleast_2d(np.asarray(v, dtype=float)) for k, v in self.blocks.items()}
         self.return_blocks = {k: np.atleast_2d(np.asarray(v, dtype=float)) for k, v in self.return_blocks.items()}
         self.joint_lower = np.asarray(self.joint_lower, dtype=float)
@@ -241,7 +256,8 @@ class SensorimotorDataset:
 
     @staticmethod
     def load(path: str | Path) -> SensorimotorDataset:
-        """Reads a dataset written by :meth:`save`; a one-line DatasetError if it cannot."""
+        """Reads a dataset written by :meth:`save`; a one-line DatasetError naming the file
+        and the field if it cannot."""
         path = Path(path)
         if not path.is_file():
             raise DatasetError(f"dataset file: {path} does not exist")
@@ -252,27 +268,88 @@ class SensorimotorDataset:
             raise DatasetError(f"dataset file {path}: truncated or not a dataset .npz ({type(e).__name__})") from None
         if "schema_version" not in data:
             raise DatasetError(f"dataset file {path}: schema_version missing (not a drake_mmimit dataset)")
-        version = int(data["schema_version"])
+
+        def read(name: str, parse):
+            if name not in data:
+                raise DatasetError(f"dataset file {path}: field {name} missing")
+            try:
+                return parse(data[name])
+            except DatasetError as e:
+                raise DatasetError(f"dataset file {path}: {e}") from None
+            except Exception as e:  # wrong type or shape: name the field, not the numpy internals
+                raise DatasetError(
+                    f"dataset file {path}: field {name} is malformed ({type(e).__name__}: {' '.join(str(e).split())})"
+                ) from None
+
+        version = read("schema_version", _whole_number)
         if version != SCHEMA_VERSION:
-            raise DatasetError(f"schema_version: expected {SCHEMA_VERSION}, got {version} in {path}")
+            raise DatasetError(f"dataset file {path}: schema_version: expected {SCHEMA_VERSION}, got {version}")
+        names = read("modalities", _strings)
+        has_return = read("has_return", _flag)
         try:
-            names = [str(n) for n in data["modalities"]]
-            has_return = bool(data["has_return"])
             return SensorimotorDataset(
-                blocks={n: data[f"block_{i}"] for i, n in enumerate(names)},
-                A=data["A"],
-                joint_names=[str(n) for n in data["joint_names"]],
-                joint_lower=data["joint_lower"],
-                joint_upper=data["joint_upper"],
-                duration=float(data["duration"]),
-                normalisation=json.loads(str(data["normalisation_json"])),
-                valid=data["valid"],
-                return_blocks={n: data[f"return_block_{i}"] for i, n in enumerate(names)} if has_return else {},
-                A_return=data["A_return"],
-                return_valid=data["return_valid"],
-                provenance=json.loads(str(data["provenance_json"])),
+                blocks={n: read(f"block_{i}", _array) for i, n in enumerate(names)},
+                A=read("A", _array),
+                joint_names=read("joint_names", _strings),
+                joint_lower=read("joint_lower", _array),
+                joint_upper=read("joint_upper", _array),
+                duration=read("duration", _number),
+                normalisation=read("normalisation_json", _json),
+                valid=read("valid", _flags),
+                return_blocks={n: read(f"return_block_{i}", _array) for i, n in enumerate(names)} if has_return else {},
+                A_return=read("A_return", _array),
+                return_valid=read("return_valid", _flags),
+                provenance=read("provenance_json", _json),
             )
-        except KeyError as e:
-            raise DatasetError(f"dataset file {path}: field {e.args[0]} missing") from None
         except DatasetError as e:
             raise DatasetError(f"dataset file {path}: {e}") from None
+
+
+def _matrix(value, name: str) -> np.ndarray:
+    m = np.asarray(value, dtype=float)
+    if m.ndim != 2:
+        raise DatasetError(f"{name}: expected a matrix (rows x N), got shape {m.shape}")
+    return m
+
+
+# Parsers of the stored fields: each raises on the wrong type or shape.
+def _whole_number(a: np.ndarray) -> int:
+    if a.shape != () or a.dtype.kind not in "iu":
+        raise TypeError(f"expected a whole number, got {a.dtype} of shape {a.shape}")
+    return int(a)
+
+
+def _number(a: np.ndarray) -> float:
+    if a.shape != () or a.dtype.kind not in "iuf":
+        raise TypeError(f"expected a number, got {a.dtype} of shape {a.shape}")
+    return float(a)
+
+
+def _flag(a: np.ndarray) -> bool:
+    if a.shape != () or a.dtype.kind != "b":
+        raise TypeError(f"expected a boolean, got {a.dtype} of shape {a.shape}")
+    return bool(a)
+
+
+def _flags(a: np.ndarray) -> np.ndarray:
+    if a.ndim != 1 or a.dtype.kind != "b":
+        raise TypeError(f"expected a vector of booleans, got {a.dtype} of shape {a.shape}")
+    return a
+
+
+def _array(a: np.ndarray) -> np.ndarray:
+    if a.dtype.kind not in "iuf":
+        raise TypeError(f"expected numbers, got {a.dtype}")
+    return a
+
+
+def _strings(a: np.ndarray) -> list[str]:
+    if a.ndim != 1 or a.dtype.kind != "U":
+        raise TypeError(f"expected a vector of strings, got {a.dtype} of shape {a.shape}")
+    return [str(n) for n in a]
+
+
+def _json(a: np.ndarray):
+    if a.shape != () or a.dtype.kind != "U":
+        raise TypeError(f"expected a JSON string, got {a.dtype} of shape {a.shape}")
+    return json.loads(str(a))

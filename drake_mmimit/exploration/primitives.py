@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_mmimit.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class ActuationPrimitives:
@@ -24,13 +26,13 @@ class ActuationPrimitives:
     def __post_init__(self):
         m = np.asarray(self.magnitudes, dtype=float)
         if m.ndim != 2 or m.shape[0] < 1 or m.shape[1] < 1:
-            raise ValueError(f"magnitudes: expected an (N >= 1, J >= 1) array, got shape {m.shape}")
+            raise ConfigError(f"magnitudes: expected an (N >= 1, J >= 1) array, got shape {m.shape}")
         if not np.all(np.isfinite(m)):
-            raise ValueError("magnitudes: expected finite values")
+            raise ConfigError("magnitudes: expected finite values")
         if not self.duration > 0:
-            raise ValueError(f"duration: expected d > 0 s, got {self.duration}")
+            raise ConfigError(f"duration: expected d > 0 s, got {self.duration}")
         if not self.start >= 0:
-            raise ValueError(f"start: expected >= 0 s, got {self.start}")
+            raise ConfigError(f"start: expected >= 0 s, got {self.start}")
         object.__setattr__(self, "magnitudes", m)
 
     @staticmethod
@@ -44,15 +46,15 @@ class ActuationPrimitives:
     ) -> ActuationPrimitives:
         """Magnitudes v_ji ~ U(vmin_j, vmax_j) (the paper's "biased uniform distributions")."""
         if int(n) != n or n < 1:
-            raise ValueError(f"n_primitives: expected an integer N >= 1, got {n}")
+            raise ConfigError(f"n_primitives: expected an integer N >= 1, got {n}")
         vmin = np.asarray(vmin, dtype=float)
         vmax = np.asarray(vmax, dtype=float)
         if vmin.shape != vmax.shape or vmin.ndim != 1:
-            raise ValueError(f"vmin/vmax: expected two vectors of one length, got {vmin.shape} and {vmax.shape}")
+            raise ConfigError(f"vmin/vmax: expected two vectors of one length, got {vmin.shape} and {vmax.shape}")
         bad = np.flatnonzero(vmin > vmax)
         if bad.size:
             j = int(bad[0])
-            raise ValueError(f"vmin[{j}]: expected vmin <= vmax, got {vmin[j]} > {vmax[j]}")
+            raise ConfigError(f"vmin[{j}]: expected vmin <= vmax, got {vmin[j]} > {vmax[j]}")
         magnitudes = vmin + (vmax - vmin) * rng.random((int(n), len(vmin)))
         return ActuationPrimitives(magnitudes, float(duration), float(start))
 

@@ -7,6 +7,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_mmimit.errors import ConfigError
+from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 
 
@@ -24,7 +26,7 @@ class SensorimotorRecorder(LeafSystem):
         name: SensorimotorRecorder
         input_ports:
         - <modality> (one per modality, in order)
-        - velocity_command
+        - velocity
         - <modality>_valid (for the modalities in ``validity``)
 
     The sensed modalities are sampled at the half-stroke boundaries; the command is latched
@@ -41,15 +43,15 @@ class SensorimotorRecorder(LeafSystem):
     ):
         super().__init__()
         if not modalities:
-            raise ValueError("modalities: expected at least one modality")
+            raise ConfigError("modalities: expected at least one modality")
         for name, size in modalities.items():
             if int(size) < 1:
-                raise ValueError(f"modalities[{name!r}]: expected size >= 1, got {size}")
+                raise ConfigError(f"modalities[{name!r}]: expected size >= 1, got {size}")
         unknown = [v for v in validity if v not in modalities]
         if unknown:
-            raise ValueError(f"validity: {unknown} are not modalities {list(modalities)}")
+            raise ConfigError(f"validity: {unknown} are not modalities {list(modalities)}")
         if num_joints != primitives.J:
-            raise ValueError(f"num_joints: expected {primitives.J} (the primitives' J), got {num_joints}")
+            raise ConfigError(f"num_joints: expected {primitives.J} (the primitives' J), got {num_joints}")
         self.modality_names = tuple(modalities)
         self.modality_sizes = tuple(int(modalities[n]) for n in self.modality_names)
         self._rows = np.cumsum((0, *self.modality_sizes))
@@ -59,7 +61,7 @@ class SensorimotorRecorder(LeafSystem):
         self._inputs = [
             self.DeclareVectorInputPort(n, s) for n, s in zip(self.modality_names, self.modality_sizes, strict=True)
         ]
-        self._command = self.DeclareVectorInputPort("velocity_command", J)
+        self._command = self.DeclareVectorInputPort("velocity", J)
         self._valid_inputs = [self.DeclareVectorInputPort(f"{v}_valid", 1) for v in validity]
         # Layout of the one state vector.
         sizes = dict(
@@ -135,3 +137,33 @@ class SensorimotorRecorder(LeafSystem):
             "A_return": x[sl["A_ret"]].reshape(J, N)[:, :n_ret].copy(),
             "return_valid": x[sl["ok_ret"]][:n_ret] > 0.5,
         }
+
+    def dataset(
+        self,
+        context,
+        *,
+        joint_names: Sequence[str],
+        joint_lower: Sequence[float],
+        joint_upper: Sequence[float],
+        normalisation: Mapping[str, dict] | None = None,
+        provenance: dict | None = None,
+    ) -> SensorimotorDataset:
+        """What was recorded so far as a :class:`SensorimotorDataset` (``context``: the root
+        context of the diagram this recorder is in); ``normalisation`` holds each
+        modality's, as data (see :func:`drake_mmimit.senses.ModalityNormalisation`)."""
+        rec = self.recorded(self.GetMyContextFromRoot(context))
+        normalisation = dict(normalisation or {})
+        return SensorimotorDataset(
+            blocks=rec["blocks"],
+            A=rec["A"],
+            joint_names=list(joint_names),
+            joint_lower=np.asarray(joint_lower, float),
+            joint_upper=np.asarray(joint_upper, float),
+            duration=self._p.duration,
+            normalisation={k: dict(normalisation.get(k, {})) for k in rec["blocks"]},
+            valid=rec["valid"],
+            return_blocks=rec["return_blocks"],
+            A_return=rec["A_return"],
+            return_valid=rec["return_valid"],
+            provenance=[dict(provenance or {})],
+        )

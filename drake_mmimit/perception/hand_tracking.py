@@ -7,15 +7,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
-from drake_mmimit.perception.optical_flow import (
-    FlowTracker,
-    FlowTrackerConfig,
-    FlowTrackerState,
-    normalise,
-    track_video,
-)
-
-__all__ = ["HandTracker", "FlowTrackerConfig", "track_video"]
+from drake_mmimit.errors import ConfigError
+from drake_mmimit.perception.optical_flow import FlowTracker, FlowTrackerConfig, FlowTrackerState, normalise
 
 
 class HandTracker(LeafSystem):
@@ -48,7 +41,7 @@ class HandTracker(LeafSystem):
     def __init__(self, width: int, height: int, period: float = 1.0 / 15.0, config: FlowTrackerConfig | None = None):
         super().__init__()
         if not period > 0:
-            raise ValueError(f"period: expected > 0 s, got {period!r}")
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
         self._core = FlowTracker(width, height, config)
         self._size = np.array([width, height], float)
         self._period = float(period)

@@ -19,6 +19,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from drake_mmimit.errors import ConfigError, InputFileError
+
 
 @dataclass
 class FlowTrackerConfig:
@@ -46,24 +48,76 @@ class FlowTrackerConfig:
     require_motion: bool = False
     motion_threshold: int = 12
     min_region_pixels: int = 20
+    # What features are found and tracked on: "gray" (the image: needs texture on the hand)
+    # or "mask" (the blurred colour mask, i.e. the silhouette: for an untextured hand or
+    # tool, see FlowTrackerConfig.for_untextured).
+    detect_on: str = "gray"
 
-    def validate(self) -> None:
+    def validate(self, prefix: str = "") -> None:
+        """Raises ConfigError naming the field (``prefix`` + name) of a value out of range."""
+
+        def bad(name: str, expected: str) -> None:
+            raise ConfigError(f"{prefix}{name}: expected {expected}, got {getattr(self, name)!r}")
+
         if self.max_features < 1:
-            raise ValueError(f"max_features: expected >= 1, got {self.max_features}")
-        if not 0 < self.anchor_gain <= 1:
-            raise ValueError(f"anchor_gain: expected in (0, 1], got {self.anchor_gain}")
-        if not 0 < self.refill_fraction <= 1:
-            raise ValueError(f"refill_fraction: expected in (0, 1], got {self.refill_fraction}")
+            bad("max_features", ">= 1")
         if not 1 <= self.min_features <= self.max_features:
-            raise ValueError(
-                f"min_features: expected in [1, max_features={self.max_features}], got {self.min_features}"
-            )
+            bad("min_features", f"in [1, max_features = {self.max_features}]")
+        if not 0 < self.refill_fraction <= 1:
+            bad("refill_fraction", "in (0, 1]")
+        if not 0 < self.quality_level < 1:
+            bad("quality_level", "in (0, 1)")
+        if self.min_distance < 0:
+            bad("min_distance", ">= 0 px")
+        if self.block_size < 1:
+            bad("block_size", ">= 1 px")
+        if self.lk_window < 3:
+            bad("lk_window", ">= 3 px")
+        if self.lk_levels < 0:
+            bad("lk_levels", ">= 0")
+        if not self.fb_max_error > 0:
+            bad("fb_max_error", "> 0 px")
+        if not self.outlier_mad > 0:
+            bad("outlier_mad", "> 0")
+        if self.outlier_floor < 0:
+            bad("outlier_floor", ">= 0 px")
+        if not 0 < self.anchor_gain <= 1:
+            bad("anchor_gain", "in (0, 1]")
         for name in ("hsv_low", "hsv_high"):
             v = getattr(self, name)
-            if len(v) != 3:
-                raise ValueError(f"{name}: expected 3 values (H, S, V), got {v!r}")
+            if len(v) != 3 or not all(0 <= c <= top for c, top in zip(v, (179, 255, 255), strict=False)):
+                bad(name, "3 values (H 0-179, S 0-255, V 0-255)")
+        if not 0 <= self.motion_threshold <= 255:
+            bad("motion_threshold", "in [0, 255]")
+        if self.min_region_pixels < 1:
+            bad("min_region_pixels", ">= 1")
+        if self.detect_on not in ("gray", "mask"):
+            bad("detect_on", "'gray' or 'mask'")
         if not self.use_colour and not self.require_motion:
-            raise ValueError("use_colour/require_motion: expected at least one way to find the hand")
+            raise ConfigError(f"{prefix}use_colour/require_motion: expected at least one way to find the hand")
+
+    @staticmethod
+    def for_untextured(hsv_low: list[int], hsv_high: list[int]) -> "FlowTrackerConfig":
+        """A preset for a plain, single-coloured hand or tool (no texture for corners).
+
+        Features are found and tracked on the blurred colour mask (``detect_on="mask"``):
+        the silhouette's corners and curved edges are what moves with the hand, so the
+        features' average follows the silhouette. Larger blocks and windows, fewer
+        required features.
+        """
+        return FlowTrackerConfig(
+            hsv_low=list(hsv_low),
+            hsv_high=list(hsv_high),
+            detect_on="mask",
+            max_features=40,
+            min_features=4,
+            quality_level=0.05,
+            min_distance=3.0,
+            block_size=5,
+            lk_window=21,
+            fb_max_error=2.0,
+            outlier_floor=2.5,
+        )
 
 
 @dataclass
@@ -89,7 +143,7 @@ class FlowTracker:
 
     def __init__(self, width: int, height: int, config: FlowTrackerConfig | None = None):
         if int(width) <= 0 or int(height) <= 0:
-            raise ValueError(f"width/height: expected positive image size, got {width}x{height}")
+            raise ConfigError(f"width/height: expected positive image size, got {width}x{height}")
         self.width, self.height = int(width), int(height)
         self.config = config or FlowTrackerConfig()
         self.config.validate()
@@ -151,6 +205,10 @@ class FlowTracker:
         gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
         mask = self.region(rgb, gray, state.gray)
         c = self.config
+        if c.detect_on == "mask":
+            # Track the silhouette: the blurred mask is the image, its edges the region.
+            gray = cv2.GaussianBlur(mask, (7, 7), 0)
+            mask = cv2.dilate(mask, np.ones((5, 5), np.uint8))
         points = np.zeros((0, 2), np.float32)
         flow = np.zeros((0, 2), np.float32)
         if state.gray is not None and state.points is not None and len(state.points):
@@ -216,10 +274,10 @@ def _frames_from(source: str | Path | np.ndarray | Iterable[np.ndarray]) -> Iter
     if isinstance(source, (str, Path)):
         path = Path(source)
         if not path.is_file():
-            raise FileNotFoundError(f"video: {path} does not exist")
+            raise InputFileError(f"video: {path} does not exist")
         capture = cv2.VideoCapture(str(path))
         if not capture.isOpened():
-            raise ValueError(f"video: {path} could not be opened by OpenCV (expected a readable video file)")
+            raise InputFileError(f"video: {path} could not be opened by OpenCV (expected a readable video file)")
 
         def read():
             try:
@@ -252,7 +310,7 @@ def track_video(
     for frame in frames:
         if tracker is None:
             if frame.ndim != 3:
-                raise ValueError(f"frames: expected (H, W, 3) RGB frames, got shape {frame.shape}")
+                raise InputFileError(f"frames: expected (H, W, 3) RGB frames, got shape {frame.shape}")
             size = (frame.shape[1], frame.shape[0])
             tracker = FlowTracker(*size, config)
         state, result = tracker.step(state, frame)
@@ -260,7 +318,7 @@ def track_video(
         counts.append(result.num_features)
         valids.append(result.valid)
     if tracker is None:
-        raise ValueError("video: no frames")
+        raise InputFileError("video: no frames (expected a readable video file or a non-empty array of frames)")
     centre_px = np.array(centres)
     return {
         "centre_px": centre_px,

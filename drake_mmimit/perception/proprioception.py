@@ -7,6 +7,8 @@ from collections.abc import Sequence
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_mmimit.errors import ConfigError
+
 
 def normalise_joints(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """(q - lower) / (upper - lower): 0 at each lower limit, 1 at each upper limit."""
@@ -37,7 +39,7 @@ class Proprioception(LeafSystem):
         self._lower = np.asarray(lower, float).copy()
         self._upper = np.asarray(upper, float).copy()
         if self._lower.shape != self._upper.shape or np.any(self._upper <= self._lower):
-            raise ValueError(f"upper: expected upper > lower for every joint, got {lower!r} and {upper!r}")
+            raise ConfigError(f"upper: expected upper > lower for every joint, got {lower!r} and {upper!r}")
         self._span = self._upper - self._lower
         J = len(self._lower)
         self._q = self.DeclareVectorInputPort("position", J)

@@ -2,27 +2,31 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import GeometryId
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import LeafSystem
 
-from drake_mmimit.perception.touch import FINGERTIP_TAXELS, TaxelTable, WindowFilter, blink, taxel_activation
-
-TIP_GEOMETRY_SUFFIX = "_tip_collision"
-PALM_GEOMETRY = "palm_collision"
+from drake_mmimit.errors import ConfigError
+from drake_mmimit.perception.touch import TaxelTable, WindowFilter, blink, taxel_activation
 
 
 class TactileSkin(LeafSystem):
-    """The 60 fingertip taxels (5 x 12, iCubSkinGui order) and their mean pressure p.
+    """Taxels on a hand (the iCub's: 60 fingertip taxels, 5 x 12 in iCubSkinGui order) and
+    their mean pressure p.
 
     Every ``period`` s (default 0.02 s, the iCub skin's 50 Hz) each contact point the plant
-    reports on a fingertip (or, with ``include_palm``, the palm) is taken into the hand
-    frame; a taxel is on (p_l = 1) when a contact point on its own part lies within its
-    radius. ``blink_probability`` flips each taxel per tick (seeded by ``seed`` and the tick
-    number, so runs repeat bit for bit), as the real skin blinks. ``pressure`` is the mean
-    of the 60 fingertip taxels (the paper's p).
+    reports on one of the ``sensed_geometry`` (geometry id -> the table part it carries:
+    "index", ..., "palm" for the iCub) is taken into the hand body's frame; a taxel is on
+    (p_l = 1) when a contact point on its own part lies within its radius.
+    ``blink_probability`` flips each taxel per tick (seeded by ``seed`` and the tick number,
+    so runs repeat bit for bit), as the real skin blinks. ``pressure`` is the mean of the
+    taxels on ``pressure_parts`` (default: every part but the palm: the paper's p over the
+    60 fingertip taxels).
 
     .. pydrake_system::
 
@@ -34,50 +38,42 @@ class TactileSkin(LeafSystem):
         - taxels
         - pressure
 
-    Works with point contact (PointPairContactInfo); ``taxels`` is 60 (or 108 with palm).
+    Works with point contact (PointPairContactInfo); ``taxels`` has one entry per table row.
     """
 
     def __init__(
         self,
-        plant,
-        scene_graph,
         table: TaxelTable,
-        hand_body_name: str = "hand",
-        model_instance_name: str = "icub",
+        sensed_geometry: Mapping[GeometryId, str],
+        hand_body_index: int,
         period: float = 0.02,
-        include_palm: bool = False,
         blink_probability: float = 0.0,
         seed: int = 0,
+        pressure_parts: Sequence[str] | None = None,
     ):
         super().__init__()
         if not period > 0:
-            raise ValueError(f"period: expected > 0 s, got {period!r}")
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
         if not 0 <= blink_probability < 0.5:
-            raise ValueError(f"blink_probability: expected in [0, 0.5), got {blink_probability!r}")
-        self._table = table.select(include_palm)
-        instance = plant.GetModelInstanceByName(model_instance_name)
-        hand = plant.GetBodyByName(hand_body_name, instance)
-        self._hand_index = int(hand.index())
-        inspector = scene_graph.model_inspector()
-        parts = set(self._table.parts)
-        self._part_of_geometry: dict = {}
-        for gid in plant.GetCollisionGeometriesForBody(hand):
-            name = inspector.GetName(gid).split("::")[-1]
-            if name.endswith(TIP_GEOMETRY_SUFFIX):
-                part = name[: -len(TIP_GEOMETRY_SUFFIX)]
-            elif name == PALM_GEOMETRY:
-                part = "palm"
-            else:
-                continue
-            if part in parts:
-                self._part_of_geometry[gid] = part
-        missing = parts - set(self._part_of_geometry.values())
+            raise ConfigError(f"blink_probability: expected in [0, 0.5), got {blink_probability!r}")
+        parts = set(table.parts)
+        unknown = sorted(set(sensed_geometry.values()) - parts)
+        if unknown:
+            raise ConfigError(f"sensed_geometry: parts {unknown} are not in the taxel table's {sorted(parts)}")
+        missing = sorted(parts - set(sensed_geometry.values()))
         if missing:
-            raise ValueError(f"table: no collision geometry on {hand_body_name!r} for taxel parts {sorted(missing)}")
+            raise ConfigError(f"sensed_geometry: no geometry carries the taxel parts {missing}")
+        self._table = table
+        self._part_of_geometry = dict(sensed_geometry)
+        self._hand_index = int(hand_body_index)
+        chosen = [p for p in table.parts if p != "palm"] if pressure_parts is None else list(pressure_parts)
+        self._pressure_mask = np.isin(np.asarray(table.parts), chosen)
+        if not self._pressure_mask.any():
+            raise ConfigError(f"pressure_parts: expected parts of the table {sorted(parts)}, got {chosen}")
         self._period = float(period)
         self._blink = float(blink_probability)
         self._seed = int(seed)
-        L = len(self._table.parts)
+        L = len(table.parts)
         self._active = np.zeros(L, bool)
         self._contacts = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
@@ -115,7 +111,7 @@ class TactileSkin(LeafSystem):
             active = blink(active, self._blink, np.random.default_rng([self._seed, tick]))
         value = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         value[:-1] = active
-        value[-1] = active[:FINGERTIP_TAXELS].mean()
+        value[-1] = active[self._pressure_mask].mean()
 
     def _calc_taxels(self, context, output) -> None:
         output.SetFromVector(context.get_discrete_state(self._state).value()[:-1])
@@ -127,9 +123,11 @@ class TactileSkin(LeafSystem):
 class TactileBinarizer(LeafSystem):
     """p~: the mean pressure filtered over ``window`` samples and thresholded to {0, 1}.
 
-    Sampled every ``period`` s (the skin's rate); the window (default 10 samples, 0.2 s)
-    is long enough that independent blinking of taxels does not make a false touch, and
-    short enough that a real press shows within 0.2 s.
+    Sampled every ``period`` s (the skin's rate) by the pure
+    :class:`~drake_mmimit.perception.touch.WindowFilter`, whose buffer lives in this
+    system's discrete state. The window (default 10 samples, 0.2 s) is long enough that
+    independent blinking of taxels does not make a false touch, and short enough that a
+    real press shows within 0.2 s.
 
     .. pydrake_system::
 
@@ -144,29 +142,22 @@ class TactileBinarizer(LeafSystem):
     def __init__(self, period: float = 0.02, window: int = 10, threshold: float = 0.1):
         super().__init__()
         if not period > 0:
-            raise ValueError(f"period: expected > 0 s, got {period!r}")
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
         self._filter = WindowFilter(window, threshold)
-        W = self._filter.window
-        self._W = W
+        self._B = self._filter.buffer_size
         self._input = self.DeclareVectorInputPort("pressure", 1)
-        # [ring buffer (W), samples seen, filtered mean, touch]
-        self._state = self.DeclareDiscreteState(W + 3)
+        # [filter buffer (window + 1), filtered mean, touch]
+        self._state = self.DeclareDiscreteState(self._B + 2)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         ticket = {self.discrete_state_ticket(self._state)}
         self.DeclareVectorOutputPort("touch", 1, self._calc_touch, prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("filtered_pressure", 1, self._calc_filtered, prerequisites_of_calc=ticket)
 
     def _update(self, context, discrete_state) -> None:
-        W = self._W
         x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
-        seen = int(x[W])
-        x[seen % W] = self._input.Eval(context)[0]
-        seen += 1
-        x[W] = seen
-        n = min(seen, W)
-        mean = x[:W].sum() / n if seen >= W else x[:n].sum() / n
-        x[W + 1] = mean
-        x[W + 2] = 1.0 if mean > self._filter.threshold else 0.0
+        mean = self._filter.push(x[: self._B], self._input.Eval(context)[0])
+        x[self._B] = mean
+        x[self._B + 1] = 1.0 if self._filter.is_on(mean) else 0.0
 
     def _calc_touch(self, context, output) -> None:
         output.SetFromVector(context.get_discrete_state(self._state).value()[-1:])

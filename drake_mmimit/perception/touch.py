@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_mmimit.errors import ConfigError, InputFileError
+
 FINGERTIP_TAXELS = 60
 
 
@@ -29,12 +31,12 @@ class TaxelTable:
     def load(path: str | Path) -> TaxelTable:
         path = Path(path)
         if not path.is_file():
-            raise FileNotFoundError(f"taxel table: {path} does not exist")
+            raise InputFileError(f"taxel table: {path} does not exist")
         with path.open() as f:
             rows = list(csv.DictReader(f))
         expected = ["index", "part", "x", "y", "z", "nx", "ny", "nz", "radius", "kind"]
         if not rows or list(rows[0].keys()) != expected:
-            raise ValueError(f"taxel table {path}: expected columns {expected}")
+            raise InputFileError(f"taxel table {path}: expected columns {expected}")
         return TaxelTable(
             parts=tuple(r["part"] for r in rows),
             positions=np.array([[float(r[k]) for k in ("x", "y", "z")] for r in rows]),
@@ -74,22 +76,44 @@ def blink(active: np.ndarray, probability: float, rng: np.random.Generator) -> n
 
 
 class WindowFilter:
-    """Moving mean over the last ``window`` samples, then a threshold: the paper's p~."""
+    """Moving mean over the last ``window`` samples, then a threshold: the paper's p~.
+
+    One rule, used by the TactileBinarizer tick by tick (:meth:`push` on a buffer the
+    system keeps in its Context) and by :meth:`filter` over a whole series. Causal: until
+    ``window`` samples have been seen, the mean is over what there is.
+    """
 
     def __init__(self, window: int, threshold: float):
-        if int(window) < 1:
-            raise ValueError(f"window: expected >= 1 sample, got {window}")
+        if int(window) != window or int(window) < 1:
+            raise ConfigError(f"window: expected a whole number >= 1 of samples, got {window}")
         if not 0 < threshold < 1:
-            raise ValueError(f"threshold: expected in (0, 1), got {threshold}")
+            raise ConfigError(f"threshold: expected in (0, 1), got {threshold}")
         self.window = int(window)
         self.threshold = float(threshold)
 
+    @property
+    def buffer_size(self) -> int:
+        """Length of the buffer :meth:`push` works on: the ring of samples and a count."""
+        return self.window + 1
+
+    def push(self, buffer: np.ndarray, sample: float) -> float:
+        """Adds ``sample`` to ``buffer`` (ring of ``window`` samples, then the count seen),
+        in place; returns the filtered mean."""
+        W = self.window
+        seen = int(buffer[W])
+        buffer[seen % W] = sample
+        seen += 1
+        buffer[W] = seen
+        n = min(seen, W)
+        return buffer[:W].sum() / n if seen >= W else buffer[:n].sum() / n
+
+    def is_on(self, mean: float) -> bool:
+        return mean > self.threshold
+
     def filter(self, samples: np.ndarray) -> np.ndarray:
-        """Filtered mean of a whole series (causal: the first samples average what there is)."""
-        s = np.asarray(samples, float)
-        c = np.cumsum(np.r_[0.0, s])
-        n = np.minimum(np.arange(1, len(s) + 1), self.window)
-        return (c[1:] - c[np.arange(1, len(s) + 1) - n]) / n
+        """Filtered mean of a whole series, sample by sample as :meth:`push` does."""
+        buffer = np.zeros(self.buffer_size)
+        return np.array([self.push(buffer, float(x)) for x in np.asarray(samples, float)])
 
     def binarise(self, samples: np.ndarray) -> np.ndarray:
         return (self.filter(samples) > self.threshold).astype(float)

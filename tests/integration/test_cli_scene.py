@@ -8,7 +8,7 @@ import numpy as np
 
 from drake_mmimit.cli import main
 from drake_mmimit.kinematics import project
-from drake_mmimit.station import Scenario, X_WEye, intrinsics, keyboard_centre
+from drake_mmimit.scenario import Scenario, X_WEye, intrinsics, keyboard_centre
 
 
 def test_scene_writes_png_showing_arm_and_keyboard_and_offline_html(tmp_path, capsys):
@@ -16,8 +16,8 @@ def test_scene_writes_png_showing_arm_and_keyboard_and_offline_html(tmp_path, ca
     printed = capsys.readouterr().out
     assert "eye.png" in printed and "scene.html" in printed
     image = cv2.imread(str(tmp_path / "eye.png"))[:, :, ::-1]
-    assert image.shape == (240, 320, 3)
     scenario = Scenario()
+    assert image.shape == (scenario.eye.camera.height, scenario.eye.camera.width, 3)
     sky = np.array(scenario.eye.camera.background.rgba[:3]) * 255
     not_sky = np.abs(image.astype(float) - sky).sum(axis=2) > 40
     # The keyboard's centre and the sleeve at the image's lower left are not sky.

@@ -9,7 +9,8 @@ from drake_mmimit import icub_constants as K
 from drake_mmimit.cli import main
 from drake_mmimit.experiments.explore import explore, run_exploration, sample_primitives
 from drake_mmimit.kinematics import project
-from drake_mmimit.station import MakeStation, Scenario, X_WEye, intrinsics
+from drake_mmimit.scenario import Scenario, X_WEye, intrinsics
+from drake_mmimit.station import MakeStation
 
 
 def _projected_palm(scenario, q_rows):

@@ -1,7 +1,9 @@
-"""The exploration systems run unchanged on another robot (issue #4, item 6): a planar
-3-joint arm seen by a camera above it, with proprioception and vision only."""
+"""The exploration systems and their outputs run unchanged on other robots (issue #4, item 6;
+issue #7, item 7): planar 2- and 3-joint arms seen by a camera above them, with
+proprioception and vision only (no touch), textured and plain-coloured hands."""
 
 import numpy as np
+import pytest
 from pydrake.geometry import (
     ClippingRange,
     ColorRenderCamera,
@@ -20,11 +22,15 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
-from drake_mmimit.arm import velocity_interface_for
-from drake_mmimit.experiments.explore import add_exploration, dataset_from_recorder
-from drake_mmimit.exploration.babbling import ActuationPrimitives
+from drake_mmimit.arm import MakeJointVelocityInterface
+from drake_mmimit.experiments.explore import write_exploration
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.exploration.primitives import ActuationPrimitives
+from drake_mmimit.exploration.wiring import AddExploration
 from drake_mmimit.perception.hand_tracking import HandTracker
+from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.perception.proprioception import Proprioception
+from drake_mmimit.plumbing import HAND_TEXTURE, models_dir
 
 LINK = 0.12
 
@@ -41,36 +47,49 @@ def _link(name, length, colour, texture="", width=0.03):
   </link>"""
 
 
-def planar_arm_sdf(texture_uri: str) -> str:
-    links = "".join(
-        [
-            _link("base", 0.02, "0.3 0.3 0.3 1"),
-            _link("l1", LINK, "0.4 0.4 0.45 1"),
-            _link("l2", LINK, "0.4 0.4 0.45 1"),
-            _link("l3", 0.07, "0.93 0.78 0.62 1", texture_uri, width=0.05),
-        ]
-    )
+def planar_arm_sdf(num_joints: int, texture_uri: str) -> str:
+    """A planar arm of ``num_joints`` revolute joints about z; its last link is the "hand"
+    (skin-coloured, textured when ``texture_uri`` is given, plain otherwise)."""
+    names = [f"l{k + 1}" for k in range(num_joints)]
+    links = [_link("base", 0.02, "0.3 0.3 0.3 1")]
+    for k, name in enumerate(names):
+        last = k == num_joints - 1
+        links.append(
+            _link(
+                name,
+                0.07 if last else LINK,
+                HAND if last else "0.4 0.4 0.45 1",
+                texture_uri if last else "",
+                width=0.05 if last else 0.03,
+            )
+        )
+    body = "".join(links)
     joints = ""
-    for k, (parent, child) in enumerate((("base", "l1"), ("l1", "l2"), ("l2", "l3"))):
+    parents = ["base", *names[:-1]]
+    for k, (parent, child) in enumerate(zip(parents, names, strict=True)):
         x = 0.0 if k == 0 else LINK
+        body = body.replace(
+            f'<link name="{child}">', f'<link name="{child}"><pose relative_to="{parent}">{x} 0 0 0 0 0</pose>'
+        )
         joints += f"""
   <joint name="j{k}" type="revolute"><parent>{parent}</parent><child>{child}</child>
     <pose relative_to="{parent}">{x} 0 0 0 0 0</pose>
     <axis><xyz>0 0 1</xyz>
       <limit><lower>-2</lower><upper>2</upper><effort>5</effort><velocity>2</velocity></limit></axis>
   </joint>"""
-    body = links.replace('<link name="l1">', '<link name="l1"><pose relative_to="base">0 0 0 0 0 0</pose>')
-    body = body.replace('<link name="l2">', f'<link name="l2"><pose relative_to="l1">{LINK} 0 0 0 0 0</pose>')
-    body = body.replace('<link name="l3">', f'<link name="l3"><pose relative_to="l2">{LINK} 0 0 0 0 0</pose>')
     return f"""<?xml version="1.0"?>
 <sdf version="1.9" xmlns:drake="http://drake.mit.edu"><model name="planar">{body}{joints}</model></sdf>"""
 
 
-def test_exploration_builds_S_and_A_for_a_planar_3_joint_arm(tmp_path):
-    from drake_mmimit.station import models_dir
+HAND = "0.93 0.78 0.62 1"
+START = {2: [0.5, 0.9], 3: [0.3, 0.6, 0.4]}
 
+
+def _explore_planar_arm(tmp_path, num_joints: int, textured: bool):
+    """Babbles a planar arm seen from above with proprioception and vision (no touch)."""
+    texture = str(models_dir() / HAND_TEXTURE) if textured else ""
     sdf = tmp_path / "planar.sdf"
-    sdf.write_text(planar_arm_sdf(str(models_dir() / "hand_skin.png")))
+    sdf.write_text(planar_arm_sdf(num_joints, texture))
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=0.002, discrete_contact_approximation="sap"), builder
@@ -78,53 +97,86 @@ def test_exploration_builds_S_and_A_for_a_planar_3_joint_arm(tmp_path):
     arm = Parser(plant).AddModels(str(sdf))[0]
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", arm))
     plant.set_gravity_enabled(arm, False)
-    for k in range(3):
+    for k in range(num_joints):
         plant.GetJointActuatorByName(f"j{k}", arm).set_controller_gains(PdControllerGains(p=5.0, d=0.3))
     plant.Finalize()
-    plant.SetDefaultPositions(arm, [0.3, 0.6, 0.4])
+    plant.SetDefaultPositions(arm, START[num_joints])
 
-    interface = builder.AddSystem(velocity_interface_for(plant, arm))
+    interface = builder.AddSystem(MakeJointVelocityInterface(plant, arm))
     builder.Connect(plant.get_state_output_port(arm), interface.GetInputPort("state"))
     builder.Connect(interface.GetOutputPort("desired_state"), plant.get_desired_state_input_port(arm))
     # A camera 0.35 m above the arm, looking straight down.
+    width, height = 160, 120
     scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(RenderEngineVtkParams()))
-    core = RenderCameraCore("vtk", CameraInfo(160, 120, 1.2), ClippingRange(0.05, 3.0), RigidTransform())
+    core = RenderCameraCore("vtk", CameraInfo(width, height, 1.2), ClippingRange(0.05, 3.0), RigidTransform())
     camera = builder.AddSystem(
         RgbdSensor(
             plant.GetBodyFrameIdOrThrow(plant.world_body().index()),
-            RigidTransform(RollPitchYaw(np.pi, 0, 0), [0.15, 0.15, 0.35]),
+            RigidTransform(RollPitchYaw(np.pi, 0, 0), [0.12, 0.12, 0.35]),
             ColorRenderCamera(core, False),
             DepthRenderCamera(core, DepthRange(0.06, 2.9)),
         )
     )
     builder.Connect(scene_graph.get_query_output_port(), camera.query_object_input_port())
-    tracker = builder.AddSystem(HandTracker(160, 120, period=1 / 15))
+    # A plain, single-coloured hand needs the tracker's preset for untextured hands.
+    flow = FlowTrackerConfig() if textured else FlowTrackerConfig.for_untextured([8, 55, 100], [24, 120, 255])
+    tracker = builder.AddSystem(HandTracker(width, height, period=1 / 15, config=flow))
     builder.Connect(camera.color_image_output_port(), tracker.GetInputPort("color_image"))
-    demux = builder.AddSystem(Demultiplexer([3, 3]))
+    demux = builder.AddSystem(Demultiplexer([num_joints, num_joints]))
     builder.Connect(plant.get_state_output_port(arm), demux.get_input_port())
-    proprioception = builder.AddSystem(Proprioception([-2, -2, -2], [2, 2, 2]))
+    lower, upper = [-2.0] * num_joints, [2.0] * num_joints
+    proprioception = builder.AddSystem(Proprioception(lower, upper))
     builder.Connect(demux.get_output_port(0), proprioception.get_input_port())
 
-    primitives = ActuationPrimitives.sample(4, [-0.4] * 3, [0.4] * 3, 1.0, np.random.default_rng(0), start=0.2)
-    _, recorder = add_exploration(
-        builder,
-        primitives,
-        {"proprioception": proprioception.get_output_port(), "vision": tracker.GetOutputPort("hand_position")},
-        interface.GetInputPort("velocity_commanded"),
-        None,
-        {"vision": tracker.GetOutputPort("valid")},
+    primitives = ActuationPrimitives.sample(
+        4, [-0.4] * num_joints, [0.4] * num_joints, 1.0, np.random.default_rng(0), start=0.2
+    )
+    exploration = AddExploration(
+        builder=builder,
+        primitives=primitives,
+        modality_ports={
+            "proprioception": proprioception.get_output_port(),
+            "vision": tracker.GetOutputPort("hand_position"),
+        },
+        velocity_input=interface.GetInputPort("velocity"),
+        validity_ports={"vision": tracker.GetOutputPort("valid")},
         send_period=0.05,
+        log_period=1 / 15,
+        applied_command=interface.GetOutputPort("velocity_commanded"),
     )
     simulator = Simulator(builder.Build())
-    simulator.AdvanceTo(primitives.end_time + 0.05)
-    dataset = dataset_from_recorder(
-        recorder, simulator.get_context(), ["j0", "j1", "j2"], [-2] * 3, [2] * 3, 1.0, {}, {"robot": "planar"}
+    simulator.AdvanceTo(primitives.end_time + exploration.send_period)
+    run = exploration.run(
+        simulator.get_context(),
+        joint_names=[f"j{k}" for k in range(num_joints)],
+        joint_lower=lower,
+        joint_upper=upper,
+        normalisation={"vision": {"kind": "image", "width": width, "height": height}},
+        provenance={"robot": f"planar{num_joints}"},
     )
-    assert dataset.blocks["proprioception"].shape == (3, 4)
+    return primitives, run
+
+
+@pytest.mark.parametrize("num_joints, textured", [(3, True), (2, False)])
+def test_exploration_builds_S_and_A_and_writes_every_output_for_a_planar_arm_without_touch(
+    tmp_path, num_joints, textured
+):
+    primitives, run = _explore_planar_arm(tmp_path, num_joints, textured)
+    dataset = run.dataset
+    assert dataset.modalities == ["proprioception", "vision"]
+    assert dataset.blocks["proprioception"].shape == (num_joints, 4)
     assert dataset.blocks["vision"].shape == (2, 4)
-    assert dataset.A.shape == (3, 4)
+    assert dataset.A.shape == (num_joints, 4)
     np.testing.assert_array_equal(dataset.A, primitives.A)
     assert dataset.valid.all()
     # Proprioception moved by about v d/2 / (upper - lower) (the servo lags a little).
     np.testing.assert_allclose(dataset.blocks["proprioception"], primitives.A * 0.5 / 4.0, atol=0.01)
     assert np.abs(dataset.blocks["vision"]).max() > 0.02  # the hand moved in the image
+    assert run.valid("vision").mean() > 0.9  # tracked, textured or not
+
+    summary = write_exploration(run, tmp_path / "out")
+    for name in ("dataset.npz", "fig2_exploration.png", "fig4_visual_trajectories.png", "exploration.json"):
+        assert (tmp_path / "out" / name).stat().st_size > 0, name
+    assert summary["num_joints"] == num_joints and "primitives_changing_touch" not in summary
+    assert summary["within_joint_limits"]
+    assert SensorimotorDataset.load(tmp_path / "out" / "dataset.npz").equals(dataset)

@@ -9,7 +9,8 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.arm import JointVelocityInterface
-from drake_mmimit.station import MakeStation, Scenario
+from drake_mmimit.scenario import Scenario
+from drake_mmimit.station import MakeStation
 
 LIMITS = np.deg2rad(K.ARM_LIMITS_DEG)
 
@@ -18,7 +19,7 @@ def _run(scenario, command, stamp=None, seconds=1.0, dt=0.01):
     builder = DiagramBuilder()
     station = builder.AddSystem(MakeStation(scenario))
     builder.AddSystem(command)
-    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity_commanded"))
+    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity"))
     if stamp is not None:
         builder.AddSystem(stamp)
         builder.Connect(stamp.get_output_port(), station.GetInputPort("icub.command_timestamp"))
@@ -36,7 +37,7 @@ def test_dut_integrates_the_command_and_clamps_to_the_limits():
     dut = JointVelocityInterface([-1.0, -1.0], [1.0, 0.5], velocity_limit=2.0, period=0.01)
     context = dut.CreateDefaultContext()
     dut.GetInputPort("state").FixValue(context, [0.0, 0.4, 0.0, 0.0])
-    dut.GetInputPort("velocity_commanded").FixValue(context, [1.0, 5.0])
+    dut.GetInputPort("velocity").FixValue(context, [1.0, 5.0])
     simulator = Simulator(dut, context)
     simulator.AdvanceTo(0.1)
     q_d = dut.GetOutputPort("desired_state").Eval(context)[:2]

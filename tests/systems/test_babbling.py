@@ -5,7 +5,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Integrator
 
-from drake_mmimit.exploration.babbling import ActuationPrimitives, BabblingSource
+from drake_mmimit.exploration.babbling import BabblingSource
+from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.exploration.recorder import SensorimotorRecorder
 
 
@@ -21,7 +22,7 @@ def test_babbling_output_matches_eq_1_exactly_at_sampled_times():
         if abs((t - 0.1) / 0.05 - round((t - 0.1) / 0.05)) < 1e-6:
             continue  # exactly on a tick the update has not happened yet
         simulator.AdvanceTo(t)
-        v = dut.GetOutputPort("velocity_command").Eval(context)
+        v = dut.GetOutputPort("velocity").Eval(context)
         assert np.array_equal(v, primitives.command(t)), t
         i, _ = primitives.phase(t)
         assert dut.GetOutputPort("primitive_index").Eval(context)[0] == i
@@ -36,7 +37,7 @@ def test_babbling_stops_stamping_when_it_ends():
     assert abs(dut.GetOutputPort("command_timestamp").Eval(context)[0] - 1.95) < 1e-9
     simulator.AdvanceTo(3.0)
     assert dut.GetOutputPort("command_timestamp").Eval(context)[0] < 2.0 + 1e-9
-    assert np.all(dut.GetOutputPort("velocity_command").Eval(context) == 0)
+    assert np.all(dut.GetOutputPort("velocity").Eval(context) == 0)
 
 
 def test_recorder_records_first_and_return_half_strokes_of_an_integrator():
@@ -45,10 +46,10 @@ def test_recorder_records_first_and_return_half_strokes_of_an_integrator():
     builder = DiagramBuilder()
     babbling = builder.AddSystem(BabblingSource(primitives, send_period=0.01))
     sense = builder.AddSystem(Integrator(2))
-    builder.Connect(babbling.GetOutputPort("velocity_command"), sense.get_input_port())
+    builder.Connect(babbling.GetOutputPort("velocity"), sense.get_input_port())
     dut = builder.AddSystem(SensorimotorRecorder({"position": 2}, 2, primitives))
     builder.Connect(sense.get_output_port(), dut.GetInputPort("position"))
-    builder.Connect(babbling.GetOutputPort("velocity_command"), dut.GetInputPort("velocity_command"))
+    builder.Connect(babbling.GetOutputPort("velocity"), dut.GetInputPort("velocity"))
     simulator = Simulator(builder.Build())
     simulator.AdvanceTo(primitives.end_time + 0.01)
     rec = dut.recorded(dut.GetMyContextFromRoot(simulator.get_context()))

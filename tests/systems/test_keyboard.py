@@ -8,9 +8,10 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit.keyboard import KeyboardMonitor, notes_played
-from drake_mmimit.model_writer import NOTE_NAMES
-from drake_mmimit.station import Scenario
-from helpers import add_station, press_plan, set_arm_start
+from drake_mmimit.layout import NOTE_NAMES
+from drake_mmimit.scenario import Scenario
+from drake_mmimit.scripted import press_plan
+from helpers import add_station, set_arm_start
 
 
 def test_dut_sounds_past_70_percent_and_releases_with_hysteresis():
@@ -56,7 +57,7 @@ def test_pressing_a_key_with_a_fingertip_sounds_that_note_only(note):
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
     builder.AddSystem(command)
-    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity_commanded"))
+    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity"))
     simulator = Simulator(builder.Build())
     context = station.GetMyContextFromRoot(simulator.get_mutable_context())
     set_arm_start(simulator, station, q0)

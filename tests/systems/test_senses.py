@@ -11,14 +11,17 @@ from drake_mmimit import icub_constants as K
 from drake_mmimit.experiments.explore import sample_primitives
 from drake_mmimit.exploration.babbling import BabblingSource
 from drake_mmimit.kinematics import project
-from drake_mmimit.model_writer import hand_centre
+from drake_mmimit.layout import hand_centre
 from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.touch import TaxelTable
+from drake_mmimit.plumbing import models_dir
+from drake_mmimit.scenario import Scenario, X_WEye, intrinsics
+from drake_mmimit.scripted import press_plan
 from drake_mmimit.senses import AddSenses
-from drake_mmimit.station import MakeStation, Scenario, X_WEye, intrinsics, models_dir
+from drake_mmimit.station import MakeStation
 from drake_mmimit.viz import TaxelVisualizer
-from helpers import add_station, press_plan, set_arm_start
+from helpers import add_station, set_arm_start
 
 
 def _log(builder, port, size, period):
@@ -31,9 +34,9 @@ def test_tracked_hand_follows_the_projected_hand_while_babbling():
     scenario = Scenario()
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
-    senses = AddSenses(builder, station, scenario)
+    senses = AddSenses(builder=builder, station=station, scenario=scenario)
     babbling = builder.AddSystem(BabblingSource(sample_primitives(scenario, 5)))  # 10 s of the default babbling
-    builder.Connect(babbling.GetOutputPort("velocity_command"), station.GetInputPort("icub.velocity_commanded"))
+    builder.Connect(babbling.GetOutputPort("velocity"), station.GetInputPort("icub.velocity"))
     builder.Connect(babbling.GetOutputPort("command_timestamp"), station.GetInputPort("icub.command_timestamp"))
     period = scenario.senses.tracker.period
     hand = _log(builder, senses.hand_tracker.GetOutputPort("hand_position"), 2, period)
@@ -43,7 +46,7 @@ def test_tracked_hand_follows_the_projected_hand_while_babbling():
     simulator = Simulator(diagram)
     simulator.AdvanceTo(10.2)
     context = simulator.get_context()
-    tracked = hand.FindLog(context).data().T * [320, 240]
+    tracked = hand.FindLog(context).data().T * [scenario.eye.camera.width, scenario.eye.camera.height]
     ok = valid.FindLog(context).data()[0] > 0.5
     q = joints.FindLog(context).data().T
     plant = station.GetSubsystemByName("plant")
@@ -75,10 +78,10 @@ def test_a_fingertip_press_lights_that_fingertip_and_touch_follows_within_200ms(
     scenario = Scenario()
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
-    senses = AddSenses(builder, station, scenario)
+    senses = AddSenses(builder=builder, station=station, scenario=scenario)
     q0, command = press_plan(scenario, "E4")
     builder.AddSystem(command)
-    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity_commanded"))
+    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity"))
     period = scenario.senses.skin.period
     taxels = _log(builder, senses.tactile_skin.GetOutputPort("taxels"), 60, period)
     touch = _log(builder, senses.tactile_binarizer.GetOutputPort("touch"), 1, period)
@@ -105,7 +108,7 @@ def test_blinking_skin_without_contact_never_makes_a_touch():
     scenario.senses.skin.blink_probability = 0.05
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
-    senses = AddSenses(builder, station, scenario)
+    senses = AddSenses(builder=builder, station=station, scenario=scenario)
     period = scenario.senses.skin.period
     pressure = _log(builder, senses.tactile_skin.GetOutputPort("pressure"), 1, period)
     touch = _log(builder, senses.tactile_binarizer.GetOutputPort("touch"), 1, period)
@@ -127,8 +130,8 @@ def test_proprioception_system_maps_limits_to_0_and_1():
     np.testing.assert_allclose(dut.get_output_port().Eval(context), 1.0)
 
 
-def test_hand_tracker_given_a_wrong_sized_image_goes_invalid_and_keeps_running():
-    dut = HandTracker(320, 240)
+def test_hand_tracker_given_a_wrong_sized_image_goes_invalid_and_keeps_running(scenario):
+    dut = HandTracker(scenario.eye.camera.width, scenario.eye.camera.height)
     context = dut.CreateDefaultContext()
     dut.GetInputPort("color_image").FixValue(context, ImageRgba8U(100, 80))
     simulator = Simulator(dut, context)
@@ -183,7 +186,7 @@ def test_taxels_are_drawn_on_the_hand_in_meshcat():
     meshcat = Meshcat()
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
-    AddSenses(builder, station, scenario, meshcat=meshcat)
+    AddSenses(builder=builder, station=station, scenario=scenario, meshcat=meshcat)
     simulator = Simulator(builder.Build())
     simulator.AdvanceTo(0.1)
     assert meshcat.HasPath("/taxels/000/on") and meshcat.HasPath("/taxels/059/off")

@@ -10,23 +10,24 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.kinematics import project
-from drake_mmimit.station import (
-    LoadScenario,
-    MakeStation,
-    Scenario,
-    ScenarioError,
-    X_WEye,
-    intrinsics,
-    models_dir,
-)
+from drake_mmimit.plumbing import models_dir
+from drake_mmimit.scenario import LoadScenario, Scenario, ScenarioError, X_WEye, intrinsics
+from drake_mmimit.station import MakeStation
 
 
 def test_station_exports_instance_signal_ports(scenario):
     dut = MakeStation(scenario)
     inputs = {dut.get_input_port(i).get_name() for i in range(dut.num_input_ports())}
     outputs = {dut.get_output_port(i).get_name() for i in range(dut.num_output_ports())}
-    assert inputs == {"icub.velocity_commanded", "icub.command_timestamp"}
-    assert {"icub.state_estimated", "camera.rgb_image", "keyboard.state", "contact_results"} <= outputs
+    # Drake's driver convention: the command in, the command as applied echoed out.
+    assert inputs == {"icub.velocity", "icub.command_timestamp"}
+    assert {
+        "icub.state_estimated",
+        "icub.velocity_commanded",
+        "camera.rgb_image",
+        "keyboard.state",
+        "contact_results",
+    } <= outputs
 
 
 def test_arm_has_seven_actuated_revolute_joints_with_ikin_names_and_limits(scenario):
@@ -73,9 +74,10 @@ def test_left_eye_sees_the_hand_at_home(scenario):
     plant_context = plant.GetMyContextFromRoot(context)
     X_WH = plant.EvalBodyPoseInWorld(plant_context, plant.GetBodyByName("hand"))
     u, v = project(X_WEye(scenario), X_WH.translation(), *intrinsics(scenario))
-    assert 0 <= u < 320 and 0 <= v < 240
+    width, height = scenario.eye.camera.width, scenario.eye.camera.height
+    assert 0 <= u < width and 0 <= v < height
     with_arm = _render(dut, context)
-    assert with_arm.shape == (240, 320, 3)
+    assert with_arm.shape == (height, width, 3)
 
     # The same view without the arm's perception geometry.
     scene_graph = dut.GetSubsystemByName("scene_graph")
@@ -96,7 +98,7 @@ def _joint_trajectory(scenario, seconds=0.3):
     station = builder.AddSystem(MakeStation(scenario))
     v = np.deg2rad([10, -10, 5, 20, 10, 5, -5])
     source = builder.AddSystem(ConstantVectorSource(v))
-    builder.Connect(source.get_output_port(), station.GetInputPort("icub.velocity_commanded"))
+    builder.Connect(source.get_output_port(), station.GetInputPort("icub.velocity"))
     diagram = builder.Build()
     simulator = Simulator(diagram)
     traj = []
@@ -118,7 +120,7 @@ def test_same_scenario_and_seed_give_bit_identical_joint_trajectories(scenario):
 
 
 def test_shipped_scenario_loads():
-    scenario = LoadScenario(models_dir() / "scenarios" / "piano.yaml")
+    scenario = LoadScenario(filename=models_dir() / "scenarios" / "piano.yaml")
     assert scenario.arm.home_deg == Scenario().arm.home_deg
 
 
@@ -139,11 +141,11 @@ def test_shipped_scenario_loads():
 )
 def test_bad_scenario_gives_one_line_error_naming_the_field(text, field):
     with pytest.raises(ScenarioError) as info:
-        LoadScenario(text=text)
+        LoadScenario(data=text)
     message = str(info.value)
     assert field in message and "\n" not in message
 
 
 def test_missing_scenario_file_names_it(tmp_path):
     with pytest.raises(ScenarioError, match="does not exist"):
-        LoadScenario(tmp_path / "nope.yaml")
+        LoadScenario(filename=tmp_path / "nope.yaml")

@@ -51,9 +51,9 @@ def test_taxel_table_has_60_fingertip_and_48_palm_taxels():
 def test_at_home_only_the_middle_pad_is_low_enough_to_press():
     """One press sounds one key: at the home pose every other fingertip is at least 2 cm
     above the middle finger's pad, and that pad is about 3 cm above the key tops."""
-    from drake_mmimit.model_writer import finger_segments
+    from drake_mmimit.layout import finger_segments
+    from drake_mmimit.scenario import Scenario
     from drake_mmimit.scripted import pad_position
-    from drake_mmimit.station import Scenario
 
     scenario = Scenario()
     q = np.deg2rad(scenario.arm.home_deg)

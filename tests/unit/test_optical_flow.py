@@ -4,6 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
+from drake_mmimit.errors import InputFileError
 from drake_mmimit.perception.optical_flow import FlowTracker, FlowTrackerConfig, FlowTrackerState, track_video
 
 W, H = 320, 240
@@ -122,5 +123,5 @@ def test_track_video_on_a_file_that_does_not_open_says_so(tmp_path):
     bad.write_bytes(b"this is not a video")
     with pytest.raises(ValueError, match="could not be opened"):
         track_video(bad)
-    with pytest.raises(FileNotFoundError, match="does not exist"):
+    with pytest.raises(InputFileError, match="does not exist"):
         track_video(tmp_path / "missing.avi")

@@ -22,7 +22,7 @@ def _dataset(n=6, seed=0):
         joint_lower=[-1, -1, -1],
         joint_upper=[1, 1, 1],
         duration=2.0,
-        normalisation={"vision": "px / size"},
+        normalisation={"vision": {"kind": "image", "width": 320, "height": 240}},
         return_blocks={
             "proprioception": rng.normal(size=(3, n)),
             "vision": rng.normal(size=(2, n)),
@@ -105,7 +105,7 @@ def test_another_schema_version_gives_a_clear_error(tmp_path):
     path, arrays = _saved_arrays(tmp_path)
     arrays["schema_version"] = np.array(99)
     np.savez(path, **arrays)
-    with pytest.raises(DatasetError, match="schema_version: expected 1, got 99"):
+    with pytest.raises(DatasetError, match="schema_version: expected 2, got 99"):
         SensorimotorDataset.load(path)
 
 

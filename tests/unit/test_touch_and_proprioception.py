@@ -6,7 +6,7 @@ import pytest
 from drake_mmimit import icub_constants as K
 from drake_mmimit.perception.proprioception import denormalise_joints, normalise_joints
 from drake_mmimit.perception.touch import TaxelTable, WindowFilter, blink, taxel_activation
-from drake_mmimit.station import models_dir
+from drake_mmimit.plumbing import models_dir
 
 TABLE = TaxelTable.load(models_dir() / "icub_left_hand_taxels.csv")
 

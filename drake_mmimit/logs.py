@@ -1,4 +1,5 @@
-"""Several vector output ports logged together at one period, read back by name."""
+"""Several vector output ports logged together at one period, read back by name
+(Drake's Multiplexer and VectorLogSink)."""
 
 from __future__ import annotations
 

@@ -1,0 +1,141 @@
+"""The paper's figures as PNG bytes, drawn from an experiment's logs (matplotlib, Agg).
+
+One helper (:func:`png`) turns a figure into bytes and closes it; each figure function
+takes plain data and follows the robot's joints and modalities (any J, touch optional).
+"""
+
+from __future__ import annotations
+
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from mpl_toolkits.axes_grid1.inset_locator import inset_axes, mark_inset  # noqa: E402
+
+from drake_mmimit.exploration.wiring import ExplorationRun  # noqa: E402
+
+P_TILDE = "p\u0303"  # p with a tilde: the paper's binarised touch
+
+
+def png(fig, dpi: int = 110) -> bytes:
+    """The figure as PNG bytes; the figure is closed."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _vision_px(run: ExplorationRun) -> np.ndarray | None:
+    if "vision" not in run.signals or run.image_size is None:
+        return None
+    xy = run.signals["vision"] * np.asarray(run.image_size, float)
+    xy[~run.valid("vision")] = np.nan  # the tracker held its last value: do not draw it
+    return xy
+
+
+def figure_2(run: ExplorationRun) -> bytes:
+    """Like the paper's Fig. 2, as panels on one time axis: the velocity commands of every
+    joint (Eq. 1), proprioception of every joint, the hand's x and y in the image, and
+    touch p~ (the panels follow the modalities the run recorded)."""
+    d = run.dataset
+    t = run.times
+    names = d.joint_names
+    vision = _vision_px(run)
+    panels = ["command"]
+    if "proprioception" in run.signals:
+        panels.append("proprioception")
+    if vision is not None:
+        panels += ["vision_x", "vision_y"]
+    if "touch" in run.signals:
+        panels.append("touch")
+    heights = {"command": 2.0, "proprioception": 2.0, "vision_x": 1.3, "vision_y": 1.3, "touch": 0.9}
+    fig, axes = plt.subplots(
+        len(panels),
+        1,
+        sharex=True,
+        figsize=(11, 1.6 + 1.35 * sum(heights[p] for p in panels)),
+        gridspec_kw={"height_ratios": [heights[p] for p in panels]},
+    )
+    axes = np.atleast_1d(axes)
+    colours = plt.get_cmap("tab10")
+    for ax, panel in zip(axes, panels, strict=True):
+        for t0 in run.primitives.start_times:
+            ax.axvline(t0, color="0.85", lw=0.6, zorder=0)
+        if panel == "command":
+            for j, name in enumerate(names):
+                ax.step(t, np.rad2deg(run.command[:, j]), where="post", color=colours(j % 10), lw=1.0, label=name)
+            ax.set_ylabel("command v\n(deg/s)")
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, title="joint", title_fontsize=8)
+        elif panel == "proprioception":
+            for j, name in enumerate(names):
+                ax.plot(t, run.signals["proprioception"][:, j], color=colours(j % 10), lw=1.0, label=name)
+            ax.set_ylabel("proprioception\n(q - lower)/(upper - lower)")
+            ax.set_ylim(-0.02, 1.02)
+        elif panel in ("vision_x", "vision_y"):
+            axis = 0 if panel == "vision_x" else 1
+            width, height = run.image_size
+            ax.plot(t, vision[:, axis], color="tab:purple", lw=1.0)
+            ax.set_ylabel(f"hand {'x' if axis == 0 else 'y'}\n(px of {width if axis == 0 else height})")
+        else:
+            ax.step(t, run.signals["touch"][:, 0], where="post", color="k", lw=1.0)
+            ax.set_ylabel(f"touch {P_TILDE}")
+            ax.set_ylim(-0.15, 1.15)
+            ax.set_yticks([0, 1])
+    axes[-1].set_xlabel("time (s); grey lines: primitive starts t0_i")
+    fig.suptitle(
+        f"Exploration (like the paper's Fig. 2): N = {d.N} primitives, d = {d.duration:g} s, seed {d.seed}",
+        x=0.45,
+    )
+    fig.tight_layout()
+    return png(fig)
+
+
+def figure_4(run: ExplorationRun) -> bytes:
+    """Like the paper's Fig. 4: the explored visual trajectories (the hand's centre in the
+    image during each primitive) over the last eye image, coloured by primitive, with the
+    start (o) and end (x) of each, and a zoom on the explored region."""
+    vision = _vision_px(run)
+    if vision is None:
+        raise ValueError("figure_4: the run recorded no vision (or no image size)")
+    width, height = run.image_size
+    N = run.primitives.N
+    cmap = plt.get_cmap("viridis")
+    fig, ax = plt.subplots(figsize=(8.4, 5.6))
+    if run.final_image is not None:
+        ax.imshow(run.final_image, alpha=0.5, extent=(0, width, height, 0))
+
+    def draw(target, marker_size):
+        for i in range(N):
+            xy = vision[run.primitive_index == i]
+            xy = xy[np.all(np.isfinite(xy), axis=1)]
+            if len(xy) < 2:
+                continue
+            colour = cmap(i / max(1, N - 1))
+            target.plot(xy[:, 0], xy[:, 1], color=colour, lw=1.3, alpha=0.85)
+            target.plot(*xy[0], "o", color=colour, ms=marker_size, mfc="none")
+            target.plot(*xy[-1], "x", color=colour, ms=marker_size)
+
+    draw(ax, 4)
+    ax.set(xlim=(0, width), ylim=(height, 0), xlabel="image x (px)", ylabel="image y (px)")
+    ax.set_title(f"Explored visual trajectories (like the paper's Fig. 4), N = {N}: o start, x end")
+    ax.set_aspect("equal")
+    scalar = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, max(1, N - 1)))
+    fig.colorbar(scalar, ax=ax, fraction=0.035, pad=0.02, label="primitive i")
+    finite = vision[np.all(np.isfinite(vision), axis=1)]
+    if len(finite):
+        lo, hi = finite.min(axis=0), finite.max(axis=0)
+        centre, half = (lo + hi) / 2, max(8.0, 0.6 * float(np.max(hi - lo)))
+        zoom = inset_axes(ax, width="42%", height="42%", loc="lower right", borderpad=1.0)
+        if run.final_image is not None:
+            zoom.imshow(run.final_image, alpha=0.5, extent=(0, width, height, 0))
+        draw(zoom, 5)
+        zoom.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] + half, centre[1] - half))
+        zoom.set_aspect("equal")
+        zoom.tick_params(labelsize=7)
+        zoom.set_title(f"zoom: {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} px explored", fontsize=8)
+        mark_inset(ax, zoom, loc1=2, loc2=4, fc="none", ec="0.3", lw=0.8)
+    return png(fig)

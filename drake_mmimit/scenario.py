@@ -1,0 +1,477 @@
+"""The scenario: everything a run of the station needs, as typed dataclasses.
+
+Defaults live in code; a YAML file overrides them (``LoadScenario``, Drake's typed loader).
+Each part validates itself (``validate(prefix)``) and :func:`ValidateScenario` composes
+the parts and adds the checks that span them (the camera must see the keyboard). Every
+bad key, type or value is refused at load with a one-line :class:`ScenarioError` naming
+the dotted field and what it expects.
+
+The scene's geometry derived from a scenario (the eye's pose, its intrinsics, the
+keyboard's pose) is here too: validation needs it, and so does every user of the station.
+``DumpScenario`` is the inverse of ``LoadScenario`` (provenance that rebuilds the run).
+"""
+
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.systems.sensors import CameraConfig
+
+from drake_mmimit import icub_constants as K
+from drake_mmimit.errors import ConfigError, ScenarioError
+from drake_mmimit.kinematics import eye_optical_frame, project
+from drake_mmimit.perception.optical_flow import FlowTrackerConfig
+from drake_mmimit.plumbing import RENDERER_NAME
+
+__all__ = [
+    "ArmConfig",
+    "DumpScenario",
+    "ExplorationConfig",
+    "EyeConfig",
+    "KeyboardConfig",
+    "LoadScenario",
+    "Scenario",
+    "ScenarioError",
+    "SensesConfig",
+    "SkinConfig",
+    "TrackerConfig",
+    "ValidateScenario",
+    "X_WEye",
+    "X_WKeyboard",
+    "intrinsics",
+    "keyboard_centre",
+]
+
+
+def _fail(prefix: str, name: str, expected: str, got) -> None:
+    raise ConfigError(f"{prefix}{name}: expected {expected}, got {got!r}")
+
+
+def _check_vector(prefix: str, name: str, values, size: int, what: str = "one per arm joint") -> None:
+    if len(values) != size:
+        raise ConfigError(f"{prefix}{name}: expected {size} values ({what}), got {len(values)}")
+
+
+# ---------------------------------------------------------------------------- the parts
+def _default_plant_config() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(time_step=0.002, discrete_contact_approximation="sap", contact_model="point")
+
+
+def _default_camera_config() -> CameraConfig:
+    c = CameraConfig()
+    c.name = "camera"
+    c.width, c.height = K.EYE_WIDTH, K.EYE_HEIGHT
+    c.focal = CameraConfig.FocalLength(x=K.EYE_FX, y=K.EYE_FY)
+    c.center_x, c.center_y = K.EYE_CX, K.EYE_CY
+    c.fps = K.EYE_FPS
+    c.clipping_near, c.clipping_far = 0.01, 5.0
+    c.z_near, c.z_far = 0.05, 3.0
+    c.renderer_name = RENDERER_NAME
+    return c
+
+
+@dataclass
+class ArmConfig:
+    """The iCub left arm: home pose, joint servo gains and the velocity interface.
+
+    ``home_deg``: the 7 joint angles (shoulder pitch, roll, yaw, elbow, wrist prosup,
+    pitch, yaw) the arm starts at, in degrees; our choice: palm down with the fingertips
+    about 3 cm above the octave's middle. ``kp``/``kd`` are the joint servos' gains
+    (N m/rad, N m s/rad). The arm's gravity is compensated, as the iCub's joint
+    controllers do. ``locked_joints`` name joints held at their start angle (broken).
+    """
+
+    home_deg: list[float] = field(default_factory=lambda: [-14.0, 85.0, 59.0, 78.0, 1.0, -24.0, -19.0])
+    kp: list[float] = field(default_factory=lambda: [30.0, 30.0, 20.0, 15.0, 3.0, 3.0, 3.0])
+    kd: list[float] = field(default_factory=lambda: [3.0, 3.0, 2.0, 1.2, 0.1, 0.1, 0.1])
+    velocity_limit_deg_s: float = K.VELOCITY_LIMIT_DEG_S
+    command_timeout: float = K.COMMAND_TIMEOUT_S
+    servo_period: float = 0.005
+    max_following_error_deg: float = 10.0
+    locked_joints: list[str] = field(default_factory=list)
+    gravity_compensated: bool = True
+
+    def validate(self, prefix: str = "arm.") -> None:
+        J = len(K.ARM_JOINT_NAMES)
+        for name in ("home_deg", "kp", "kd"):
+            _check_vector(prefix, name, getattr(self, name), J)
+        lim = K.ARM_LIMITS_DEG
+        for j, joint in enumerate(K.ARM_JOINT_NAMES):
+            if not lim[j, 0] <= self.home_deg[j] <= lim[j, 1]:
+                _fail(prefix, f"home_deg[{j}]", f"{joint} within [{lim[j, 0]}, {lim[j, 1]}] deg", self.home_deg[j])
+            if not self.kp[j] > 0:
+                _fail(prefix, f"kp[{j}]", "> 0 N m/rad", self.kp[j])
+            if not self.kd[j] >= 0:
+                _fail(prefix, f"kd[{j}]", ">= 0 N m s/rad", self.kd[j])
+        for name in self.locked_joints:
+            if name not in K.ARM_JOINT_NAMES:
+                _fail(prefix, "locked_joints", f"names from {list(K.ARM_JOINT_NAMES)}", name)
+        for name in ("velocity_limit_deg_s", "command_timeout", "servo_period", "max_following_error_deg"):
+            if not getattr(self, name) > 0:
+                _fail(prefix, name, "> 0", getattr(self, name))
+
+
+@dataclass
+class KeyboardConfig:
+    """Where the keyboard is (root frame) and when a key sounds.
+
+    (x, y, z) is the keyboard frame's origin: the front edge of the lowest key (C4), at its
+    low-pitch side, on the white key tops; ``yaw_deg`` turns it about z. Our choice: key
+    fronts at x = -0.22, keys along y from -0.29, tops at z = -0.02 (icub-facts.md).
+    """
+
+    x: float = -0.22
+    y: float = -0.29
+    z: float = -0.02
+    yaw_deg: float = 0.0
+    sound_fraction: float = K.KEY_SOUND_FRACTION
+    release_fraction: float = 0.6
+    monitor_period: float = 0.002
+
+    def validate(self, prefix: str = "keyboard.") -> None:
+        if not 0 < self.sound_fraction < 1:
+            _fail(prefix, "sound_fraction", "in (0, 1) of the key's dip", self.sound_fraction)
+        if not 0 < self.release_fraction <= self.sound_fraction:
+            _fail(prefix, "release_fraction", f"in (0, sound_fraction = {self.sound_fraction}]", self.release_fraction)
+        if not self.monitor_period > 0:
+            _fail(prefix, "monitor_period", "> 0 s", self.monitor_period)
+
+
+@dataclass
+class EyeConfig:
+    """The left-eye camera: head joint angles (deg) place it through iKin's eye chain;
+    ``camera`` holds the image size, intrinsics and renderer (its X_PB must stay at
+    identity: the pose comes from the head chain). Defaults: the iCub's calibrated
+    320x240 left eye, looking at the keyboard (icub-facts.md)."""
+
+    neck_pitch_deg: float = -15.5
+    neck_roll_deg: float = 0.0
+    neck_yaw_deg: float = 19.5
+    eyes_tilt_deg: float = -35.0
+    eye_pan_deg: float = 0.0
+    camera: CameraConfig = field(default_factory=_default_camera_config)
+    renderer_backend: str = ""  # "" lets VTK choose; "EGL" or "GLX" to force one
+
+    def head_deg(self) -> list[float]:
+        return [self.neck_pitch_deg, self.neck_roll_deg, self.neck_yaw_deg, self.eyes_tilt_deg, self.eye_pan_deg]
+
+    def validate(self, prefix: str = "eye.") -> None:
+        cam = self.camera
+        for name in ("width", "height"):
+            if not getattr(cam, name) > 0:
+                _fail(prefix, f"camera.{name}", "> 0 px", getattr(cam, name))
+        if not cam.fps > 0:
+            _fail(prefix, "camera.fps", "> 0 Hz", cam.fps)
+        if not np.allclose(cam.X_PB.GetDeterministicValue().GetAsMatrix4(), np.eye(4)):
+            raise ConfigError(f"{prefix}camera.X_PB: expected identity (the eye's pose comes from the head angles)")
+        if self.renderer_backend not in ("", "EGL", "GLX"):
+            _fail(prefix, "renderer_backend", "'', 'EGL' or 'GLX'", self.renderer_backend)
+
+
+@dataclass
+class TrackerConfig:
+    """HandTracker: its rate (the camera renders only on these ticks) and the flow core."""
+
+    period: float = 1.0 / 15.0
+    flow: FlowTrackerConfig = field(default_factory=FlowTrackerConfig)
+
+    def validate(self, prefix: str = "senses.tracker.") -> None:
+        if not self.period > 0:
+            _fail(prefix, "period", "> 0 s", self.period)
+        self.flow.validate(f"{prefix}flow.")
+
+
+@dataclass
+class SkinConfig:
+    """TactileSkin and TactileBinarizer (the paper's p_l, p and p~): the skin's period,
+    whether the palm is sensed, the blinking probability per taxel and tick, and the
+    binarizer's window (samples) and threshold."""
+
+    period: float = 0.02
+    include_palm: bool = False
+    blink_probability: float = 0.0
+    window: int = 10
+    threshold: float = 0.1
+
+    def validate(self, prefix: str = "senses.skin.") -> None:
+        if not self.period > 0:
+            _fail(prefix, "period", "> 0 s", self.period)
+        if not 0 <= self.blink_probability < 0.5:
+            _fail(prefix, "blink_probability", "in [0, 0.5)", self.blink_probability)
+        if not self.window >= 1:
+            _fail(prefix, "window", ">= 1 sample", self.window)
+        if not 0 < self.threshold < 1:
+            _fail(prefix, "threshold", "in (0, 1)", self.threshold)
+
+
+@dataclass
+class SensesConfig:
+    """The robot's senses (paper section II-A): vision's tracker and touch's skin."""
+
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    skin: SkinConfig = field(default_factory=SkinConfig)
+
+    def validate(self, prefix: str = "senses.") -> None:
+        self.tracker.validate(f"{prefix}tracker.")
+        self.skin.validate(f"{prefix}skin.")
+
+
+@dataclass
+class ExplorationConfig:
+    """Babbling (paper sections II-A and III): primitive duration d, per-joint velocity
+    ranges and timing.
+
+    ``vmin_deg_s``/``vmax_deg_s``: the "biased uniform distributions, bounded by safe
+    minimum and maximum velocities" of section III, per arm joint in deg/s. Our defaults:
+    at most 10 deg/s (the public iCub babbling module caps at 20), biased so that the first
+    half-stroke more often lowers the hand (shoulder pitch and yaw, wrist pitch positive)
+    and some primitives reach the keys 3 cm below the home pose; every primitive returns.
+    ``start``: the first t0, after the tracker has locked on to the hand. ``send_period``:
+    how often the command is sent, at most; the wiring uses the largest divisor of d/2
+    that is no longer (see :func:`drake_mmimit.exploration.wiring.send_period_for`).
+    """
+
+    duration: float = 2.0
+    vmin_deg_s: list[float] = field(default_factory=lambda: [-5.0, -6.0, -5.0, -6.0, -8.0, -6.0, -8.0])
+    vmax_deg_s: list[float] = field(default_factory=lambda: [10.0, 6.0, 8.0, 6.0, 8.0, 10.0, 8.0])
+    start: float = 0.2
+    send_period: float = 0.05
+
+    def validate(self, prefix: str = "exploration.", num_joints: int = len(K.ARM_JOINT_NAMES)) -> None:
+        _check_vector(prefix, "vmin_deg_s", self.vmin_deg_s, num_joints)
+        _check_vector(prefix, "vmax_deg_s", self.vmax_deg_s, num_joints)
+        for j, (lo, hi) in enumerate(zip(self.vmin_deg_s, self.vmax_deg_s, strict=True)):
+            if not np.isfinite(lo) or not np.isfinite(hi):
+                _fail(prefix, f"vmin_deg_s[{j}]/vmax_deg_s[{j}]", "finite deg/s", (lo, hi))
+            if lo > hi:
+                _fail(prefix, f"vmin_deg_s[{j}]", f"<= vmax_deg_s[{j}] = {hi}", lo)
+        if not self.duration > 0:
+            _fail(prefix, "duration", "d > 0 s", self.duration)
+        if not 0 < self.send_period <= self.duration / 2:
+            _fail(prefix, "send_period", f"in (0, d/2 = {self.duration / 2}] s", self.send_period)
+        if not self.start >= 0:
+            _fail(prefix, "start", ">= 0 s", self.start)
+
+
+@dataclass
+class Scenario:
+    """Everything a run of the station needs; ``random_seed`` is the one seed from which
+    every system's randomness is derived (the same seed gives the same numbers)."""
+
+    random_seed: int = 0
+    plant_config: MultibodyPlantConfig = field(default_factory=_default_plant_config)
+    simulator_config: SimulatorConfig = field(default_factory=lambda: SimulatorConfig(target_realtime_rate=0.0))
+    arm: ArmConfig = field(default_factory=ArmConfig)
+    keyboard: KeyboardConfig = field(default_factory=KeyboardConfig)
+    eye: EyeConfig = field(default_factory=EyeConfig)
+    senses: SensesConfig = field(default_factory=SensesConfig)
+    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
+
+
+# ---------------------------------------------------------------------------- validation
+def _validate_plant(plant: MultibodyPlantConfig, prefix: str = "plant_config.") -> None:
+    if not plant.time_step > 0:
+        _fail(prefix, "time_step", "> 0 s (a discrete plant, for SAP and PD actuators)", plant.time_step)
+    if plant.discrete_contact_approximation not in ("sap", "lagged", "similar"):
+        _fail(
+            prefix,
+            "discrete_contact_approximation",
+            "sap, lagged or similar (the arm's PD actuators need a SAP-family solver)",
+            plant.discrete_contact_approximation,
+        )
+
+
+def ValidateScenario(scenario: Scenario) -> None:
+    """Checks what YAML typing cannot; raises a one-line ScenarioError naming the field."""
+    try:
+        if not (isinstance(scenario.random_seed, int) and scenario.random_seed >= 0):
+            _fail("", "random_seed", "an integer >= 0", scenario.random_seed)
+        _validate_plant(scenario.plant_config)
+        if scenario.simulator_config.target_realtime_rate < 0:
+            _fail("simulator_config.", "target_realtime_rate", ">= 0", scenario.simulator_config.target_realtime_rate)
+        scenario.arm.validate("arm.")
+        scenario.keyboard.validate("keyboard.")
+        scenario.eye.validate("eye.")
+        scenario.senses.validate("senses.")
+        scenario.exploration.validate("exploration.")
+    except ScenarioError:
+        raise
+    except ConfigError as e:
+        raise ScenarioError(str(e)) from None
+    # Across parts: the camera must look at the keyboard (its centre in front and in the image).
+    cam = scenario.eye.camera
+    u, v = project(X_WEye(scenario), keyboard_centre(scenario), *intrinsics(scenario))
+    if not (np.isfinite(u) and 0 <= u < cam.width and 0 <= v < cam.height):
+        raise ScenarioError(
+            "eye (neck_pitch_deg/neck_yaw_deg/eyes_tilt_deg/...): expected the keyboard in view, "
+            f"its centre projects to ({u:.0f}, {v:.0f}) px outside the {cam.width}x{cam.height} image"
+        )
+
+
+# ---------------------------------------------------------------------------- loading
+class _TagTolerantLoader(yaml.SafeLoader):
+    """Reads Drake's variant tags (``!FovDegrees``) as plain values, for the key checks."""
+
+
+def _construct_tagged(loader, _suffix, node):
+    if isinstance(node, yaml.MappingNode):
+        return loader.construct_mapping(node)
+    if isinstance(node, yaml.SequenceNode):
+        return loader.construct_sequence(node)
+    return loader.construct_scalar(node)
+
+
+_TagTolerantLoader.add_multi_constructor("!", _construct_tagged)
+
+
+def _schema_fields(schema) -> dict | None:
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        return {f.name: hints.get(f.name, f.type) for f in dataclasses.fields(schema)}
+    fields = getattr(schema, "__fields__", None)
+    if fields is not None:
+        return {f.name: f.type for f in fields}
+    return None
+
+
+def _type_name(t) -> str:
+    origin = typing.get_origin(t)
+    args = typing.get_args(t)
+    if t is float:
+        return "a number"
+    if t is int:
+        return "a whole number"
+    if t is bool:
+        return "true or false"
+    if t is str:
+        return "a string"
+    if origin is list:
+        inner = _type_name(args[0]) if args else "values"
+        return f"a list of {inner.removeprefix('a ').removeprefix('an ')}s" if args else "a list"
+    if origin in (typing.Union, types.UnionType):
+        names = [_type_name(a) for a in args if a is not type(None)]
+        return " or ".join(names) + (" or null" if type(None) in args else "")
+    if _schema_fields(t) is not None:
+        return f"a mapping of {t.__name__} fields"
+    return getattr(t, "__name__", str(t))
+
+
+def _check_keys(raw: dict, schema, prefix: str) -> None:
+    """Unknown keys, named by their dotted path (Drake's loader does not say where)."""
+    fields = _schema_fields(schema)
+    if fields is None:
+        return
+    for key, value in raw.items():
+        if key not in fields:
+            raise ScenarioError(f"{prefix}{key}: unknown key, expected one of {sorted(fields)}")
+        if isinstance(value, dict) and _schema_fields(fields[key]) is not None:
+            _check_keys(value, fields[key], f"{prefix}{key}.")
+
+
+def _locate_type_error(raw: dict, schema, prefix: str) -> str | None:
+    """The dotted field whose value Drake's loader refused, and what it expected: each key
+    is loaded alone against its schema, descending into nested configs."""
+    fields = _schema_fields(schema)
+    if fields is None:
+        return None
+    for key, value in raw.items():
+        try:
+            yaml_load_typed(schema=schema, data=yaml.safe_dump({key: value}), defaults=schema())
+            continue
+        except Exception:
+            pass
+        ftype = fields[key]
+        if isinstance(value, dict) and _schema_fields(ftype) is not None:
+            inner = _locate_type_error(value, ftype, f"{prefix}{key}.")
+            if inner is not None:
+                return inner
+        return f"{prefix}{key}: expected {_type_name(ftype)}, got {value!r}"
+    return None
+
+
+def LoadScenario(
+    *,
+    filename: str | Path | None = None,
+    data: str | None = None,
+    scenario_name: str | None = None,
+    defaults: Scenario | None = None,
+) -> Scenario:
+    """A Scenario from a YAML file or YAML text: ``defaults`` (the code's, by default)
+    overridden by what the YAML says. With ``scenario_name`` the YAML is a mapping of named
+    scenarios and that one is read. ``LoadScenario(data=DumpScenario(s))`` rebuilds ``s``.
+
+    Raises :class:`ScenarioError` with a one-line message for a missing or malformed file,
+    an unknown key, a value of the wrong type or a value the station cannot use.
+    """
+    if (filename is None) == (data is None):
+        raise ScenarioError("LoadScenario: expected exactly one of filename or data")
+    where = "scenario text"
+    if filename is not None:
+        path = Path(filename)
+        where = str(path)
+        if not path.is_file():
+            raise ScenarioError(f"scenario file: {path} does not exist (expected a YAML file)")
+        data = path.read_text()
+    try:
+        raw = yaml.load(data, Loader=_TagTolerantLoader)  # noqa: S506 (a SafeLoader)
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{where}: malformed YAML: {' '.join(str(e).split())}") from None
+    if scenario_name is not None:
+        if not isinstance(raw, dict) or scenario_name not in raw:
+            names = sorted(raw) if isinstance(raw, dict) else []
+            raise ScenarioError(f"{where}: scenario_name {scenario_name!r} not found, expected one of {names}")
+        raw = raw[scenario_name]
+        data = yaml.safe_dump(raw) if raw is not None else ""
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{where}: expected a mapping of Scenario fields, got {type(raw).__name__}")
+    _check_keys(raw, Scenario, "")
+    base = defaults if defaults is not None else Scenario()
+    try:
+        scenario = yaml_load_typed(schema=Scenario, data=data or "{}", defaults=base)
+    except Exception as e:  # Drake's yaml errors are long, multi-line and name no field
+        located = _locate_type_error(raw, Scenario, "")
+        message = located or " ".join(str(e).split()) or type(e).__name__
+        raise ScenarioError(f"{where}: {message}") from None
+    ValidateScenario(scenario)
+    return scenario
+
+
+def DumpScenario(scenario: Scenario) -> str:
+    """The whole scenario as YAML (Drake's ``yaml_dump_typed``): every field, so that
+    ``LoadScenario(data=...)`` rebuilds exactly this scenario (provenance of a run)."""
+    return yaml_dump_typed(scenario)
+
+
+# ---------------------------------------------------------------------------- geometry
+def intrinsics(scenario: Scenario) -> tuple[float, float, float, float]:
+    """(fx, fy, cx, cy) in pixels of the eye camera."""
+    c = scenario.eye.camera
+    return c.focal_x(), c.focal_y(), c.principal_point()[0], c.principal_point()[1]
+
+
+def X_WEye(scenario: Scenario) -> np.ndarray:
+    """Root-frame pose (4x4) of the left-eye optical frame from the scenario's head angles."""
+    return eye_optical_frame(scenario.eye.head_deg())
+
+
+def X_WKeyboard(scenario: Scenario) -> RigidTransform:
+    """Pose of the keyboard frame (front edge of C4, on the white key tops) in the world."""
+    kb = scenario.keyboard
+    return RigidTransform(RollPitchYaw(0.0, 0.0, np.deg2rad(kb.yaw_deg)), [kb.x, kb.y, kb.z])
+
+
+def keyboard_centre(scenario: Scenario) -> np.ndarray:
+    """World position of the middle of the octave's white key tops."""
+    octave = 8 * K.WHITE_KEY_PITCH
+    return X_WKeyboard(scenario).multiply(np.array([-K.WHITE_KEY_LENGTH / 2, octave / 2, 0.0]))
