@@ -20,6 +20,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.io import write_bytes_atomic, write_text_atomic
 from drake_mmimit.kinematics import arm_base_frame, arm_frames
 from drake_mmimit.layout import (
     BLACK_NOTES,
@@ -403,8 +404,6 @@ def generated_files() -> dict[str, str]:
 
 def main(out_dir: Path = MODEL_DIR) -> None:
     import cv2
-
-    from drake_mmimit.io import write_bytes_atomic, write_text_atomic
 
     for name, text in generated_files().items():
         write_text_atomic(Path(out_dir) / name, text)

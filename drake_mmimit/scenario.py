@@ -11,7 +11,6 @@ keyboard's pose) is here too: validation needs it, and so does every user of the
 ``DumpScenario`` is the inverse of ``LoadScenario`` (provenance that rebuilds the run).
 """
 
-
 import dataclasses
 import types
 import typing
@@ -40,7 +39,6 @@ __all__ = [
     "KeyboardConfig",
     "LoadScenario",
     "Scenario",
-    "ScenarioError",
     "SensesConfig",
     "SkinConfig",
     "TrackerConfig",

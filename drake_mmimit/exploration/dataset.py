@@ -302,7 +302,8 @@ class SensorimotorDataset:
                 provenance=read("provenance_json", _json),
             )
         except DatasetError as e:
-            raise DatasetError(f"dataset file {path}: {e}") from None
+            where = f"dataset file {path}: "
+            raise DatasetError(str(e) if str(e).startswith(where) else where + str(e)) from None
 
 
 def _matrix(value, name: str) -> np.ndarray:

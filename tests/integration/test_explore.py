@@ -8,8 +8,9 @@ import pytest
 from drake_mmimit import icub_constants as K
 from drake_mmimit.cli import main
 from drake_mmimit.experiments.explore import explore, run_exploration, sample_primitives
+from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.kinematics import project
-from drake_mmimit.scenario import Scenario, X_WEye, intrinsics
+from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, X_WEye, intrinsics
 from drake_mmimit.station import MakeStation
 
 
@@ -44,7 +45,7 @@ def test_explore_20_builds_S_and_A_of_the_papers_shapes_with_vision_signs_right(
     i1 = np.array([np.argmin(np.abs(t - (s + d.duration / 2))) for s in t0])
     palm = _projected_palm(scenario, np.vstack([run.joint_positions[i0], run.joint_positions[i1]]))
     moved = palm[20:] - palm[:20]  # px
-    S_V = d.blocks["vision"].T * [K.EYE_WIDTH, K.EYE_HEIGHT]
+    S_V = d.blocks["vision"].T * [scenario.eye.camera.width, scenario.eye.camera.height]
     checked = 0
     for i in range(20):
         if np.linalg.norm(moved[i]) <= 5.0:
@@ -107,3 +108,21 @@ def test_cli_explore_rejects_vmin_above_vmax(tmp_path, capsys):
     assert main(["explore", "--primitives", "2", "--out", str(tmp_path), "--scenario", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert "exploration.vmin_deg_s[0]" in err and len(err.splitlines()) == 1
+
+
+def test_a_saved_datasets_provenance_rebuilds_the_scenario_that_made_it(tmp_path):
+    scenario = Scenario(random_seed=5)
+    scenario.eye.camera.width, scenario.eye.camera.height = 240, 180
+    scenario.senses.skin.blink_probability = 0.02
+    scenario.senses.tracker.flow.max_features = 60
+    scenario.plant_config.time_step = 0.001
+    scenario.exploration.duration = 0.4
+    dataset = explore(scenario, 1, progress=False)
+    loaded = SensorimotorDataset.load(dataset.save(tmp_path / "dataset.npz"))
+    rebuilt = LoadScenario(data=loaded.provenance[0]["scenario_yaml"])
+    assert DumpScenario(rebuilt) == DumpScenario(scenario)
+    assert (rebuilt.eye.camera.width, rebuilt.eye.camera.height) == (240, 180)
+    assert rebuilt.senses.skin.blink_probability == 0.02 and rebuilt.plant_config.time_step == 0.001
+    # The normalisation is data a machine can compare: the vision block's image size.
+    assert loaded.normalisation["vision"]["width"] == 240 and loaded.normalisation["vision"]["height"] == 180
+    np.testing.assert_allclose(loaded.normalisation["proprioception"]["lower"], np.deg2rad(K.ARM_LIMITS_DEG[:, 0]))

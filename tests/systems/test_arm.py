@@ -43,6 +43,21 @@ def test_dut_integrates_the_command_and_clamps_to_the_limits():
     q_d = dut.GetOutputPort("desired_state").Eval(context)[:2]
     np.testing.assert_allclose(q_d[0], 0.1, atol=1e-9)  # integrated at 1 rad/s (within the 10 deg following band)
     assert q_d[1] == pytest.approx(0.5)  # 5 rad/s clipped to 2 rad/s, then held at the 0.5 upper limit
+    # The command as applied is echoed, after the velocity limit (as Drake's drivers do).
+    np.testing.assert_allclose(dut.GetOutputPort("velocity_commanded").Eval(context), [1.0, 2.0])
+
+
+def test_dut_echoes_a_timed_out_or_locked_command_as_zero():
+    dut = JointVelocityInterface([-1.0, -1.0], [1.0, 1.0], velocity_limit=2.0, period=0.01, locked=[False, True])
+    context = dut.CreateDefaultContext()
+    dut.GetInputPort("state").FixValue(context, [0.0, 0.0, 0.0, 0.0])
+    dut.GetInputPort("velocity").FixValue(context, [0.5, 0.5])
+    dut.GetInputPort("command_timestamp").FixValue(context, [0.0])
+    simulator = Simulator(dut, context)
+    simulator.AdvanceTo(0.05)
+    np.testing.assert_allclose(dut.GetOutputPort("velocity_commanded").Eval(context), [0.5, 0.0])
+    simulator.AdvanceTo(0.3)  # the stamp is now 0.3 s old: past the 100 ms timeout
+    np.testing.assert_allclose(dut.GetOutputPort("velocity_commanded").Eval(context), [0.0, 0.0])
 
 
 @pytest.mark.parametrize("sign", [+1.0, -1.0])

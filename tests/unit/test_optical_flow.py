@@ -125,3 +125,22 @@ def test_track_video_on_a_file_that_does_not_open_says_so(tmp_path):
         track_video(bad)
     with pytest.raises(InputFileError, match="does not exist"):
         track_video(tmp_path / "missing.avi")
+
+
+def plain_frame(cx, cy, half=(26, 18)):
+    """A plain skin-coloured rectangle (no texture at all) centred at (cx, cy) on sky."""
+    frame = np.tile(SKY.astype(np.uint8), (H, W, 1))
+    x0, y0 = int(round(cx - half[0])), int(round(cy - half[1]))
+    frame[y0 : y0 + 2 * half[1], x0 : x0 + 2 * half[0]] = SKIN.astype(np.uint8)
+    return frame
+
+
+def test_the_untextured_preset_tracks_a_plain_coloured_hand_the_defaults_cannot():
+    frames = [plain_frame(120 + 3 * k, 100 + 2 * k) for k in range(10)]
+    default = track_video(frames)
+    assert default["num_features"].max() < FlowTrackerConfig().min_features  # nothing to track inside
+    dut = track_video(frames, FlowTrackerConfig.for_untextured([8, 55, 100], [24, 120, 255]))
+    assert dut["valid"].all()
+    moved = dut["centre_px"][-1] - dut["centre_px"][0]
+    np.testing.assert_allclose(moved, [27.0, 18.0], atol=1.0)
+    np.testing.assert_allclose(dut["centre_px"][0], [120.0, 100.0], atol=3.0)

@@ -5,7 +5,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from drake_mmimit.exploration.dataset import DatasetError, SensorimotorDataset
+from drake_mmimit.errors import DatasetError
+from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 
 
@@ -166,3 +167,33 @@ def test_only_valid_keeps_the_columns_sensed_at_both_ends():
     assert kept.N == 3 and kept.valid.all()
     np.testing.assert_array_equal(kept.S(), d.S()[:, [0, 2, 3]])
     np.testing.assert_array_equal(kept.A, d.A[:, [0, 2, 3]])
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("schema_version", np.array(2.5)),
+        ("schema_version", np.array("two")),
+        ("A", np.array(3.0)),
+        ("A", np.array(["a", "b"])),
+        ("return_block_1", np.zeros((2, 9))),
+        ("A_return", np.zeros(4)),
+        ("provenance_json", np.array("{not json")),
+        ("normalisation_json", np.array('["a list"]')),
+        ("modalities", np.array(3)),
+        ("valid", np.array([1.0, 2.0])),
+        ("duration", np.array("long")),
+        ("has_return", np.array([True, False])),
+        ("joint_names", np.zeros((2, 2))),
+    ],
+)
+def test_a_malformed_field_is_a_one_line_dataset_error_naming_it(tmp_path, field, value):
+    path, arrays = _saved_arrays(tmp_path)
+    arrays[field] = value
+    np.savez(path, **arrays)
+    with pytest.raises(DatasetError) as info:
+        SensorimotorDataset.load(path)
+    message = str(info.value)
+    names = {"return_block_1": "return_blocks['vision']", "normalisation_json": "normalisation"}
+    assert field in message or names.get(field, field) in message, message
+    assert str(path) in message and "\n" not in message

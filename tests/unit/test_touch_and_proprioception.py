@@ -55,3 +55,15 @@ def test_taxel_table_must_have_the_expected_columns(tmp_path):
     bad.write_text("a,b\n1,2\n")
     with pytest.raises(ValueError, match="expected columns"):
         TaxelTable.load(bad)
+
+
+def test_the_window_filter_is_one_rule_tick_by_tick_and_over_a_series():
+    rng = np.random.default_rng(3)
+    samples = rng.random(37)
+    dut = WindowFilter(window=10, threshold=0.5)
+    buffer = np.zeros(dut.buffer_size)
+    step_by_step = np.array([dut.push(buffer, s) for s in samples])
+    np.testing.assert_array_equal(step_by_step, dut.filter(samples))
+    # Causal: the first samples average what there is, then a moving mean of 10.
+    np.testing.assert_allclose(step_by_step[2], samples[:3].mean())
+    np.testing.assert_allclose(step_by_step[20], samples[11:21].mean())

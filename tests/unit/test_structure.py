@@ -1,0 +1,126 @@
+"""The package's shape (issue #7): no import cycle, no import inside a function to dodge one,
+every name imported from the module that defines it."""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+PACKAGE = ROOT / "drake_mmimit"
+SOURCES = sorted(PACKAGE.rglob("*.py"))
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {_module_name(p): p for p in SOURCES}
+
+
+def _imports(tree: ast.AST) -> list[tuple[ast.stmt, str, list[str]]]:
+    """(node, module, names) of every import of this package in ``tree``."""
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("drake_mmimit"):
+            found.append((node, node.module, [a.name for a in node.names]))
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.startswith("drake_mmimit"):
+                    found.append((node, alias.name, []))
+    return found
+
+
+def _graph() -> dict[str, set[str]]:
+    graph = {}
+    for name, path in MODULES.items():
+        deps = set()
+        for _, module, names in _imports(ast.parse(path.read_text())):
+            for n in names:  # "from drake_mmimit import icub_constants" imports a module
+                if f"{module}.{n}" in MODULES:
+                    deps.add(f"{module}.{n}")
+            if module in MODULES:
+                deps.add(module)
+        graph[name] = deps - {name}
+    return graph
+
+
+def test_the_import_graph_of_the_package_has_no_cycle():
+    graph = _graph()
+    state: dict[str, int] = {}
+    cycle: list[str] = []
+
+    def visit(node: str, stack: list[str]) -> bool:
+        state[node] = 1
+        for dep in sorted(graph[node]):
+            if state.get(dep) == 1:
+                cycle.extend(stack[stack.index(dep) :] + [node, dep] if dep in stack else [node, dep])
+                return True
+            if dep not in state and visit(dep, stack + [node]):
+                return True
+        state[node] = 2
+        return False
+
+    for module in sorted(graph):
+        if module not in state:
+            assert not visit(module, []), f"import cycle: {' -> '.join(cycle)}"
+    # The layering the design fixes: plumbing and the pure cores import nothing above them.
+    assert graph["drake_mmimit.plumbing"] == set()
+    assert graph["drake_mmimit.errors"] == set()
+    assert "drake_mmimit.station" not in graph["drake_mmimit.scenario"]
+    assert not any(
+        d.startswith("drake_mmimit.experiments")
+        for m, ds in graph.items()
+        for d in ds
+        if "experiments" not in m and m != "drake_mmimit.cli"
+    )
+
+
+def test_no_module_imports_the_package_inside_a_function():
+    offenders = []
+    for name, path in MODULES.items():
+        tree = ast.parse(path.read_text())
+        for fn in ast.walk(tree):
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                offenders += [f"{name}.{fn.name}: {module}" for _, module, _ in _imports(fn)]
+    assert not offenders
+
+
+def _defined_names(path: Path) -> set[str]:
+    """Names a module defines itself (not the ones it imports)."""
+    names = set()
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.add(node.name)
+        elif isinstance(node, ast.Assign):
+            names |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            names.add(node.target.id)
+    return names
+
+
+@pytest.mark.parametrize("tree", ["drake_mmimit", "tests", "benchmarks"])
+def test_every_name_is_imported_from_the_module_that_defines_it(tree):
+    wrong = []
+    for path in sorted((ROOT / tree).rglob("*.py")):
+        for _, module, names in _imports(ast.parse(path.read_text())):
+            if module not in MODULES:
+                continue
+            defined = _defined_names(MODULES[module])
+            for n in names:
+                if f"{module}.{n}" in MODULES:
+                    continue  # a submodule
+                if n not in defined:
+                    wrong.append(f"{path.relative_to(ROOT)}: {n} from {module}")
+    assert not wrong
+
+
+def test_every_module_imports_alone_in_a_fresh_interpreter():
+    code = "import importlib, sys\nfor m in sys.argv[1:]:\n    importlib.import_module(m)\nprint('ok')"
+    done = subprocess.run(
+        [sys.executable, "-c", code, *sorted(MODULES)], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
