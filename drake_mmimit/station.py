@@ -42,9 +42,9 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
         - icub.command_timestamp
         output_ports:
         - icub.state_estimated
-        - icub.position_measured
-        - icub.velocity_commanded
         - icub.desired_state
+        - icub.velocity_commanded
+        - icub.position_measured
         - keyboard.state
         - keyboard.key_travel
         - keyboard.notes_sounding

@@ -26,7 +26,7 @@ from drake_mmimit.viz import LookAt, OfflineMeshcat
 PRESS_DEPTH = 0.042  # m: the 3 cm gap from home to the key tops plus the key's dip, and a little
 # The replay opens looking at the keyboard from in front of the robot, a little to its
 # left and above (world frame: x backwards, y to the robot's right, z up).
-REPLAY_CAMERA_OFFSET = np.array([-0.42, -0.30, 0.30])
+REPLAY_CAMERA_OFFSET = np.array([-0.30, -0.21, 0.24])
 
 
 def MakePressCommand(scenario: Scenario, seconds: float) -> TrajectorySource:

@@ -1,0 +1,65 @@
+"""Every ``.. pydrake_system::`` block names the ports its system really has (issue #7, item 6)."""
+
+import inspect
+import re
+
+import numpy as np
+import pytest
+import yaml
+
+from drake_mmimit.arm import JointVelocityInterface
+from drake_mmimit.exploration.babbling import BabblingSource
+from drake_mmimit.exploration.primitives import ActuationPrimitives
+from drake_mmimit.exploration.recorder import SensorimotorRecorder
+from drake_mmimit.keyboard import KeyboardMonitor
+from drake_mmimit.perception.hand_tracking import HandTracker
+from drake_mmimit.perception.proprioception import Proprioception
+from drake_mmimit.perception.tactile import TactileBinarizer
+from drake_mmimit.scenario import Scenario
+from drake_mmimit.station import MakeStation
+
+
+def _documented(obj) -> dict:
+    doc = inspect.getdoc(obj)
+    block = re.search(r"\.\. pydrake_system::\n\n((?:    .*\n?|\n)+)", doc)
+    assert block, f"{obj.__name__} has no pydrake_system block"
+    return yaml.safe_load(inspect.cleandoc(block.group(1)))
+
+
+def _ports(system) -> tuple[list[str], list[str]]:
+    inputs = [system.get_input_port(i).get_name() for i in range(system.num_input_ports())]
+    outputs = [system.get_output_port(i).get_name() for i in range(system.num_output_ports())]
+    return inputs, outputs
+
+
+PRIMITIVES = ActuationPrimitives(np.ones((2, 3)), 1.0)
+CASES = {
+    "station": (MakeStation, lambda: MakeStation(Scenario())),
+    "arm": (JointVelocityInterface, lambda: JointVelocityInterface([-1, -1], [1, 1], 1.0)),
+    "babbling": (BabblingSource, lambda: BabblingSource(PRIMITIVES, 0.05)),
+    "keyboard": (KeyboardMonitor, lambda: KeyboardMonitor(["C4", "D4"], 0.01)),
+    "tracker": (HandTracker, lambda: HandTracker(32, 24)),
+    "binarizer": (TactileBinarizer, lambda: TactileBinarizer()),
+    "proprioception": (Proprioception, lambda: Proprioception([-1, -1], [1, 1])),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_the_documented_ports_are_the_systems_ports_in_order(name):
+    documented_on, make = CASES[name]
+    doc = _documented(documented_on)
+    inputs, outputs = _ports(make())
+    assert doc.get("input_ports", []) == inputs
+    assert doc.get("output_ports", []) == outputs
+
+
+def test_the_recorders_documented_ports_follow_its_modalities():
+    doc = _documented(SensorimotorRecorder)
+    dut = SensorimotorRecorder({"vision": 2, "touch": 1}, 3, PRIMITIVES, validity=["vision"])
+    inputs, _ = _ports(dut)
+    assert doc["input_ports"] == [
+        "<modality> (one per modality, in order)",
+        "velocity",
+        "<modality>_valid (for the modalities in ``validity``)",
+    ]
+    assert inputs == ["vision", "touch", "velocity", "vision_valid"]
