@@ -125,28 +125,6 @@ def test_shipped_scenario_loads():
     assert scenario.arm.home_deg == Scenario().arm.home_deg
 
 
-@pytest.mark.parametrize(
-    "text, field",
-    [
-        ("arm: {homedeg: [0]}", "arm.homedeg"),
-        ("arm: {locked_joints: [elbo]}", "arm.locked_joints"),
-        ("arm: {home_deg: [0, 0, 0]}", "arm.home_deg"),
-        ("eye: {neck_yaw_deg: 120}", "eye"),
-        ("keyboard: {sound_fraction: 1.5}", "keyboard.sound_fraction"),
-        ("arm: [1, 2", "malformed YAML"),
-        ("random_seed: abc", "scenario text"),
-        ("exploration: {duration: 0}", "exploration.duration"),
-        ("plant_config: {discrete_contact_approximation: tamsi}", "plant_config.discrete_contact_approximation"),
-        ("exploration: {vmax_deg_s: [1, 2]}", "exploration.vmax_deg_s"),
-    ],
-)
-def test_bad_scenario_gives_one_line_error_naming_the_field(text, field):
-    with pytest.raises(ScenarioError) as info:
-        LoadScenario(data=text)
-    message = str(info.value)
-    assert field in message and "\n" not in message
-
-
 def test_missing_scenario_file_names_it(tmp_path):
     with pytest.raises(ScenarioError, match="does not exist"):
         LoadScenario(filename=tmp_path / "nope.yaml")

@@ -10,6 +10,17 @@ from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
 @pytest.mark.parametrize(
     "text, field",
     [
+        # Moved here from tests/systems/test_station.py (issue #2's cases).
+        ("arm: {homedeg: [0]}", "arm.homedeg"),
+        ("arm: {locked_joints: [elbo]}", "arm.locked_joints"),
+        ("arm: {home_deg: [0, 0, 0]}", "arm.home_deg"),
+        ("eye: {neck_yaw_deg: 120}", "eye"),
+        ("keyboard: {sound_fraction: 1.5}", "keyboard.sound_fraction"),
+        ("arm: [1, 2", "malformed YAML"),
+        ("random_seed: abc", "random_seed: expected a whole number"),
+        ("exploration: {duration: 0}", "exploration.duration"),
+        ("plant_config: {discrete_contact_approximation: tamsi}", "plant_config.discrete_contact_approximation"),
+        ("exploration: {vmax_deg_s: [1, 2]}", "exploration.vmax_deg_s"),
         # Values out of range, in every part of the scenario.
         ("random_seed: -3", "random_seed"),
         ("plant_config: {time_step: 0}", "plant_config.time_step"),
