@@ -9,8 +9,10 @@ import yaml
 
 from drake_mmimit.arm import JointVelocityInterface
 from drake_mmimit.exploration.babbling import BabblingSource
+from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.exploration.recorder import SensorimotorRecorder
+from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.keyboard import KeyboardMonitor
 from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.proprioception import Proprioception
@@ -51,6 +53,23 @@ def test_the_documented_ports_are_the_systems_ports_in_order(name):
     inputs, outputs = _ports(make())
     assert doc.get("input_ports", []) == inputs
     assert doc.get("output_ports", []) == outputs
+
+
+def test_the_controllers_documented_ports_follow_its_modalities():
+    doc = _documented(RangeSearchImitationController)
+    dataset = SensorimotorDataset(
+        blocks={"vision": np.zeros((2, 3)), "touch": np.zeros((1, 3))},
+        A=np.zeros((2, 3)),
+        joint_names=["a", "b"],
+        joint_lower=[-1, -1],
+        joint_upper=[1, 1],
+        duration=2.0,
+    )
+    dut = RangeSearchImitationController(dataset, {"vision": None, "touch": None}, validity=["vision"])
+    inputs, outputs = _ports(dut)
+    assert [p.split(" ")[0] for p in doc["input_ports"]] == ["<modality>", "<modality>_reference", "<modality>_valid"]
+    assert inputs == ["vision", "vision_reference", "touch", "touch_reference", "vision_valid"]
+    assert doc["output_ports"] == outputs
 
 
 def test_the_recorders_documented_ports_follow_its_modalities():

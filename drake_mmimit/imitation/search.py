@@ -1,0 +1,178 @@
+"""Range search over what the robot learned, and the solve (paper section II-B). Pure numpy
+and scipy, no pydrake.
+
+Given the wanted displacement e on the active rows of the multimodal sensory matrix S, the
+columns of S within a radius r of e are found with a kd-tree (built once), giving S~ and
+the matching columns A~ of the actuation primitives matrix A; the weights are
+w = pinv(S~) e (minimum-norm least squares by SVD) and the command is v* = A~ w, scaled
+from the primitives' half-stroke d/2 to the control period. No neighbour within r is a
+"void search": the command is zero and the result says so.
+
+The paper's variant is ``SearchSettings()``: first half-strokes only, a radius, pinv.
+Named options beside it: the return strokes as more columns (``include_return``), the k
+nearest columns in place of a radius (``k_nearest``), weights on the rows of the search
+and the solve (``row_weights``), non-negative weights (``solver="nnls"``).
+
+Units: as the dataset's (the paper's normalised spaces). A note on the radius: in these
+units a touch column's change is 0 or +-1 while the other rows change by about 0.1 or
+less per primitive, so any r between about 0.12 and 0.9 selects the columns only by their
+touch change; below about 0.12 it starts to select by vision and proprioception too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import nnls
+from scipy.spatial import cKDTree
+
+from drake_mmimit.errors import ConfigError, DatasetError
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+
+SOLVERS = ("pinv", "nnls")
+
+
+@dataclass
+class SearchSettings:
+    """How neighbours are found and combined (defaults: the paper's variant, section II-B).
+
+    ``radius``: r of the range search, in the normalised units of S. ``k_nearest`` > 0
+    takes the k nearest columns instead (then ``radius`` is unused). ``include_return``
+    adds each primitive's return stroke (-v_i and its effect) as a column. ``row_weights``
+    maps a modality to the weight of its rows in the search and the solve (default 1).
+    ``solver``: "pinv" (w = pinv(S~) e by SVD) or "nnls" (w >= 0). ``gain`` scales the
+    command (1: reach the wanted displacement in one control period).
+    """
+
+    radius: float = 0.3
+    k_nearest: int = 0
+    include_return: bool = False
+    row_weights: dict[str, float] = field(default_factory=dict)
+    solver: str = "pinv"
+    gain: float = 1.0
+    rcond: float = 1e-6
+
+    def validate(self, prefix: str = "") -> None:
+        if not (np.isfinite(self.radius) and self.radius > 0):
+            raise ConfigError(f"{prefix}radius: expected a number > 0, got {self.radius!r}")
+        if int(self.k_nearest) != self.k_nearest or self.k_nearest < 0:
+            raise ConfigError(f"{prefix}k_nearest: expected a whole number >= 0, got {self.k_nearest!r}")
+        if self.solver not in SOLVERS:
+            raise ConfigError(f"{prefix}solver: expected one of {list(SOLVERS)}, got {self.solver!r}")
+        if not (np.isfinite(self.gain) and self.gain > 0):
+            raise ConfigError(f"{prefix}gain: expected a number > 0, got {self.gain!r}")
+        for name, weight in self.row_weights.items():
+            if not (np.isfinite(weight) and weight > 0):
+                raise ConfigError(f"{prefix}row_weights[{name!r}]: expected a number > 0, got {weight!r}")
+
+
+@dataclass(frozen=True)
+class ActiveRows:
+    """The rows of S the imitation uses: modality -> row indices within that modality's
+    block (None: all of them), in order. E.g. the paper's task:
+    ``{"proprioception": [2], "vision": None, "touch": None}`` (shoulder yaw, x, y, p~)."""
+
+    rows: Mapping[str, Sequence[int] | None]
+
+    def resolve(self, dataset: SensorimotorDataset) -> dict[str, list[int]]:
+        out = {}
+        for name, rows in self.rows.items():
+            if name not in dataset.blocks:
+                raise DatasetError(f"modalities: the dataset has no {name!r} (it has {dataset.modalities})")
+            size = dataset.blocks[name].shape[0]
+            chosen = list(range(size)) if rows is None else [int(r) for r in rows]
+            bad = [r for r in chosen if not 0 <= r < size]
+            if bad or not chosen:
+                raise ConfigError(f"rows[{name!r}]: expected indices in [0, {size}), got {list(rows or [])}")
+            out[name] = chosen
+        if not out:
+            raise ConfigError("rows: expected at least one active modality")
+        return out
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """One control tick: the command v* (J,), the neighbours used and whether it was void."""
+
+    command: np.ndarray
+    neighbours: int
+    void: bool
+    weights: np.ndarray
+
+
+class RangeSearchImitation:
+    """The pure core of the imitation controller over one dataset (section II-B).
+
+    ``scale`` converts a primitive's velocity to the command that makes its effect in one
+    control period: (d/2) / T_control.
+    """
+
+    def __init__(
+        self,
+        dataset: SensorimotorDataset,
+        rows: ActiveRows | Mapping[str, Sequence[int] | None],
+        settings: SearchSettings | None = None,
+        scale: float = 1.0,
+    ):
+        self.settings = settings or SearchSettings()
+        self.settings.validate()
+        if not (np.isfinite(scale) and scale > 0):
+            raise ConfigError(f"scale: expected a number > 0, got {scale!r}")
+        rows = rows if isinstance(rows, ActiveRows) else ActiveRows(rows)
+        self.rows = rows.resolve(dataset)
+        unknown = [m for m in self.settings.row_weights if m not in self.rows]
+        if unknown:
+            raise ConfigError(f"row_weights: {unknown} are not active modalities {list(self.rows)}")
+        data = dataset.only_valid()
+        blocks = [data.blocks[m][r] for m, r in self.rows.items()]
+        S, A = np.vstack(blocks), data.A
+        if self.settings.include_return and data.A_return.shape[1]:
+            S = np.hstack([S, np.vstack([data.return_blocks[m][r] for m, r in self.rows.items()])])
+            A = np.hstack([A, data.A_return])
+        if S.shape[1] == 0:
+            raise DatasetError("dataset: no valid columns to search")
+        self.row_names = [f"{m}[{r}]" for m, rs in self.rows.items() for r in rs]
+        self._w = np.concatenate([np.full(len(r), self.settings.row_weights.get(m, 1.0)) for m, r in self.rows.items()])
+        self.S, self.A = S, A
+        self._SW = S * self._w[:, None]
+        self._tree = cKDTree(self._SW.T)
+        self._scale = float(scale) * self.settings.gain
+
+    @property
+    def M(self) -> int:
+        return self.S.shape[0]
+
+    @property
+    def N(self) -> int:
+        return self.S.shape[1]
+
+    @property
+    def J(self) -> int:
+        return self.A.shape[0]
+
+    def neighbours(self, e: np.ndarray) -> np.ndarray:
+        """Indices of the columns of S near the wanted displacement ``e`` (sorted)."""
+        q = self._w * e
+        if self.settings.k_nearest > 0:
+            k = min(int(self.settings.k_nearest), self.N)
+            _, idx = self._tree.query(q, k=k)
+            return np.sort(np.atleast_1d(idx))
+        return np.array(sorted(self._tree.query_ball_point(q, self.settings.radius)), dtype=int)
+
+    def command(self, e: Sequence[float]) -> SearchResult:
+        """v* for the wanted displacement ``e`` = reference - state on the active rows."""
+        e = np.asarray(e, float)
+        if e.shape != (self.M,) or not np.all(np.isfinite(e)):
+            raise ConfigError(f"e: expected {self.M} finite values ({self.row_names}), got {e!r}")
+        idx = self.neighbours(e)
+        if len(idx) == 0:
+            return SearchResult(np.zeros(self.J), 0, True, np.zeros(0))
+        S_n = self._SW[:, idx]
+        target = self._w * e
+        if self.settings.solver == "nnls":
+            w, _ = nnls(S_n, target)
+        else:
+            w = np.linalg.pinv(S_n, rcond=self.settings.rcond) @ target
+        return SearchResult(self._scale * (self.A[:, idx] @ w), len(idx), False, w)

@@ -1,0 +1,91 @@
+"""The pure range-search core of the imitation controller (issue #8, must-show 1)."""
+
+import numpy as np
+import pytest
+
+from drake_mmimit.errors import ConfigError, DatasetError
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.imitation.search import RangeSearchImitation, SearchSettings
+
+
+def _linear_dataset(n=300, seed=0):
+    """S = M A for a known M: 3 joints, sensed as 2 vision rows and 1 proprioception row."""
+    rng = np.random.default_rng(seed)
+    M = np.array([[0.8, -0.3, 0.1], [0.2, 0.5, -0.4], [0.0, 0.0, 1.0]])
+    A = rng.uniform(-0.1, 0.1, (3, n))
+    S = M @ A
+    dataset = SensorimotorDataset(
+        blocks={"vision": S[:2], "proprioception": S[2:]},
+        A=A,
+        joint_names=["a", "b", "c"],
+        joint_lower=[-1, -1, -1],
+        joint_upper=[1, 1, 1],
+        duration=2.0,
+        return_blocks={"vision": -S[:2], "proprioception": -S[2:]},
+        A_return=-A,
+    )
+    return M, dataset
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [
+        SearchSettings(radius=0.05),
+        SearchSettings(radius=0.05, include_return=True),
+        SearchSettings(k_nearest=20),
+        SearchSettings(radius=0.05, row_weights={"proprioception": 2.0}),
+    ],
+    ids=["paper", "return", "knn", "weighted"],
+)
+def test_the_core_drives_a_linear_system_to_its_target_within_one_percent_in_a_few_steps(settings):
+    M, dataset = _linear_dataset()
+    dut = RangeSearchImitation(dataset, {"vision": None, "proprioception": None}, settings, scale=1.0)
+    target = np.array([0.04, -0.03, 0.02])  # within what one primitive does
+    s = np.zeros(3)
+    for _ in range(6):
+        result = dut.command(target - s)
+        assert not result.void and result.neighbours > 0
+        s = s + M @ result.command  # the system's response to one control period
+    assert np.linalg.norm(s - target) <= 0.01 * np.linalg.norm(target)
+
+
+def test_a_search_with_no_neighbour_commands_zero_and_is_void():
+    _, dataset = _linear_dataset()
+    dut = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(radius=0.01))
+    result = dut.command([5.0, 5.0])  # far beyond anything explored
+    assert result.void and result.neighbours == 0
+    np.testing.assert_array_equal(result.command, np.zeros(3))
+
+
+def test_the_command_is_scaled_from_the_half_stroke_to_the_control_period():
+    _, dataset = _linear_dataset()
+    one = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(radius=0.05), scale=1.0)
+    five = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(radius=0.05), scale=5.0)
+    e = [0.02, -0.01]
+    np.testing.assert_allclose(five.command(e).command, 5.0 * one.command(e).command)
+
+
+def test_non_negative_weights_are_non_negative():
+    _, dataset = _linear_dataset()
+    dut = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(radius=0.08, solver="nnls"))
+    result = dut.command([0.03, 0.02])
+    assert result.neighbours > 0 and np.all(result.weights >= 0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"settings": SearchSettings(radius=0.0)}, "radius: expected a number > 0"),
+        ({"settings": SearchSettings(radius=float("nan"))}, "radius: expected a number > 0"),
+        ({"settings": SearchSettings(solver="lasso")}, "solver: expected one of"),
+        ({"rows": {"touch": None}}, "the dataset has no 'touch'"),
+        ({"rows": {"vision": [5]}}, "rows['vision']: expected indices in [0, 2)"),
+        ({"settings": SearchSettings(row_weights={"touch": 1.0})}, "row_weights"),
+    ],
+)
+def test_bad_settings_are_refused_with_one_line_naming_the_field(kwargs, message):
+    _, dataset = _linear_dataset()
+    args = {"rows": {"vision": None}, "settings": SearchSettings(), **kwargs}
+    with pytest.raises((ConfigError, DatasetError)) as info:
+        RangeSearchImitation(dataset, args["rows"], args["settings"])
+    assert message in str(info.value) and "\n" not in str(info.value)
