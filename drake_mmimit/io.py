@@ -10,6 +10,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from drake_mmimit.errors import OutputPathError
 
 
@@ -68,3 +70,41 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
 
 def write_json_atomic(path: str | Path, obj: Any) -> Path:
     return write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+
+
+def write_video_atomic(path: str | Path, frames, fps: float, crf: int = 10) -> Path:
+    """Writes RGB frames (H, W, 3) uint8 as an H.264 MP4 (yuv420p, so browsers play it),
+    with imageio-ffmpeg's bundled encoder, to a temporary file renamed over ``path``.
+    ``crf`` 10 (high quality): at 18, x264's losses moved the tracked hand by 3-4 px."""
+    import imageio_ffmpeg  # a heavy import, needed only here
+
+    frames = list(frames)
+    if not frames:
+        raise ValueError("frames: expected at least one frame")
+    height, width = frames[0].shape[:2]
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        writer = imageio_ffmpeg.write_frames(
+            tmp,
+            (width, height),
+            fps=fps,
+            codec="libx264",
+            pix_fmt_out="yuv420p",
+            quality=None,
+            output_params=["-crf", str(crf)],
+            macro_block_size=1,
+        )
+        writer.send(None)
+        for frame in frames:
+            writer.send(np.ascontiguousarray(frame[:, :, :3], dtype=np.uint8).tobytes())
+        writer.close()
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path

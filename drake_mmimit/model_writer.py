@@ -191,6 +191,59 @@ def taxel_table_csv() -> str:
 
 
 # ---------------------------------------------------------------------------- the arm
+def add_hand_geometry(hand: _Link, color: str, texture: str) -> None:
+    """The hand's palm, wrist link and five rigid fingers (piano posture) on ``hand``.
+
+    Hand frame: x along the fingers, palm facing -z; the palm's skin is the plane z = 0.
+    Every part but the wrist link collides; the fingertips' collision geometries are named
+    ``<finger>_tip_collision`` (the skin finds its taxels' parts by these names).
+    """
+    sx, sy, sz = K.PALM_SIZE
+    hand.add("palm", translation([-sx / 2 + 0.002, 0.0, sz / 2]), box(K.PALM_SIZE), color, texture=texture)
+    # The wrist centre is at (-0.0625, 0, 0.026) of the hand frame: a short link to it.
+    hand.add("wrist_link", translation([-0.052, 0.0, 0.020]), box([0.024, 0.036, 0.014]), color, False, texture=texture)
+    for finger in K.FINGER_NAMES:
+        for k, (p0, p1) in enumerate(finger_segments(finger)):
+            part = ("proximal", "middle", "tip")[k]
+            X_HG, length = segment_pose(p0, p1)
+            hand.add(f"{finger}_{part}", X_HG, capsule(K.FINGER_RADIUS, length), color, texture=texture)
+
+
+TEACHER_SLIDE_NAMES = ("teacher_x", "teacher_y", "teacher_z")
+TEACHER_EFFORT = 60.0  # N per slide, our choice: ample for a 0.8 N key
+
+
+def teacher_hand_sdf(color: str = HAND_COLOR, texture: str = HAND_TEXTURE) -> str:
+    """The teacher's hand (paper section III): the robot hand's shape and skin as a body of
+    its own, moved by three prismatic slides along the axes of its base frame (which the
+    station welds where the robot's hand rests, so the teacher's hand keeps that
+    orientation). ``color`` is an SDF RGBA string; ``texture`` the skin map's path."""
+    base = _Link("teacher_base", np.eye(4))
+    base.set_inertial(0.05, np.eye(4), np.diag([1e-5, 1e-5, 1e-5]))
+    slide_x = _Link("teacher_slide_x", np.eye(4))
+    slide_x.set_inertial(0.05, np.eye(4), np.diag([1e-5, 1e-5, 1e-5]))
+    slide_y = _Link("teacher_slide_y", np.eye(4))
+    slide_y.set_inertial(0.05, np.eye(4), np.diag([1e-5, 1e-5, 1e-5]))
+    hand = _Link("teacher_hand", np.eye(4))
+    add_hand_geometry(hand, color, texture)
+    hand.set_inertial(K.ARM_BODY_MASSES[-1], translation([-0.02, 0.0, 0.012]), np.diag([1.62e-4, 4.31e-4, 3.05e-4]))
+    chain = (
+        ("teacher_base", "teacher_slide_x"),
+        ("teacher_slide_x", "teacher_slide_y"),
+        ("teacher_slide_y", "teacher_hand"),
+    )
+    joints = []
+    for name, (parent, child), axis in zip(TEACHER_SLIDE_NAMES, chain, ("1 0 0", "0 1 0", "0 0 1"), strict=True):
+        joints.append(
+            f'<joint name="{name}" type="prismatic"><parent>{parent}</parent><child>{child}</child>'
+            f'<pose relative_to="{parent}">0 0 0 0 0 0</pose><axis><xyz>{axis}</xyz>'
+            f"<limit><lower>-0.5</lower><upper>0.5</upper><effort>{TEACHER_EFFORT:g}</effort><velocity>1</velocity>"
+            "</limit><dynamics><damping>0.5</damping></dynamics></axis></joint>"
+        )
+    body = "\n".join(link.text() for link in (base, slide_x, slide_y, hand)) + "\n" + "\n".join(joints)
+    return _sdf("teacher_hand", body)
+
+
 def icub_left_arm_sdf() -> str:
     """SDFormat of the iCub's fixed chest and head and its 7-joint left arm (iKin v2)."""
     q0 = np.zeros(7)
@@ -240,23 +293,7 @@ def icub_left_arm_sdf() -> str:
     set_segment_inertia(b[5], m[5], wrist + [0, 0.012, 0], wrist - [0, 0.012, 0], 0.016)
 
     hand = b[6]
-    # Hand frame: x along the fingers, palm facing -z; the palm's skin is the plane z = 0.
-    sx, sy, sz = K.PALM_SIZE
-    hand.add("palm", translation([-sx / 2 + 0.002, 0.0, sz / 2]), box(K.PALM_SIZE), HAND_COLOR, texture=HAND_TEXTURE)
-    # The wrist centre is at (-0.0625, 0, 0.026) of the hand frame: a short link to it.
-    hand.add(
-        "wrist_link",
-        translation([-0.052, 0.0, 0.020]),
-        box([0.024, 0.036, 0.014]),
-        HAND_COLOR,
-        False,
-        texture=HAND_TEXTURE,
-    )
-    for finger in K.FINGER_NAMES:
-        for k, (p0, p1) in enumerate(finger_segments(finger)):
-            part = ("proximal", "middle", "tip")[k]
-            X_HG, length = segment_pose(p0, p1)
-            hand.add(f"{finger}_{part}", X_HG, capsule(K.FINGER_RADIUS, length), HAND_COLOR, texture=HAND_TEXTURE)
+    add_hand_geometry(hand, HAND_COLOR, HAND_TEXTURE)
     hand.set_inertial(m[6], translation([-0.02, 0.0, 0.012]), np.diag([1.62e-4, 4.31e-4, 3.05e-4]))
     links.extend(bodies)
 

@@ -15,6 +15,7 @@ from pydrake.multibody.parsing import Parser
 PACKAGE_NAME = "drake_mmimit"
 ARM_INSTANCE = "icub"
 KEYBOARD_INSTANCE = "keyboard"
+TEACHER_INSTANCE = "teacher"
 RENDERER_NAME = "eye_renderer"
 ARM_URL = f"package://{PACKAGE_NAME}/icub_left_arm.sdf"
 KEYBOARD_URL = f"package://{PACKAGE_NAME}/piano_keyboard.sdf"

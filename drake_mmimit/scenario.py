@@ -28,11 +28,13 @@ from pydrake.systems.sensors import CameraConfig
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, ScenarioError
 from drake_mmimit.kinematics import eye_optical_frame, project
+from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
 
 __all__ = [
     "ArmConfig",
+    "DemonstrationConfig",
     "DumpScenario",
     "ExplorationConfig",
     "EyeConfig",
@@ -261,6 +263,89 @@ class ExplorationConfig:
 
 
 @dataclass
+class DemonstrationConfig:
+    """The teacher's demonstration (paper section III): which two keys, in order, and the
+    path of the teacher's hand over them, and how the robot records it.
+
+    The teacher's hand starts where the robot's hand rests (its playing pad at the home
+    pose), waits ``lead_in_s``, moves in ``move_s`` to ``clearance_m`` above key A, presses
+    in ``press_s`` down to ``press_depth_m`` below its top (the key stops at its 10 mm dip),
+    holds ``hold_s``, lifts in ``press_s``, moves across to key B the same way, presses,
+    holds, lifts, and rests. The robot's eye records ``points`` samples at ``rate_hz``
+    (the paper: 135 points at about 5 Hz), from ``record_start_s`` (once the tracker sees
+    the hand). Meanwhile the robot's arm is at ``arm_away_deg``, out of the camera's view.
+    ``teacher_rgba``: the teacher hand's colour (default: the robot hand's skin);
+    ``tracker_hsv_low``/``tracker_hsv_high``: the tracker's colour range for it (empty:
+    the robot's, ``senses.tracker.flow``).
+    """
+
+    keys: list[str] = field(default_factory=lambda: ["F4", "G4"])
+    lead_in_s: float = 1.0
+    move_s: float = 5.0
+    press_s: float = 1.5
+    hold_s: float = 3.0
+    clearance_m: float = 0.025
+    press_depth_m: float = 0.012
+    points: int = 135
+    rate_hz: float = 5.0
+    record_start_s: float = 0.4
+    arm_away_deg: list[float] = field(default_factory=lambda: [5.0, 10.0, 0.0, 6.0, 0.0, 0.0, 0.0])
+    teacher_rgba: list[float] = field(default_factory=lambda: [0.93, 0.78, 0.62, 1.0])
+    tracker_hsv_low: list[int] = field(default_factory=list)
+    tracker_hsv_high: list[int] = field(default_factory=list)
+
+    def path_seconds(self) -> float:
+        """How long the teacher's path takes, lead-in to the last lift."""
+        return self.lead_in_s + 2 * (self.move_s + 2 * self.press_s + self.hold_s)
+
+    def record_seconds(self) -> float:
+        """The time of the last recorded sample."""
+        return self.record_start_s + (self.points - 1) / self.rate_hz
+
+    def validate(self, prefix: str = "demonstration.") -> None:
+        if len(self.keys) != 2 or self.keys[0] == self.keys[1]:
+            _fail(prefix, "keys", "two different notes", self.keys)
+        for key in self.keys:
+            if key not in NOTE_NAMES:
+                _fail(prefix, "keys", f"notes the keyboard has ({', '.join(NOTE_NAMES)})", key)
+        for name in ("move_s", "press_s", "hold_s", "rate_hz", "clearance_m", "press_depth_m"):
+            if not getattr(self, name) > 0:
+                _fail(prefix, name, "> 0", getattr(self, name))
+        for name in ("lead_in_s", "record_start_s"):
+            if not getattr(self, name) >= 0:
+                _fail(prefix, name, ">= 0 s", getattr(self, name))
+        if not self.points >= 2:
+            _fail(prefix, "points", "a whole number >= 2", self.points)
+        if self.record_seconds() < self.path_seconds():
+            _fail(
+                prefix,
+                "points",
+                f"enough samples at {self.rate_hz} Hz to cover the teacher's {self.path_seconds():g} s path",
+                self.points,
+            )
+        _check_vector(prefix, "arm_away_deg", self.arm_away_deg, len(K.ARM_JOINT_NAMES))
+        lim = K.ARM_LIMITS_DEG
+        for j, joint in enumerate(K.ARM_JOINT_NAMES):
+            if not lim[j, 0] <= self.arm_away_deg[j] <= lim[j, 1]:
+                _fail(
+                    prefix, f"arm_away_deg[{j}]", f"{joint} within [{lim[j, 0]}, {lim[j, 1]}] deg", self.arm_away_deg[j]
+                )
+        if len(self.teacher_rgba) != 4 or not all(0 <= c <= 1 for c in self.teacher_rgba):
+            _fail(prefix, "teacher_rgba", "4 values in [0, 1] (red, green, blue, alpha)", self.teacher_rgba)
+        if bool(self.tracker_hsv_low) != bool(self.tracker_hsv_high):
+            _fail(
+                prefix,
+                "tracker_hsv_low/tracker_hsv_high",
+                "both or neither",
+                [self.tracker_hsv_low, self.tracker_hsv_high],
+            )
+        for name in ("tracker_hsv_low", "tracker_hsv_high"):
+            v = getattr(self, name)
+            if v and (len(v) != 3 or not all(0 <= c <= top for c, top in zip(v, (179, 255, 255), strict=False))):
+                _fail(prefix, name, "3 values (H 0-179, S 0-255, V 0-255)", v)
+
+
+@dataclass
 class Scenario:
     """Everything a run of the station needs; ``random_seed`` is the one seed from which
     every system's randomness is derived (the same seed gives the same numbers)."""
@@ -273,6 +358,7 @@ class Scenario:
     eye: EyeConfig = field(default_factory=EyeConfig)
     senses: SensesConfig = field(default_factory=SensesConfig)
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
+    demonstration: DemonstrationConfig = field(default_factory=DemonstrationConfig)
 
 
 # ---------------------------------------------------------------------------- validation
@@ -301,6 +387,7 @@ def ValidateScenario(scenario: Scenario) -> None:
         scenario.eye.validate("eye.")
         scenario.senses.validate("senses.")
         scenario.exploration.validate("exploration.")
+        scenario.demonstration.validate("demonstration.")
     except ScenarioError:
         raise
     except ConfigError as e:

@@ -21,18 +21,37 @@ from pydrake.systems.sensors import RgbdSensor
 from drake_mmimit import icub_constants as K
 from drake_mmimit.arm import JointVelocityInterface
 from drake_mmimit.keyboard import KeyboardMonitor
+from drake_mmimit.kinematics import palm_pose
 from drake_mmimit.layout import NOTE_NAMES
-from drake_mmimit.plumbing import ARM_INSTANCE, ARM_URL, KEYBOARD_INSTANCE, KEYBOARD_URL, ConfigureParser
+from drake_mmimit.model_writer import TEACHER_SLIDE_NAMES, teacher_hand_sdf
+from drake_mmimit.plumbing import (
+    ARM_INSTANCE,
+    ARM_URL,
+    HAND_TEXTURE,
+    KEYBOARD_INSTANCE,
+    KEYBOARD_URL,
+    PACKAGE_NAME,
+    TEACHER_INSTANCE,
+    ConfigureParser,
+)
 from drake_mmimit.scenario import Scenario, ValidateScenario, X_WEye, X_WKeyboard
 from drake_mmimit.viz import AddMeshcat
 
 LOCKED_KP_FACTOR = 50.0  # our choice: a brake, not a servo
 LOCKED_KD_FACTOR = 7.0
+TEACHER_KP = 2000.0  # N/m per slide, our choice: 0.4 mm of lag under a key's 0.8 N
+TEACHER_KD = 80.0  # N s/m
 
 
 # ---------------------------------------------------------------------------- the station
-def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
-    """The station Diagram of ``scenario``.
+def X_WTeacherBase(scenario: Scenario) -> RigidTransform:
+    """Where the teacher's hand starts: the robot hand's pose at the home angles (the
+    teacher shows from nearly the robot's point of view, paper section III)."""
+    return RigidTransform(palm_pose(np.deg2rad(scenario.arm.home_deg)))
+
+
+def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, *, teacher: bool = False) -> Diagram:
+    """The station Diagram of ``scenario``; with ``teacher``, the teacher's hand too.
 
     .. pydrake_system::
 
@@ -54,6 +73,13 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
         - contact_results
         - body_poses
         - query_object
+
+    With ``teacher`` (the demonstration, section III) the teacher's hand is a model
+    instance ``teacher`` of its own: the robot hand's shape, in ``demonstration.teacher_rgba``,
+    on three PD-servoed slides from where the robot's hand rests (X_WTeacherBase); the
+    station then also has the input ``teacher.desired_state`` (slide positions and
+    velocities, 6) and the output ``teacher.state``, and the robot's arm starts at
+    ``demonstration.arm_away_deg``, out of the camera's view.
 
     Subsystems are named ``plant``, ``scene_graph``, ``icub.velocity_interface``,
     ``keyboard.monitor`` and ``camera``. With ``meshcat``, Drake's MeshcatVisualizer and
@@ -77,9 +103,23 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
         kp = scenario.arm.kp[j] * (LOCKED_KP_FACTOR if brake else 1.0)
         kd = scenario.arm.kd[j] * (LOCKED_KD_FACTOR if brake else 1.0)
         plant.GetJointActuatorByName(name, arm).set_controller_gains(PdControllerGains(p=kp, d=kd))
+    teacher_hand = None
+    if teacher:
+        rgba = " ".join(f"{c:.4g}" for c in scenario.demonstration.teacher_rgba)
+        sdf = teacher_hand_sdf(rgba, f"package://{PACKAGE_NAME}/{HAND_TEXTURE}")
+        teacher_hand = parser.AddModelsFromString(sdf, "sdf")[0]
+        plant.RenameModelInstance(teacher_hand, TEACHER_INSTANCE)
+        plant.WeldFrames(
+            plant.world_frame(), plant.GetFrameByName("teacher_base", teacher_hand), X_WTeacherBase(scenario)
+        )
+        plant.set_gravity_enabled(teacher_hand, False)
+        for name in TEACHER_SLIDE_NAMES:
+            gains = PdControllerGains(p=TEACHER_KP, d=TEACHER_KD)
+            plant.GetJointActuatorByName(name, teacher_hand).set_controller_gains(gains)
     plant.Finalize()
-    home = np.deg2rad(scenario.arm.home_deg)
-    plant.SetDefaultPositions(arm, home)
+    # During the demonstration the robot's arm is out of the camera's view.
+    start_deg = scenario.demonstration.arm_away_deg if teacher else scenario.arm.home_deg
+    plant.SetDefaultPositions(arm, np.deg2rad(start_deg))
 
     locked = [name in scenario.arm.locked_joints for name in K.ARM_JOINT_NAMES]
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
@@ -115,6 +155,10 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
     builder.ExportOutput(plant.get_state_output_port(keyboard), f"{KEYBOARD_INSTANCE}.state")
     for port in ("key_travel", "notes_sounding", "note_events"):
         builder.ExportOutput(monitor.GetOutputPort(port), f"{KEYBOARD_INSTANCE}.{port}")
+
+    if teacher_hand is not None:
+        builder.ExportInput(plant.get_desired_state_input_port(teacher_hand), f"{TEACHER_INSTANCE}.desired_state")
+        builder.ExportOutput(plant.get_state_output_port(teacher_hand), f"{TEACHER_INSTANCE}.state")
 
     _add_eye_camera(builder, plant, scene_graph, scenario)
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")

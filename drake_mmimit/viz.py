@@ -12,7 +12,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.sensors import ImageRgba8U
 
 from drake_mmimit.io import write_text_atomic
 
@@ -117,3 +118,35 @@ class TaxelVisualizer(LeafSystem):
             self._meshcat.SetProperty(self._paths_on[i], "visible", bool(lit[i]), t)
         # A cache of what Meshcat shows (not episode data): only changes are sent.
         self._lit[:] = lit
+
+
+class EyeFrameRecorder(LeafSystem):
+    """Keeps a copy of the camera's RGB frame every ``period`` s, for a video file.
+
+    Its tick is an (unrestricted) update event at the HandTracker's rate and phase, so it
+    sees the very frame the tracker reads: the camera renders once for both. The frames
+    are display output, like Meshcat's recording, not episode data: they are kept on this
+    system (``frames``, ``times``), not in the Context; ``clear()`` empties them.
+
+    .. pydrake_system::
+
+        name: EyeFrameRecorder
+        input_ports:
+        - color_image
+    """
+
+    def __init__(self, width: int, height: int, period: float):
+        super().__init__()
+        self._image = self.DeclareAbstractInputPort("color_image", AbstractValue.Make(ImageRgba8U(width, height)))
+        self.frames: list[np.ndarray] = []
+        self.times: list[float] = []
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._keep)
+
+    def clear(self) -> None:
+        self.frames.clear()
+        self.times.clear()
+
+    def _keep(self, context, state) -> EventStatus:
+        self.frames.append(self._image.Eval(context).data[:, :, :3].copy())
+        self.times.append(context.get_time())
+        return EventStatus.Succeeded()

@@ -36,10 +36,11 @@ class Rig:
     meshcat: Meshcat | None
 
 
-def StartRig(scenario: Scenario, *, meshcat: Meshcat | None = None, senses: bool = True) -> Rig:
-    """A new builder with the scenario's station and (with ``senses``) its three senses."""
+def StartRig(scenario: Scenario, *, meshcat: Meshcat | None = None, senses: bool = True, teacher: bool = False) -> Rig:
+    """A new builder with the scenario's station (with ``teacher``, the teacher's hand in
+    it) and (with ``senses``) its three senses."""
     builder = DiagramBuilder()
-    station = builder.AddNamedSystem("station", MakeStation(scenario, meshcat=meshcat))
+    station = builder.AddNamedSystem("station", MakeStation(scenario, meshcat=meshcat, teacher=teacher))
     found = None
     if senses:
         found = AddSenses(builder=builder, station=station, scenario=scenario, meshcat=meshcat, export=False)

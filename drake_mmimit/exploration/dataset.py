@@ -14,7 +14,6 @@ allow_pickle=False, written atomically; every malformed field is a one-line
 from __future__ import annotations
 
 import json
-import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +22,7 @@ import numpy as np
 
 from drake_mmimit.errors import DatasetError
 from drake_mmimit.io import write_atomic
+from drake_mmimit.npz import NpzFields, flag, flags, json_value, number, numbers, strings, whole_number
 
 SCHEMA_VERSION = 2  # 2: normalisation as data (a mapping per modality), not prose
 
@@ -258,52 +258,33 @@ class SensorimotorDataset:
     def load(path: str | Path) -> SensorimotorDataset:
         """Reads a dataset written by :meth:`save`; a one-line DatasetError naming the file
         and the field if it cannot."""
-        path = Path(path)
-        if not path.is_file():
-            raise DatasetError(f"dataset file: {path} does not exist")
-        try:
-            with np.load(path, allow_pickle=False) as npz:
-                data = {k: npz[k] for k in npz.files}
-        except (zipfile.BadZipFile, EOFError, OSError, ValueError) as e:
-            raise DatasetError(f"dataset file {path}: truncated or not a dataset .npz ({type(e).__name__})") from None
-        if "schema_version" not in data:
-            raise DatasetError(f"dataset file {path}: schema_version missing (not a drake_mmimit dataset)")
-
-        def read(name: str, parse):
-            if name not in data:
-                raise DatasetError(f"dataset file {path}: field {name} missing")
-            try:
-                return parse(data[name])
-            except DatasetError as e:
-                raise DatasetError(f"dataset file {path}: {e}") from None
-            except Exception as e:  # wrong type or shape: name the field, not the numpy internals
-                raise DatasetError(
-                    f"dataset file {path}: field {name} is malformed ({type(e).__name__}: {' '.join(str(e).split())})"
-                ) from None
-
-        version = read("schema_version", _whole_number)
+        f = NpzFields(path, "dataset")
+        if "schema_version" not in f:
+            raise DatasetError(f.where + "schema_version missing (not a drake_mmimit dataset)")
+        version = f.read("schema_version", whole_number)
         if version != SCHEMA_VERSION:
-            raise DatasetError(f"dataset file {path}: schema_version: expected {SCHEMA_VERSION}, got {version}")
-        names = read("modalities", _strings)
-        has_return = read("has_return", _flag)
+            raise DatasetError(f.where + f"schema_version: expected {SCHEMA_VERSION}, got {version}")
+        names = f.read("modalities", strings)
+        has_return = f.read("has_return", flag)
         try:
             return SensorimotorDataset(
-                blocks={n: read(f"block_{i}", _array) for i, n in enumerate(names)},
-                A=read("A", _array),
-                joint_names=read("joint_names", _strings),
-                joint_lower=read("joint_lower", _array),
-                joint_upper=read("joint_upper", _array),
-                duration=read("duration", _number),
-                normalisation=read("normalisation_json", _json),
-                valid=read("valid", _flags),
-                return_blocks={n: read(f"return_block_{i}", _array) for i, n in enumerate(names)} if has_return else {},
-                A_return=read("A_return", _array),
-                return_valid=read("return_valid", _flags),
-                provenance=read("provenance_json", _json),
+                blocks={n: f.read(f"block_{i}", numbers) for i, n in enumerate(names)},
+                A=f.read("A", numbers),
+                joint_names=f.read("joint_names", strings),
+                joint_lower=f.read("joint_lower", numbers),
+                joint_upper=f.read("joint_upper", numbers),
+                duration=f.read("duration", number),
+                normalisation=f.read("normalisation_json", json_value),
+                valid=f.read("valid", flags),
+                return_blocks={n: f.read(f"return_block_{i}", numbers) for i, n in enumerate(names)}
+                if has_return
+                else {},
+                A_return=f.read("A_return", numbers),
+                return_valid=f.read("return_valid", flags),
+                provenance=f.read("provenance_json", json_value),
             )
         except DatasetError as e:
-            where = f"dataset file {path}: "
-            raise DatasetError(str(e) if str(e).startswith(where) else where + str(e)) from None
+            raise f.error(e) from None
 
 
 def _matrix(value, name: str) -> np.ndarray:
@@ -311,46 +292,3 @@ def _matrix(value, name: str) -> np.ndarray:
     if m.ndim != 2:
         raise DatasetError(f"{name}: expected a matrix (rows x N), got shape {m.shape}")
     return m
-
-
-# Parsers of the stored fields: each raises on the wrong type or shape.
-def _whole_number(a: np.ndarray) -> int:
-    if a.shape != () or a.dtype.kind not in "iu":
-        raise TypeError(f"expected a whole number, got {a.dtype} of shape {a.shape}")
-    return int(a)
-
-
-def _number(a: np.ndarray) -> float:
-    if a.shape != () or a.dtype.kind not in "iuf":
-        raise TypeError(f"expected a number, got {a.dtype} of shape {a.shape}")
-    return float(a)
-
-
-def _flag(a: np.ndarray) -> bool:
-    if a.shape != () or a.dtype.kind != "b":
-        raise TypeError(f"expected a boolean, got {a.dtype} of shape {a.shape}")
-    return bool(a)
-
-
-def _flags(a: np.ndarray) -> np.ndarray:
-    if a.ndim != 1 or a.dtype.kind != "b":
-        raise TypeError(f"expected a vector of booleans, got {a.dtype} of shape {a.shape}")
-    return a
-
-
-def _array(a: np.ndarray) -> np.ndarray:
-    if a.dtype.kind not in "iuf":
-        raise TypeError(f"expected numbers, got {a.dtype}")
-    return a
-
-
-def _strings(a: np.ndarray) -> list[str]:
-    if a.ndim != 1 or a.dtype.kind != "U":
-        raise TypeError(f"expected a vector of strings, got {a.dtype} of shape {a.shape}")
-    return [str(n) for n in a]
-
-
-def _json(a: np.ndarray):
-    if a.shape != () or a.dtype.kind != "U":
-        raise TypeError(f"expected a JSON string, got {a.dtype} of shape {a.shape}")
-    return json.loads(str(a))

@@ -1,0 +1,185 @@
+"""The teacher's demonstration (paper section III), simulated: the teacher's hand plays two
+notes in front of the robot's left eye; the robot's HandTracker turns the frames into the
+visual reference, the keyboard says when the teacher's key is down (the touch reference)
+and which notes sounded."""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_mmimit.experiments.harness import BuildRun, StartRig
+from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path
+from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_video_atomic
+from drake_mmimit.keyboard import NoteEvent, notes_played
+from drake_mmimit.logs import PortLog
+from drake_mmimit.plumbing import TEACHER_INSTANCE
+from drake_mmimit.scenario import DumpScenario, Scenario, X_WKeyboard
+from drake_mmimit.scripted import pad_position
+from drake_mmimit.senses import ModalityNormalisation
+from drake_mmimit.station import X_WTeacherBase
+from drake_mmimit.viz import EyeFrameRecorder
+
+
+def MakeTeacherCommand(scenario: Scenario) -> TrajectorySource:
+    """The teacher hand's slides along :func:`teacher_pad_path` (positions and velocities,
+    for the station's ``teacher.desired_state``): its pad from where the robot's hand rests
+    to key A, down, held, up, across to key B, down, held, up; then still."""
+    home = np.deg2rad(scenario.arm.home_deg)
+    pad_home = pad_position(home)
+    times, pads = teacher_pad_path(scenario.demonstration, pad_home, X_WKeyboard(scenario).GetAsMatrix4())
+    R = X_WTeacherBase(scenario).rotation().matrix()
+    slides = (pads - pad_home) @ R  # the slides run along the base frame's axes
+    times = np.r_[times, times[-1] + 1000.0]
+    slides = np.vstack([slides, slides[-1]])
+    return TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, slides.T), output_derivative_order=1)
+
+
+@dataclass
+class DemonstrationRun:
+    """What the simulated demonstration produced: the Demonstration, the eye's frames at
+    the tracker's rate (raw) with the tracked centre at each, and the note events."""
+
+    demonstration: Demonstration
+    frames: list[np.ndarray]
+    frame_times: np.ndarray
+    frame_centres_px: np.ndarray
+    frame_valid: np.ndarray
+    note_events: list[NoteEvent]
+    wall_seconds: float
+
+
+def teacher_scenario(scenario: Scenario) -> Scenario:
+    """The scenario the demonstration runs in: the tracker's colour range set to the
+    teacher hand's (``demonstration.tracker_hsv_low``/``high``) when one is given."""
+    demo = scenario.demonstration
+    if not demo.tracker_hsv_low:
+        return scenario
+    changed = copy.deepcopy(scenario)
+    changed.senses.tracker.flow.hsv_low = list(demo.tracker_hsv_low)
+    changed.senses.tracker.flow.hsv_high = list(demo.tracker_hsv_high)
+    return changed
+
+
+def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None) -> DemonstrationRun:
+    """Runs the teacher through the station's camera and the robot's HandTracker and
+    records the Demonstration (``demonstration.points`` samples at ``rate_hz``)."""
+    scenario = teacher_scenario(scenario)
+    demo = scenario.demonstration
+    rig = StartRig(scenario, meshcat=meshcat, teacher=True)
+    builder, station, senses = rig.builder, rig.station, rig.senses
+    command = builder.AddNamedSystem("teacher_command", MakeTeacherCommand(scenario))
+    builder.Connect(command.get_output_port(), station.GetInputPort(f"{TEACHER_INSTANCE}.desired_state"))
+    cam = scenario.eye.camera
+    period = scenario.senses.tracker.period
+    recorder = builder.AddNamedSystem("eye_frames", EyeFrameRecorder(cam.width, cam.height, period))
+    builder.Connect(station.GetOutputPort("camera.rgb_image"), recorder.GetInputPort("color_image"))
+    tracker = senses.hand_tracker
+    samples = PortLog(
+        builder,
+        "demonstration_log",
+        {
+            "vision": tracker.GetOutputPort("hand_position"),
+            "valid": tracker.GetOutputPort("valid"),
+            "sounding": station.GetOutputPort("keyboard.notes_sounding"),
+        },
+        1.0 / demo.rate_hz,
+    )
+    per_frame = PortLog(
+        builder,
+        "tracker_log",
+        {"centre": tracker.GetOutputPort("hand_position"), "valid": tracker.GetOutputPort("valid")},
+        period,
+    )
+    run = BuildRun(rig, scenario, record=meshcat is not None)
+    t_end = demo.record_seconds() + 1e-6
+    run.advance(t_end, step=1.0 / demo.rate_hz, desc="demonstration", unit="sample", progress=progress)
+    logged = samples.read(run.context)
+    keep = logged["time"] >= demo.record_start_s - 1e-9
+    times = logged["time"][keep][: demo.points]
+    if len(times) != demo.points:
+        raise RuntimeError(f"demonstration: recorded {len(times)} samples, expected {demo.points}")
+    events = station.GetOutputPort("keyboard.note_events").Eval(run.station_context())
+    demonstration = Demonstration(
+        times=times - times[0],
+        vision=logged["vision"][keep][: demo.points],
+        vision_valid=logged["valid"][keep][: demo.points, 0] > 0.5,
+        touch=(logged["sounding"][keep][: demo.points].max(axis=1) > 0.5).astype(float),
+        notes=notes_played(events),
+        rate_hz=demo.rate_hz,
+        normalisation={"vision": ModalityNormalisation(scenario)["vision"]},
+        provenance={
+            "source": "simulation",
+            "seed": scenario.random_seed,
+            "record_start_s": demo.record_start_s,
+            "scenario_yaml": DumpScenario(scenario),
+        },
+    )
+    tracked = per_frame.read(run.context)
+    size = np.array([cam.width, cam.height], float)
+    frame_times = np.array(recorder.times)
+    # The tracked centre after each frame: the log's next sample (it publishes before the
+    # tracker's tick at the same instant).
+    index = np.searchsorted(tracked["time"], frame_times + 1e-9)
+    index = np.minimum(index, len(tracked["time"]) - 1)
+    return DemonstrationRun(
+        demonstration=demonstration,
+        frames=list(recorder.frames),
+        frame_times=frame_times,
+        frame_centres_px=tracked["centre"][index] * size,
+        frame_valid=tracked["valid"][index, 0] > 0.5,
+        note_events=list(events),
+        wall_seconds=run.wall_seconds,
+    )
+
+
+def demonstrate(scenario: Scenario, **kwargs) -> Demonstration:
+    """The paper's demonstration phase in the simulated scene: returns the Demonstration."""
+    return run_demonstration(scenario, **kwargs).demonstration
+
+
+def annotate(frame: np.ndarray, tracked_px=None, tracked_valid: bool = True, reference_px=None) -> np.ndarray:
+    """A copy of ``frame`` with the tracked centre (a cross: green, red when held) and the
+    reference point (a yellow circle) drawn on it."""
+    out = np.ascontiguousarray(frame[:, :, :3]).copy()
+    if reference_px is not None and np.all(np.isfinite(reference_px)):
+        cv2.circle(out, tuple(int(round(c)) for c in reference_px), 6, (255, 215, 0), 2)
+    if tracked_px is not None and np.all(np.isfinite(tracked_px)):
+        colour = (0, 220, 0) if tracked_valid else (230, 0, 0)
+        cv2.drawMarker(out, tuple(int(round(c)) for c in tracked_px), colour, cv2.MARKER_CROSS, 12, 2)
+    return out
+
+
+def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | None = None) -> dict:
+    """Writes demonstration.npz, demonstration_eye.mp4 (the eye with the tracked centre)
+    and demonstration.json into ``out``; returns the summary."""
+    out = ensure_output_dir(out)
+    d = run.demonstration
+    fps = fps or (1.0 / np.median(np.diff(run.frame_times)) if len(run.frame_times) > 1 else 15.0)
+    frames = [annotate(f, c, v) for f, c, v in zip(run.frames, run.frame_centres_px, run.frame_valid, strict=True)]
+    files = {
+        "demonstration": str(d.save(out / "demonstration.npz")),
+        "eye_video": str(write_video_atomic(out / "demonstration_eye.mp4", frames, fps)),
+        "summary": str(out / "demonstration.json"),
+    }
+    size = np.asarray(d.image_size or (1, 1), float)
+    px = d.vision[d.vision_valid] * size
+    summary = {
+        "points": d.T,
+        "rate_hz": d.rate_hz,
+        "seconds": float(d.times[-1]),
+        "notes": d.notes,
+        "touch_samples_on": int(d.touch.sum()),
+        "vision_valid_fraction": float(d.vision_valid.mean()),
+        "image_travel_px": (px.max(axis=0) - px.min(axis=0)).round(1).tolist() if len(px) else None,
+        "wall_seconds": run.wall_seconds,
+        "files": files,
+    }
+    write_json_atomic(out / "demonstration.json", summary)
+    return summary

@@ -1,0 +1,284 @@
+"""The teacher's demonstration (paper section III) and the references made from it.
+
+A :class:`Demonstration` is what the robot recorded while a teacher played two notes in
+front of its eye: the visual trajectory of the teacher's hand in the robot's image (the
+paper's N_target = 135 points at about 5 Hz), the touch reference p~* (1 while the
+teacher's key is down, else 0: the paper's piecewise-constant reference), the notes the
+teacher played, and the times. Pure numpy (no pydrake): saved and loaded like the
+dataset (.npz, schema version, no pickle, atomic write, a one-line error per malformed
+field). ``Demonstration.from_video`` makes one from a recorded video file through the
+same optical-flow core the robot's HandTracker uses.
+
+``teacher_pad_path`` is the teacher's scripted path (pure geometry); the simulated
+demonstration itself (:func:`drake_mmimit.experiments.demonstrate.demonstrate`) runs it in
+the station with the robot's camera and tracker.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from drake_mmimit import icub_constants as K
+from drake_mmimit.errors import DatasetError, InputFileError
+from drake_mmimit.io import write_atomic
+from drake_mmimit.layout import NOTE_NAMES, key_layout
+from drake_mmimit.npz import NpzFields, flags, json_mapping, number, numbers, strings, text, whole_number
+from drake_mmimit.perception.optical_flow import FlowTrackerConfig, track_video
+
+SCHEMA_VERSION = 1
+
+
+@dataclass
+class Demonstration:
+    """The demonstrated references (paper section III), sampled at ``rate_hz``.
+
+    ``times`` (T,) s from the first sample; ``vision`` (T, 2) the teacher hand's centre in
+    the image, normalised by (width, height) as the dataset's vision block is
+    (``normalisation["vision"]``); ``vision_valid`` (T,); ``touch`` (T,) in {0, 1};
+    ``notes`` the notes the teacher played, in order.
+    """
+
+    times: np.ndarray
+    vision: np.ndarray
+    touch: np.ndarray
+    notes: list[str]
+    rate_hz: float
+    vision_valid: np.ndarray | None = None
+    normalisation: dict[str, dict] = field(default_factory=dict)
+    provenance: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.times = np.asarray(self.times, float)
+        self.vision = np.asarray(self.vision, float)
+        self.touch = np.asarray(self.touch, float)
+        self.notes = [str(n) for n in self.notes]
+        T = self.times.shape[0] if self.times.ndim == 1 else -1
+        if self.vision_valid is None:
+            self.vision_valid = np.ones(max(T, 0), bool)
+        self.vision_valid = np.asarray(self.vision_valid, bool)
+        self.validate()
+
+    @property
+    def T(self) -> int:
+        return len(self.times)
+
+    @property
+    def image_size(self) -> tuple[int, int] | None:
+        vision = self.normalisation.get("vision", {})
+        return (int(vision["width"]), int(vision["height"])) if "width" in vision else None
+
+    def validate(self) -> None:
+        if self.times.ndim != 1 or len(self.times) < 2:
+            raise DatasetError(f"times: expected at least 2 samples, got shape {self.times.shape}")
+        T = len(self.times)
+        if not np.all(np.diff(self.times) > 0):
+            raise DatasetError("times: expected increasing sample times")
+        if self.vision.shape != (T, 2):
+            raise DatasetError(f"vision: expected shape ({T}, 2), got {self.vision.shape}")
+        if self.touch.shape != (T,):
+            raise DatasetError(f"touch: expected shape ({T},), got {self.touch.shape}")
+        if self.vision_valid.shape != (T,):
+            raise DatasetError(f"vision_valid: expected shape ({T},), got {self.vision_valid.shape}")
+        for name in ("times", "vision", "touch"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise DatasetError(f"{name}: contains NaN or infinite values")
+        if not np.all((self.touch == 0) | (self.touch == 1)):
+            raise DatasetError("touch: expected values in {0, 1}")
+        unknown = [n for n in self.notes if n not in NOTE_NAMES]
+        if unknown:
+            raise DatasetError(f"notes: {unknown} are not keys of the keyboard ({', '.join(NOTE_NAMES)})")
+        if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise DatasetError(f"rate_hz: expected > 0, got {self.rate_hz!r}")
+
+    def check_against(self, modalities: dict[str, int], normalisation: dict[str, dict]) -> None:
+        """Refuses (one line) a dataset whose modalities or normalisation differ from this
+        demonstration's (``modalities``: name -> rows of the dataset's blocks)."""
+        if modalities.get("vision") != 2:
+            raise DatasetError(f"modalities: the demonstration has vision (2 rows), the dataset has {modalities}")
+        if "touch" in modalities and modalities["touch"] != 1:
+            raise DatasetError(f"modalities: the demonstration's touch has 1 row, the dataset's {modalities['touch']}")
+        mine, theirs = self.normalisation.get("vision", {}), normalisation.get("vision", {})
+        for key in ("width", "height"):
+            if key in mine and key in theirs and mine[key] != theirs[key]:
+                raise DatasetError(
+                    f"normalisation['vision'][{key!r}]: the demonstration's image is {mine[key]} px, "
+                    f"the dataset's {theirs[key]} px (the same camera must see both)"
+                )
+
+    # -- references ----------------------------------------------------------------------
+    def first_valid(self) -> int:
+        """The first sample whose visual reference is valid (the tracker's first is not)."""
+        valid = np.flatnonzero(self.vision_valid)
+        if not len(valid):
+            raise DatasetError("vision_valid: the teacher's hand was never tracked")
+        return int(valid[0])
+
+    def reference(self, name: str, start: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(breaks, values) of a zero-order-hold reference for ``name`` ("vision" (2, T),
+        "touch" (1, T)), from the first valid sample, shifted to begin at ``start`` s; the
+        last value is held one more sample period."""
+        k0 = self.first_valid()
+        t = self.times[k0:] - self.times[k0] + start
+        if name == "vision":
+            values = self.vision[k0:].T
+        elif name == "touch":
+            values = self.touch[k0:][None, :]
+        else:
+            raise DatasetError(f"reference: expected 'vision' or 'touch', got {name!r}")
+        breaks = np.r_[t, t[-1] + 1.0 / self.rate_hz]
+        return breaks, np.hstack([values, values[:, -1:]])
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first valid sample to the last (the imitation's length)."""
+        return float(self.times[-1] - self.times[self.first_valid()])
+
+    # -- files ---------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        arrays = {
+            "schema_version": np.array(SCHEMA_VERSION),
+            "kind": np.array("drake_mmimit.demonstration"),
+            "times": self.times,
+            "vision": self.vision,
+            "vision_valid": self.vision_valid,
+            "touch": self.touch,
+            "notes": np.array(self.notes, dtype=str).reshape(-1),
+            "rate_hz": np.array(float(self.rate_hz)),
+            "normalisation_json": np.array(json.dumps(self.normalisation, sort_keys=True)),
+            "provenance_json": np.array(json.dumps(self.provenance, sort_keys=True)),
+        }
+        return write_atomic(path, lambda f: np.savez(f, **arrays), mode="wb")
+
+    @staticmethod
+    def load(path: str | Path) -> Demonstration:
+        """Reads a demonstration written by :meth:`save`; a one-line DatasetError naming the
+        file and the field if it cannot."""
+        f = NpzFields(path, "demonstration")
+        if "kind" not in f or f.read("kind", text) != "drake_mmimit.demonstration":
+            raise DatasetError(f.where + "kind missing (not a drake_mmimit demonstration)")
+        version = f.read("schema_version", whole_number)
+        if version != SCHEMA_VERSION:
+            raise DatasetError(f.where + f"schema_version: expected {SCHEMA_VERSION}, got {version}")
+        try:
+            return Demonstration(
+                times=f.read("times", numbers),
+                vision=f.read("vision", numbers),
+                vision_valid=f.read("vision_valid", flags),
+                touch=f.read("touch", numbers),
+                notes=f.read("notes", strings),
+                rate_hz=f.read("rate_hz", number),
+                normalisation=f.read("normalisation_json", json_mapping),
+                provenance=f.read("provenance_json", json_mapping),
+            )
+        except DatasetError as e:
+            raise f.error(e) from None
+
+    @staticmethod
+    def from_video(
+        path: str | Path,
+        touch: Sequence[float],
+        notes: Sequence[str],
+        rate: float = 5.0,
+        start: float = 0.0,
+        fps: float | None = None,
+        config: FlowTrackerConfig | None = None,
+    ) -> Demonstration:
+        """A demonstration from a video file of the teacher (the robot's view), tracked by
+        the optical-flow core: one sample every 1/``rate`` s from ``start`` s; ``touch``
+        holds the touch reference at those samples and ``notes`` the notes played.
+        ``fps``: the video's frame rate (default: as the file says)."""
+        import cv2  # only to read the file's frame rate
+
+        path = Path(path)
+        if not path.is_file():
+            raise InputFileError(f"video: {path} does not exist")
+        if fps is None:
+            capture = cv2.VideoCapture(str(path))
+            fps = capture.get(cv2.CAP_PROP_FPS) if capture.isOpened() else 0.0
+            capture.release()
+        if not fps or not np.isfinite(fps) or fps <= 0:
+            raise InputFileError(f"video: {path} has no frame rate (expected a readable video file, or pass fps)")
+        tracked = track_video(path, config)
+        n_frames = len(tracked["valid"])
+        touch = np.asarray(touch, float).reshape(-1)
+        T = len(touch)
+        frame_of = np.round((start + np.arange(T) / rate) * fps).astype(int)
+        if T < 2 or frame_of[-1] >= n_frames:
+            raise InputFileError(
+                f"video: {path} has {n_frames} frames at {fps:g} fps, expected at least "
+                f"{frame_of[-1] + 1 if T else 0} for {T} samples at {rate:g} Hz from {start:g} s"
+            )
+        frame = next(iter(_first_frame(path)))
+        height, width = frame.shape[:2]
+        return Demonstration(
+            times=np.arange(T) / rate,
+            vision=tracked["hand_position"][frame_of],
+            vision_valid=tracked["valid"][frame_of],
+            touch=touch,
+            notes=list(notes),
+            rate_hz=rate,
+            normalisation={"vision": {"kind": "image", "width": int(width), "height": int(height)}},
+            provenance={"source": "video", "path": str(path), "fps": float(fps), "start": float(start)},
+        )
+
+
+def _first_frame(path: Path):
+    import cv2
+
+    capture = cv2.VideoCapture(str(path))
+    try:
+        ok, bgr = capture.read()
+        if not ok:
+            raise InputFileError(f"video: {path} could not be read")
+        yield bgr
+    finally:
+        capture.release()
+
+
+# -------------------------------------------------------------------------------- the path
+def key_top_point(note: str, X_WKeyboard: np.ndarray) -> np.ndarray:
+    """Where a finger presses ``note``: 3 cm behind a white key's front edge (the part a
+    black key does not cover) or a black key's centre, on the key's top (world frame)."""
+    keys = {k["name"]: k for k in key_layout()}
+    key = keys[note]
+    x = key["x"] if key["black"] else -0.03
+    top = K.BLACK_KEY_RISE if key["black"] else 0.0
+    return (np.asarray(X_WKeyboard) @ np.array([x, key["y"], top, 1.0]))[:3]
+
+
+def teacher_pad_path(config, pad_home: np.ndarray, X_WKeyboard: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The teacher's playing pad along its scripted path: (times (K,), positions (K, 3)),
+    to be joined by straight lines (``config`` is a DemonstrationConfig).
+
+    From the robot hand's resting pad position: wait, move to ``clearance_m`` above the
+    black keys' tops over key A, press down to ``press_depth_m`` below the key's top, hold,
+    lift, move across to key B at the same clearance, press, hold, lift, rest.
+    """
+    a, b = (key_top_point(n, X_WKeyboard) for n in config.keys)
+    white_top = (np.asarray(X_WKeyboard) @ np.array([0.0, 0.0, 0.0, 1.0]))[2]
+    lift = white_top + K.BLACK_KEY_RISE + config.clearance_m  # clear of the black keys' tops
+    above_a = np.array([a[0], a[1], lift])
+    above_b = np.array([b[0], b[1], lift])
+    down_a = a - [0.0, 0.0, config.press_depth_m]
+    down_b = b - [0.0, 0.0, config.press_depth_m]
+    legs = [
+        (config.lead_in_s, pad_home),
+        (config.move_s, above_a),
+        (config.press_s, down_a),
+        (config.hold_s, down_a),
+        (config.press_s, above_a),
+        (config.move_s, above_b),
+        (config.press_s, down_b),
+        (config.hold_s, down_b),
+        (config.press_s, above_b),
+    ]
+    times, points = [0.0], [np.asarray(pad_home, float)]
+    for duration, point in legs:
+        times.append(times[-1] + duration)
+        points.append(np.asarray(point, float))
+    return np.array(times), np.array(points)

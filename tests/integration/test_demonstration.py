@@ -1,0 +1,64 @@
+"""The simulated teacher's demonstration (issue #8, must-show 2 and 7)."""
+
+import numpy as np
+import pytest
+
+from drake_mmimit.experiments.demonstrate import run_demonstration, write_demonstration
+from drake_mmimit.imitation.demonstration import Demonstration
+from drake_mmimit.io import write_video_atomic
+from drake_mmimit.scenario import Scenario
+
+
+@pytest.fixture(scope="module")
+def demo_run():
+    return run_demonstration(Scenario(), progress=False)
+
+
+def test_the_default_demonstration_has_135_points_at_5hz_and_the_two_notes_in_order(demo_run):
+    d = demo_run.demonstration
+    scenario = Scenario()
+    assert d.T == 135 and d.rate_hz == 5.0
+    np.testing.assert_allclose(np.diff(d.times), 0.2, atol=1e-9)
+    assert d.notes == scenario.demonstration.keys == ["F4", "G4"]
+    on_events = [e.note for e in demo_run.note_events if e.on]
+    assert on_events == ["F4", "G4"]  # one press each, nothing else sounded
+    assert d.vision_valid[1:].all()
+
+
+def test_the_touch_reference_is_one_exactly_while_the_teachers_key_is_down(demo_run):
+    d = demo_run.demonstration
+    t = d.times + Scenario().demonstration.record_start_s  # simulation time of each sample
+    events = demo_run.note_events
+    down = np.zeros(d.T, bool)
+    for on, off in zip(events[0::2], events[1::2], strict=True):
+        assert on.on and not off.on and on.note == off.note
+        down |= (t >= on.time) & (t < off.time)
+    # Sampled at 5 Hz: a sample sees the key down from the first tick after the note-on.
+    mismatched = np.flatnonzero(down != (d.touch > 0.5))
+    assert len(mismatched) == 0, mismatched
+    assert 2 * 12 <= d.touch.sum() <= 2 * 20  # each key held about 3 s (of 5 samples a second)
+    # Two on-stretches, one per note.
+    assert np.count_nonzero(np.diff(d.touch) > 0) == 2
+
+
+def test_the_demonstration_moves_the_hand_across_the_image_and_saves_loads_and_writes(demo_run, tmp_path):
+    d = demo_run.demonstration
+    px = d.vision * d.image_size
+    travel = px.max(axis=0) - px.min(axis=0)
+    assert travel.max() > 15.0  # the teacher's hand moved from key to key in the image
+    summary = write_demonstration(demo_run, tmp_path)
+    loaded = Demonstration.load(tmp_path / "demonstration.npz")
+    np.testing.assert_array_equal(loaded.vision, d.vision)
+    assert loaded.notes == d.notes and summary["points"] == 135
+    assert (tmp_path / "demonstration_eye.mp4").stat().st_size > 10_000
+
+
+def test_from_video_of_the_cameras_frames_gives_the_visual_reference_within_3px(demo_run, tmp_path):
+    d = demo_run.demonstration
+    video = write_video_atomic(tmp_path / "raw.mp4", demo_run.frames, fps=15.0)  # no overlays
+    dut = Demonstration.from_video(
+        video, touch=d.touch, notes=d.notes, rate=5.0, start=Scenario().demonstration.record_start_s
+    )
+    assert dut.T == d.T and dut.image_size == d.image_size
+    error_px = np.abs((dut.vision - d.vision) * d.image_size).max(axis=1)
+    assert error_px.max() <= 3.0, error_px.max()

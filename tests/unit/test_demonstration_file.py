@@ -1,0 +1,100 @@
+"""The Demonstration as data: checks, references, files (issue #8, bad input)."""
+
+import numpy as np
+import pytest
+
+from drake_mmimit.errors import DatasetError, InputFileError
+from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path
+from drake_mmimit.scenario import DemonstrationConfig
+
+
+def _demo(T=10):
+    t = np.arange(T) * 0.2
+    return Demonstration(
+        times=t,
+        vision=np.c_[0.3 + 0.01 * np.arange(T), np.full(T, 0.5)],
+        touch=(np.arange(T) >= 5).astype(float),
+        notes=["F4", "G4"],
+        rate_hz=5.0,
+        vision_valid=np.r_[False, np.ones(T - 1, bool)],
+        normalisation={"vision": {"kind": "image", "width": 320, "height": 240}},
+    )
+
+
+def test_a_demonstration_saves_and_loads_bit_for_bit(tmp_path):
+    d = _demo()
+    loaded = Demonstration.load(d.save(tmp_path / "d.npz"))
+    for name in ("times", "vision", "touch", "vision_valid"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(d, name))
+    assert loaded.notes == d.notes and loaded.image_size == (320, 240)
+
+
+def test_references_start_at_the_first_valid_sample_and_hold_the_last():
+    breaks, values = _demo().reference("vision", start=1.0)
+    assert breaks[0] == 1.0 and len(breaks) == 10  # 9 valid samples and one held period
+    np.testing.assert_allclose(values[:, 0], [0.31, 0.5])
+    np.testing.assert_allclose(values[:, -1], values[:, -2])
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"times": [0.0]}, "times: expected at least 2 samples"),
+        ({"vision": np.full((10, 2), np.nan)}, "vision: contains NaN"),
+        ({"touch": np.full(10, 0.5)}, "touch: expected values in {0, 1}"),
+        ({"notes": ["F4", "H9"]}, "notes: ['H9'] are not keys"),
+        ({"rate_hz": 0.0}, "rate_hz: expected > 0"),
+    ],
+)
+def test_a_bad_demonstration_is_refused_with_one_line_naming_the_field(change, message):
+    d = _demo()
+    fields = dict(
+        times=d.times, vision=d.vision, touch=d.touch, notes=d.notes, rate_hz=d.rate_hz, vision_valid=d.vision_valid
+    )
+    fields.update(change)
+    if "times" in change:
+        fields.update(vision=d.vision[:1], touch=d.touch[:1], vision_valid=d.vision_valid[:1])
+    with pytest.raises(DatasetError) as info:
+        Demonstration(**fields)
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_truncated_or_foreign_file_is_one_line_naming_it(tmp_path):
+    path = _demo().save(tmp_path / "d.npz")
+    path.write_bytes(path.read_bytes()[:200])
+    with pytest.raises(DatasetError, match="truncated"):
+        Demonstration.load(path)
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, x=np.zeros(3))
+    with pytest.raises(DatasetError, match="not a drake_mmimit demonstration"):
+        Demonstration.load(foreign)
+
+
+def test_a_dataset_of_another_camera_is_refused():
+    with pytest.raises(DatasetError, match=r"normalisation\['vision'\]\['width'\]"):
+        _demo().check_against({"vision": 2, "touch": 1}, {"vision": {"width": 640, "height": 480}})
+    with pytest.raises(DatasetError, match="modalities"):
+        _demo().check_against({"touch": 1}, {})
+
+
+def test_a_missing_or_unreadable_video_is_one_line_naming_it(tmp_path):
+    with pytest.raises(InputFileError, match="does not exist"):
+        Demonstration.from_video(tmp_path / "nope.mp4", touch=[0, 0], notes=[])
+    junk = tmp_path / "junk.mp4"
+    junk.write_bytes(b"not a video at all")
+    with pytest.raises(InputFileError) as info:
+        Demonstration.from_video(junk, touch=[0, 0], notes=[])
+    assert str(junk) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_the_teachers_path_visits_both_keys_and_clears_the_black_keys():
+    config = DemonstrationConfig()
+    X = np.eye(4)
+    X[:3, 3] = [-0.22, -0.29, -0.02]
+    home = np.array([-0.3, -0.15, 0.01])
+    times, pads = teacher_pad_path(config, home, X)
+    assert times[-1] == pytest.approx(config.path_seconds())
+    assert np.all(np.diff(times) > 0)
+    lowest_move = min(pads[2, 2], pads[5, 2], pads[6, 2])  # above A, after lifting, above B
+    assert lowest_move >= -0.02 + 0.0064 + config.clearance_m - 1e-9
+    assert pads[3, 2] == pytest.approx(-0.02 - config.press_depth_m)
