@@ -11,8 +11,13 @@ from pathlib import Path
 from pydrake.geometry import Meshcat
 
 from drake_mmimit.errors import InputError
+from drake_mmimit.experiments.demonstrate import run_demonstration, write_demonstration
 from drake_mmimit.experiments.explore import run_exploration, write_exploration
+from drake_mmimit.experiments.imitate import imitate, write_imitation
 from drake_mmimit.experiments.scene import run_scene
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.imitation.demonstration import Demonstration
+from drake_mmimit.imitation.variants import VARIANT_NAMES, Variant
 from drake_mmimit.io import ensure_output_dir
 from drake_mmimit.scenario import LoadScenario, Scenario, ValidateScenario
 
@@ -100,8 +105,123 @@ def _cmd_explore(args) -> int:
     return 0
 
 
-class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Shows each option's default, keeps the descriptions' line breaks."""
+def _apply_imitation_options(scenario: Scenario, args) -> None:
+    if args.variant is not None:
+        scenario.imitation.search = Variant(args.variant)
+    if args.radius is not None:
+        scenario.imitation.search.radius = args.radius
+    if getattr(args, "lock_joint", False):
+        scenario.imitation.lock_constrained_joints = True
+    if getattr(args, "dead_skin", False):
+        scenario.imitation.dead_skin = True
+        scenario.imitation.infer_touch = True
+
+
+def _print_imitation(summary: dict) -> None:
+    print(f"notes demonstrated: {' '.join(summary['notes_demonstrated'])}")
+    print(f"notes played:       {' '.join(summary['notes_played']) or '(none)'}")
+    print(
+        f"success (demonstrated notes in order): {summary['success']}; clean success (nothing else): "
+        f"{summary['clean_success']}; wrong notes: {' '.join(summary['wrong_notes']) or '(none)'}"
+    )
+    errors = ", ".join(f"{m} {v:.3f}" for m, v in summary["errors_normalised"].items())
+    px = summary["vision_error_px"]
+    print(
+        f"mean |executed - reference| (normalised): {errors}; vision error {px['mean']:.1f} px mean, "
+        f"{px['median']:.1f} px median"
+    )
+    held = ", ".join(
+        f"{n} {d:.1f} deg"
+        for n, d in zip(summary["constrained_joints"], summary["constrained_max_deviation_deg"], strict=True)
+    )
+    print(
+        f"held joint(s) max deviation: {held or '(none)'}; void searches {summary['void_searches']} of "
+        f"{summary['control_ticks']} ticks; neighbours per tick median {summary['neighbours_per_tick']['median']:g}"
+    )
+    if summary["touch_error_percent"]:
+        print(
+            "ticks with touch error != 0: "
+            + ", ".join(f"{k} {v:.1f}%" for k, v in summary["touch_error_percent"].items())
+            + " (paper III-C: executed 14.8%, inferred 4%)"
+        )
+    for path in summary["files"].values():
+        print(f"wrote {path}")
+
+
+def _cmd_demonstrate(args) -> int:
+    scenario = _scenario(args.scenario)
+    run = run_demonstration(scenario, meshcat=_live_meshcat(args))
+    summary = write_demonstration(run, args.out)
+    print(
+        f"the teacher played {' '.join(summary['notes'])}: {summary['points']} points at {summary['rate_hz']:g} Hz, "
+        f"touch on in {summary['touch_samples_on']}, hand travel {summary['image_travel_px']} px in the image"
+    )
+    for path in summary["files"].values():
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_imitate(args) -> int:
+    scenario = _scenario(args.scenario)
+    _apply_imitation_options(scenario, args)
+    ValidateScenario(scenario)
+    dataset = SensorimotorDataset.load(args.dataset)
+    demonstration = Demonstration.load(args.demonstration)
+    result = imitate(dataset, demonstration, scenario, meshcat=_live_meshcat(args))
+    _print_imitation(write_imitation(result, args.out))
+    return 0
+
+
+def _cmd_piano(args) -> int:
+    scenario = _scenario(args.scenario)
+    if args.seed is not None:
+        scenario.random_seed = args.seed
+    _apply_imitation_options(scenario, args)
+    ValidateScenario(scenario)
+    out = Path(args.out)
+    # Files given on the command line are read before any simulation runs.
+    dataset = SensorimotorDataset.load(args.dataset) if args.dataset else None
+    demonstration = Demonstration.load(args.demonstration) if args.demonstration else None
+    meshcat = _live_meshcat(args)
+    if dataset is None:
+        print(f"1/3 exploration: babbling {args.primitives} primitives (seed {scenario.random_seed})")
+        run = run_exploration(scenario, args.primitives, meshcat=meshcat)
+        write_exploration(run, out / "exploration")
+        dataset = run.dataset
+    if demonstration is None:
+        print("2/3 demonstration: the teacher plays " + " then ".join(scenario.demonstration.keys))
+        demo_run = run_demonstration(scenario, meshcat=meshcat)
+        write_demonstration(demo_run, out / "demonstration")
+        demonstration = demo_run.demonstration
+    print(f"3/3 imitation ({args.variant or 'default'} variant)")
+    result = imitate(dataset, demonstration, scenario, meshcat=meshcat)
+    _print_imitation(write_imitation(result, out))
+    return 0
+
+
+def _add_imitation_options(parser) -> None:
+    parser.add_argument(
+        "--variant", choices=VARIANT_NAMES, default=None, help="solver variant (default: the scenario's)"
+    )
+    parser.add_argument(
+        "--radius", type=_positive_float, default=None, help="range-search radius r (default: the variant's)"
+    )
+    parser.add_argument("--lock-joint", action="store_true", help="also brake the held joint physically")
+    parser.add_argument(
+        "--dead-skin",
+        action="store_true",
+        help="the skin is dead: the controller uses touch inferred from proprioception",
+    )
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Shows each option's default (when it has one), keeps the descriptions' line breaks."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default not in (None, False, argparse.SUPPRESS) and "%(default)" not in text:
+            text += " (default: %(default)s)"
+        return text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -140,6 +260,52 @@ def build_parser() -> argparse.ArgumentParser:
     explore.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
     explore.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
     explore.set_defaults(func=_cmd_explore)
+
+    piano = sub.add_parser(
+        "piano",
+        help="the paper's experiment: explore, watch the teacher play two notes, play them back",
+        description="The main job (paper III-A). The robot babbles N primitives (or loads a dataset), watches "
+        "the teacher's hand play two notes in its eye (or loads a demonstration), then plays them back by range "
+        "search over what it learned, with its shoulder yaw held.\nWrites exploration/ and demonstration/ "
+        "folders, result.json, fig5_imitation.png, eye.mp4 and piano.html.",
+        formatter_class=_Formatter,
+    )
+    piano.add_argument("--out", required=True, help="output folder (created if needed)")
+    piano.add_argument("--primitives", type=_positive_int, default=50, help="N, the number of babbling primitives")
+    piano.add_argument("--seed", type=int, default=None, help="the scenario's random_seed; default: scenario's")
+    piano.add_argument("--dataset", default=None, help="a dataset.npz to use instead of exploring")
+    piano.add_argument("--demonstration", default=None, help="a demonstration.npz to use instead of demonstrating")
+    piano.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
+    piano.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
+    _add_imitation_options(piano)
+    piano.set_defaults(func=_cmd_piano)
+
+    demonstrate = sub.add_parser(
+        "demonstrate",
+        help="the teacher plays the scenario's two notes in front of the robot's eye",
+        description="Simulate the teacher's demonstration (paper III) and record it as the robot sees it.\n"
+        "Writes demonstration.npz, demonstration_eye.mp4 and demonstration.json.",
+        formatter_class=_Formatter,
+    )
+    demonstrate.add_argument("--out", required=True, help="output folder (created if needed)")
+    demonstrate.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
+    demonstrate.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
+    demonstrate.set_defaults(func=_cmd_demonstrate)
+
+    imitate_parser = sub.add_parser(
+        "imitate",
+        help="play back a saved demonstration with a saved dataset",
+        description="Imitate (paper II-B) a demonstration.npz with a dataset.npz.\n"
+        "Writes result.json, fig5_imitation.png, eye.mp4 and piano.html.",
+        formatter_class=_Formatter,
+    )
+    imitate_parser.add_argument("--dataset", required=True, help="the dataset.npz (from explore or piano)")
+    imitate_parser.add_argument("--demonstration", required=True, help="the demonstration.npz (from demonstrate)")
+    imitate_parser.add_argument("--out", required=True, help="output folder (created if needed)")
+    imitate_parser.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
+    imitate_parser.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
+    _add_imitation_options(imitate_parser)
+    imitate_parser.set_defaults(func=_cmd_imitate)
     return parser
 
 

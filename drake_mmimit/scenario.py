@@ -27,6 +27,7 @@ from pydrake.systems.sensors import CameraConfig
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, ScenarioError
+from drake_mmimit.imitation.search import SearchSettings
 from drake_mmimit.kinematics import eye_optical_frame, project
 from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
@@ -37,6 +38,7 @@ __all__ = [
     "DemonstrationConfig",
     "DumpScenario",
     "ExplorationConfig",
+    "ImitationConfig",
     "EyeConfig",
     "KeyboardConfig",
     "LoadScenario",
@@ -346,6 +348,54 @@ class DemonstrationConfig:
 
 
 @dataclass
+class ImitationConfig:
+    """The imitation phase (paper sections II-B, III): the controller and the task's faults.
+
+    ``modalities``: the senses imitated (rows: all of vision and touch; for
+    proprioception, only the ``constrained_joints``, each held at its start angle, the
+    paper's n = 3 shoulder yaw). ``search``: the range search and solve (the paper's variant
+    is ``SearchSettings()``). ``period``: the controller's tick (the paper's 5 Hz);
+    ``send_period``: how often the command is re-sent for the arm's 100 ms timeout;
+    ``start_s``: when control starts (the tracker must see the hand first).
+    Faults: ``lock_constrained_joints`` also brakes those joints physically (the station's
+    brake); ``dead_skin`` gives the controller an all-zero touch (the true touch is still
+    measured, hidden, for the errors), and ``infer_touch`` then feeds it the touch inferred
+    from proprioception instead (section II-C).
+    """
+
+    modalities: list[str] = field(default_factory=lambda: ["proprioception", "vision", "touch"])
+    constrained_joints: list[str] = field(default_factory=lambda: ["shoulder_yaw"])
+    search: SearchSettings = field(default_factory=SearchSettings)
+    period: float = 0.2
+    send_period: float = 0.05
+    start_s: float = 0.4
+    lock_constrained_joints: bool = False
+    dead_skin: bool = False
+    infer_touch: bool = False
+
+    def validate(self, prefix: str = "imitation.") -> None:
+        allowed = ("proprioception", "vision", "touch")
+        if not self.modalities or any(m not in allowed for m in self.modalities):
+            _fail(prefix, "modalities", f"some of {list(allowed)}", self.modalities)
+        if "vision" not in self.modalities:
+            _fail(prefix, "modalities", "vision among them (the demonstration is visual)", self.modalities)
+        for name in self.constrained_joints:
+            if name not in K.ARM_JOINT_NAMES:
+                _fail(prefix, "constrained_joints", f"names from {list(K.ARM_JOINT_NAMES)}", name)
+        if "proprioception" in self.modalities and not self.constrained_joints:
+            _fail(prefix, "constrained_joints", "at least one joint when proprioception is imitated", [])
+        self.search.validate(f"{prefix}search.")
+        if not self.period > 0:
+            _fail(prefix, "period", "> 0 s", self.period)
+        if not 0 < self.send_period <= self.period:
+            _fail(prefix, "send_period", f"in (0, period = {self.period}] s", self.send_period)
+        if not self.start_s >= 0:
+            _fail(prefix, "start_s", ">= 0 s", self.start_s)
+        if self.infer_touch and not self.dead_skin:
+            _fail(prefix, "infer_touch", "only with dead_skin (inference stands in for a missing sense)", True)
+
+
+@dataclass
 class Scenario:
     """Everything a run of the station needs; ``random_seed`` is the one seed from which
     every system's randomness is derived (the same seed gives the same numbers)."""
@@ -359,6 +409,7 @@ class Scenario:
     senses: SensesConfig = field(default_factory=SensesConfig)
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     demonstration: DemonstrationConfig = field(default_factory=DemonstrationConfig)
+    imitation: ImitationConfig = field(default_factory=ImitationConfig)
 
 
 # ---------------------------------------------------------------------------- validation
@@ -388,6 +439,7 @@ def ValidateScenario(scenario: Scenario) -> None:
         scenario.senses.validate("senses.")
         scenario.exploration.validate("exploration.")
         scenario.demonstration.validate("demonstration.")
+        scenario.imitation.validate("imitation.")
     except ScenarioError:
         raise
     except ConfigError as e:

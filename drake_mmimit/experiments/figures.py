@@ -139,3 +139,55 @@ def figure_4(run: ExplorationRun) -> bytes:
         zoom.set_title(f"zoom: {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} px explored", fontsize=8)
         mark_inset(ax, zoom, loc1=2, loc2=4, fc="none", ec="0.3", lw=0.8)
     return png(fig)
+
+
+def figure_5(result) -> bytes:
+    """Like the paper's Fig. 5, for one imitation (an ImitationResult): the vision error over
+    time (px), and executed against reference for each modality: the hand's x and y in the
+    image, touch p~, and the held joint(s)."""
+    t = result.times
+    size = np.asarray(result.image_size, float)
+    panels = ["error", "vision_x", "vision_y"]
+    if "touch" in result.reference:
+        panels.append("touch")
+    if "proprioception" in result.reference:
+        panels.append("proprioception")
+    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(10, 1.2 + 1.9 * len(panels)))
+    for ax, panel in zip(axes, panels, strict=True):
+        if panel == "error":
+            ax.plot(t, result.vision_error_px(), color="tab:red", lw=1.2)
+            ax.set_ylabel("vision error\n|s_V - r_V| (px)")
+        elif panel in ("vision_x", "vision_y"):
+            k = 0 if panel == "vision_x" else 1
+            ax.plot(t, result.reference["vision"][:, k] * size[k], color="k", lw=1.5, label="reference (teacher)")
+            ax.plot(t, result.executed["vision"][:, k] * size[k], color="tab:blue", lw=1.2, label="executed (robot)")
+            ax.set_ylabel(f"hand {'xy'[k]} (px)")
+            if k == 0:
+                ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+        elif panel == "touch":
+            ax.step(t, result.reference["touch"][:, 0], where="post", color="k", lw=1.5, label=f"reference {P_TILDE}*")
+            true = result.true_touch if result.true_touch is not None else result.executed["touch"][:, 0]
+            ax.step(t, true + 0.03, where="post", color="tab:blue", lw=1.2, label=f"executed {P_TILDE}")
+            if result.inferred_touch is not None:
+                ax.step(t, result.inferred_touch - 0.03, where="post", color="tab:green", lw=1.2, label="inferred")
+            ax.set_ylabel(f"touch {P_TILDE}")
+            ax.set_yticks([0, 1])
+            ax.set_ylim(-0.2, 1.2)
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+        else:
+            for j, name in enumerate(result.constrained_joints):
+                ax.plot(t, result.reference["proprioception"][:, j], color="k", lw=1.5, label=f"{name} reference")
+                ax.plot(t, result.executed["proprioception"][:, j], color="tab:blue", lw=1.2, label=f"{name} executed")
+            ax.set_ylabel("held joint\n(normalised)")
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    axes[-1].set_xlabel("time (s) from the start of the imitation; one sample per control tick")
+    verdict = "success" if result.success else "failure"
+    if result.success:
+        verdict += ", clean" if result.clean_success else ", not clean"
+    fig.suptitle(
+        f"Imitation (like the paper's Fig. 5): demonstrated {' '.join(result.notes_demonstrated)}, "
+        f"played {' '.join(result.notes_played) or '(none)'} ({verdict})",
+        x=0.45,
+    )
+    fig.tight_layout()
+    return png(fig)

@@ -23,7 +23,9 @@ class RangeSearchImitationController(LeafSystem):
     neighbour) commands zero and is counted. A tick where a ``<modality>_valid`` input
     reads 0 (e.g. the tracker lost the hand) commands zero and is counted as skipped.
     The command is re-stamped every ``send_period`` s (default 0.05 s), as a robot module
-    streams it, so that a velocity interface with a 100 ms timeout keeps it.
+    streams it, so that a velocity interface with a 100 ms timeout keeps it. With the
+    jacobian solver's ``posture_gain``, the posture at the first tick (all proprioception
+    rows) is kept in state and the null-space pull aims at it.
 
     .. pydrake_system::
 
@@ -75,8 +77,13 @@ class RangeSearchImitationController(LeafSystem):
             self._references.append(self.DeclareVectorInputPort(f"{name}_reference", len(idx)))
         self._valid = [self.DeclareVectorInputPort(f"{v}_valid", 1) for v in validity]
         self._e = np.zeros(self.core.M)
-        # [v (J), stamp, neighbours, void searches, skipped ticks]
-        self._state = self.DeclareDiscreteState(J + 4)
+        self._posture = self.core.settings.posture_gain > 0
+        if self._posture and ("proprioception" not in self.core.rows or dataset.blocks["proprioception"].shape[0] != J):
+            raise ConfigError("posture_gain: expected proprioception of every joint among the active modalities")
+        names = list(self.core.rows)
+        self._proprioception = self._sensed[names.index("proprioception")][0] if "proprioception" in names else None
+        # [v (J), stamp, neighbours, void searches, skipped ticks, start posture (J), posture kept]
+        self._state = self.DeclareDiscreteState(2 * J + 5)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, start, self._solve)
         self.DeclarePeriodicDiscreteUpdateEvent(send_period, start, self._send)
         ticket = {self.discrete_state_ticket(self._state)}
@@ -116,7 +123,14 @@ class RangeSearchImitationController(LeafSystem):
             x[J + 1] = 0.0
             x[J + 3] += 1.0
             return
-        result = self.core.command(self.wanted_displacement(context))
+        posture_error = None
+        if self._posture:
+            s = self._proprioception.Eval(context)
+            if x[2 * J + 4] < 0.5:
+                x[J + 4 : 2 * J + 4] = s
+                x[2 * J + 4] = 1.0
+            posture_error = x[J + 4 : 2 * J + 4] - s
+        result = self.core.command(self.wanted_displacement(context), posture_error)
         x[:J] = result.command
         x[J + 1] = result.neighbours
         if result.void:

@@ -11,15 +11,18 @@ from the primitives' half-stroke d/2 to the control period. No neighbour within 
 The paper's variant is ``SearchSettings()``: first half-strokes only, a radius, pinv.
 Named options beside it: the return strokes as more columns (``include_return``), the k
 nearest columns in place of a radius (``k_nearest``), weights on the rows of the search
-and the solve (``row_weights``), non-negative weights (``solver="nnls"``).
+and the solve (``row_weights``), non-negative weights (``solver="nnls"``), and
+``solver="jacobian"``: the neighbours' columns fit a local linear model S~ = M A~ (a
+sensorimotor Jacobian learned from the primitives, no kinematic model) and the command is
+its minimum-norm joint velocity v* = M+ e, which moves the joints no sense measures as
+little as it can; ``posture_gain`` then pulls the joints back towards their start angles
+in the null space of M only (so the sensed rows do not feel it, to first order).
 
 Units: as the dataset's (the paper's normalised spaces). A note on the radius: in these
 units a touch column's change is 0 or +-1 while the other rows change by about 0.1 or
 less per primitive, so any r between about 0.12 and 0.9 selects the columns only by their
 touch change; below about 0.12 it starts to select by vision and proprioception too.
 """
-
-from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -31,7 +34,7 @@ from scipy.spatial import cKDTree
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 
-SOLVERS = ("pinv", "nnls")
+SOLVERS = ("pinv", "nnls", "jacobian")
 
 
 @dataclass
@@ -42,8 +45,10 @@ class SearchSettings:
     takes the k nearest columns instead (then ``radius`` is unused). ``include_return``
     adds each primitive's return stroke (-v_i and its effect) as a column. ``row_weights``
     maps a modality to the weight of its rows in the search and the solve (default 1).
-    ``solver``: "pinv" (w = pinv(S~) e by SVD) or "nnls" (w >= 0). ``gain`` scales the
-    command (1: reach the wanted displacement in one control period).
+    ``solver``: "pinv" (w = pinv(S~) e by SVD), "nnls" (w >= 0) or "jacobian" (v = M+ e
+    with M = S~ A~' (A~ A~' + ridge I)^-1). ``gain`` scales the command (1: reach the
+    wanted displacement in one control period). ``posture_gain`` (1/s, jacobian only): the
+    null-space pull towards the start posture.
     """
 
     radius: float = 0.3
@@ -53,6 +58,8 @@ class SearchSettings:
     solver: str = "pinv"
     gain: float = 1.0
     rcond: float = 1e-6
+    ridge: float = 1e-4
+    posture_gain: float = 0.0
 
     def validate(self, prefix: str = "") -> None:
         if not (np.isfinite(self.radius) and self.radius > 0):
@@ -63,6 +70,14 @@ class SearchSettings:
             raise ConfigError(f"{prefix}solver: expected one of {list(SOLVERS)}, got {self.solver!r}")
         if not (np.isfinite(self.gain) and self.gain > 0):
             raise ConfigError(f"{prefix}gain: expected a number > 0, got {self.gain!r}")
+        if not (np.isfinite(self.ridge) and self.ridge >= 0):
+            raise ConfigError(f"{prefix}ridge: expected a number >= 0, got {self.ridge!r}")
+        if not (np.isfinite(self.posture_gain) and self.posture_gain >= 0):
+            raise ConfigError(f"{prefix}posture_gain: expected a number >= 0 (1/s), got {self.posture_gain!r}")
+        if self.posture_gain > 0 and self.solver != "jacobian":
+            raise ConfigError(
+                f"{prefix}posture_gain: expected 0 unless solver is 'jacobian', got {self.posture_gain!r}"
+            )
         for name, weight in self.row_weights.items():
             if not (np.isfinite(weight) and weight > 0):
                 raise ConfigError(f"{prefix}row_weights[{name!r}]: expected a number > 0, got {weight!r}")
@@ -136,6 +151,7 @@ class RangeSearchImitation:
         self.row_names = [f"{m}[{r}]" for m, rs in self.rows.items() for r in rs]
         self._w = np.concatenate([np.full(len(r), self.settings.row_weights.get(m, 1.0)) for m, r in self.rows.items()])
         self.S, self.A = S, A
+        self.joint_span = data.joint_upper - data.joint_lower
         self._SW = S * self._w[:, None]
         self._tree = cKDTree(self._SW.T)
         self._scale = float(scale) * self.settings.gain
@@ -161,8 +177,11 @@ class RangeSearchImitation:
             return np.sort(np.atleast_1d(idx))
         return np.array(sorted(self._tree.query_ball_point(q, self.settings.radius)), dtype=int)
 
-    def command(self, e: Sequence[float]) -> SearchResult:
-        """v* for the wanted displacement ``e`` = reference - state on the active rows."""
+    def command(self, e: Sequence[float], posture_error: Sequence[float] | None = None) -> SearchResult:
+        """v* for the wanted displacement ``e`` = reference - state on the active rows.
+
+        ``posture_error``: start posture - current posture, in the dataset's normalised
+        proprioception (J,), used by the jacobian solver's null-space pull."""
         e = np.asarray(e, float)
         if e.shape != (self.M,) or not np.all(np.isfinite(e)):
             raise ConfigError(f"e: expected {self.M} finite values ({self.row_names}), got {e!r}")
@@ -171,6 +190,16 @@ class RangeSearchImitation:
             return SearchResult(np.zeros(self.J), 0, True, np.zeros(0))
         S_n = self._SW[:, idx]
         target = self._w * e
+        if self.settings.solver == "jacobian":
+            A_n = self.A[:, idx]
+            # The local sensorimotor Jacobian of the neighbours: S~ = M A~ (least squares).
+            M = S_n @ A_n.T @ np.linalg.inv(A_n @ A_n.T + self.settings.ridge * np.eye(self.J))
+            M_pinv = np.linalg.pinv(M, rcond=self.settings.rcond)
+            v = self._scale * (M_pinv @ target)
+            if self.settings.posture_gain > 0 and posture_error is not None:
+                pull = self.settings.posture_gain * np.asarray(posture_error, float) * self.joint_span
+                v = v + (np.eye(self.J) - M_pinv @ M) @ pull
+            return SearchResult(v, len(idx), False, M_pinv @ target)
         if self.settings.solver == "nnls":
             w, _ = nnls(S_n, target)
         else:

@@ -1,0 +1,140 @@
+"""Every solver variant of the imitation controller on the same datasets and demonstration.
+
+For each seed, a dataset explored with that seed (N primitives) is made once (or read from
+``--datasets``), and the one demonstration is played back by every variant; each result
+goes to ``OUT/<variant>/seed<k>.json`` as it finishes, so an interrupted sweep resumes.
+Writes ``OUT/variants.json`` and ``OUT/variants.md`` (successes, clean successes, errors).
+
+    python benchmarks/imitation_variants.py --seeds 0-9 --variants paper return knn20 --out out/variants
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from drake_mmimit.experiments.demonstrate import run_demonstration, write_demonstration
+from drake_mmimit.experiments.explore import run_exploration, write_exploration
+from drake_mmimit.experiments.imitate import imitate
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.imitation.demonstration import Demonstration
+from drake_mmimit.imitation.variants import VARIANT_NAMES, Variant
+from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_text_atomic
+from drake_mmimit.scenario import Scenario
+
+
+def _seeds(text: str) -> list[int]:
+    if "-" in text:
+        a, b = text.split("-")
+        return list(range(int(a), int(b) + 1))
+    return [int(s) for s in text.split(",")]
+
+
+def _dataset(seed: int, n: int, folder: Path) -> str:
+    path = folder / f"seed{seed}" / "dataset.npz"
+    if not path.is_file():
+        run = run_exploration(Scenario(random_seed=seed), n, progress=False)
+        write_exploration(run, path.parent)
+    return str(path)
+
+
+def _one(variant: str, seed: int, dataset: str, demonstration: str, out: str, lock: bool, dead_skin: bool) -> dict:
+    scenario = Scenario(random_seed=seed)
+    scenario.imitation.search = Variant(variant)
+    scenario.imitation.lock_constrained_joints = lock
+    scenario.imitation.dead_skin = dead_skin
+    scenario.imitation.infer_touch = dead_skin
+    result = imitate(
+        SensorimotorDataset.load(dataset), Demonstration.load(demonstration), scenario, progress=False, record=False
+    )
+    summary = {**result.summary(), "seed": seed, "variant_name": variant}
+    write_json_atomic(out, summary)
+    return summary
+
+
+def table(results: dict[str, list[dict]]) -> tuple[list[dict], str]:
+    rows = []
+    for variant, runs in results.items():
+        runs = sorted(runs, key=lambda r: r["seed"])
+        px = [r["vision_error_px"]["median"] for r in runs]
+        rows.append(
+            {
+                "variant": variant,
+                "runs": len(runs),
+                "success": sum(r["success"] for r in runs),
+                "clean_success": sum(r["clean_success"] for r in runs),
+                "median_vision_error_px": float(np.median(px)) if px else None,
+                "median_yaw_deviation_deg": float(np.median([max(r["constrained_max_deviation_deg"]) for r in runs])),
+                "void_searches": int(sum(r["void_searches"] for r in runs)),
+                "seeds_failed": [r["seed"] for r in runs if not r["success"]],
+                "seeds_not_clean": [r["seed"] for r in runs if not r["clean_success"]],
+            }
+        )
+    md = [
+        "| variant | runs | success | clean success | median vision error (px) | median held-joint deviation (deg) "
+        "| void searches | seeds failed | seeds not clean |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        md.append(
+            f"| {r['variant']} | {r['runs']} | {r['success']}/{r['runs']} | {r['clean_success']}/{r['runs']} | "
+            f"{r['median_vision_error_px']:.2f} | {r['median_yaw_deviation_deg']:.2f} | {r['void_searches']} | "
+            f"{r['seeds_failed']} | {r['seeds_not_clean']} |"
+        )
+    return rows, "\n".join(md) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", default="0-9", help="seeds, e.g. 0-9 or 0,3,5")
+    parser.add_argument("--variants", nargs="+", default=list(VARIANT_NAMES), choices=VARIANT_NAMES)
+    parser.add_argument("--primitives", type=int, default=50)
+    parser.add_argument("--datasets", default=None, help="folder of seed<k>/dataset.npz (default: OUT/datasets)")
+    parser.add_argument("--demonstration", default=None, help="demonstration.npz (default: made in OUT)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--lock-joint", action="store_true")
+    parser.add_argument("--dead-skin", action="store_true")
+    parser.add_argument("--out", default="out/variants")
+    args = parser.parse_args()
+    out = ensure_output_dir(args.out)
+    seeds = _seeds(args.seeds)
+    datasets = Path(args.datasets) if args.datasets else out / "datasets"
+    demonstration = args.demonstration
+    if demonstration is None:
+        demonstration = str(out / "demonstration" / "demonstration.npz")
+        if not Path(demonstration).is_file():
+            write_demonstration(run_demonstration(Scenario(), progress=False), out / "demonstration")
+    with ProcessPoolExecutor(args.workers) as pool:
+        paths = {}
+        jobs = {pool.submit(_dataset, s, args.primitives, datasets): s for s in seeds}
+        for job in tqdm(as_completed(jobs), total=len(jobs), desc="datasets"):
+            paths[jobs[job]] = job.result()
+        results: dict[str, list[dict]] = {v: [] for v in args.variants}
+        jobs = {}
+        for variant in args.variants:
+            for seed in seeds:
+                path = out / variant / f"seed{seed}.json"
+                if path.is_file():
+                    results[variant].append(json.loads(path.read_text()))
+                    continue
+                job = pool.submit(
+                    _one, variant, seed, paths[seed], demonstration, str(path), args.lock_joint, args.dead_skin
+                )
+                jobs[job] = variant
+        for job in tqdm(as_completed(jobs), total=len(jobs), desc="imitations"):
+            results[jobs[job]].append(job.result())
+    rows, md = table(results)
+    write_json_atomic(out / "variants.json", {"seeds": seeds, "primitives": args.primitives, "rows": rows})
+    write_text_atomic(out / "variants.md", md)
+    print(md)
+    print(f"wrote {out / 'variants.json'} and {out / 'variants.md'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,404 @@
+"""The imitation experiment (paper sections II-B, II-C and III-A): the robot plays back the
+teacher's demonstration by range search over what it learned, with one joint held, and
+(optionally) with its skin dead and touch inferred.
+
+``imitate(dataset, demonstration, scenario)`` builds the station, the senses, the
+references (Drake's TrajectorySource over the demonstration's zero-order holds, and a
+constant for each held joint), the :class:`RangeSearchImitationController` and the
+keyboard's note log; runs the demonstration's length; returns an :class:`ImitationResult`.
+``write_imitation`` writes result.json, fig5_imitation.png, eye.mp4 and piano.html.
+"""
+
+import copy
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Rgba
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_mmimit import icub_constants as K
+from drake_mmimit.errors import DatasetError
+from drake_mmimit.experiments.demonstrate import annotate
+from drake_mmimit.experiments.figures import figure_5
+from drake_mmimit.experiments.harness import BuildRun, Run, StartRig
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.imitation.controller import RangeSearchImitationController
+from drake_mmimit.imitation.demonstration import Demonstration
+from drake_mmimit.imitation.inference import ModalityInference
+from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
+from drake_mmimit.keyboard import notes_played
+from drake_mmimit.kinematics import palm_pose
+from drake_mmimit.layout import hand_centre
+from drake_mmimit.logs import PortLog
+from drake_mmimit.perception.proprioception import normalise_joints
+from drake_mmimit.plumbing import ARM_INSTANCE
+from drake_mmimit.scenario import DumpScenario, Scenario, X_WEye, X_WKeyboard, intrinsics, keyboard_centre
+from drake_mmimit.viz import EyeFrameRecorder, LookAt, OfflineMeshcat
+
+REPLAY_CAMERA_OFFSET = np.array([-0.30, -0.21, 0.24])
+
+
+def demonstrated_notes_in_order(played: Sequence[str], demonstrated: Sequence[str]) -> tuple[bool, list[int]]:
+    """Whether ``demonstrated`` occurs in order within ``played`` (other notes allowed: the
+    paper's criterion), and the indices of ``played`` that matched (earliest match)."""
+    matched, k = [], 0
+    for i, note in enumerate(played):
+        if k < len(demonstrated) and note == demonstrated[k]:
+            matched.append(i)
+            k += 1
+    return k == len(demonstrated), matched
+
+
+def merged_repeats(notes: Sequence[str]) -> list[str]:
+    """The notes with immediate repeats of one note merged (E4 E4 F4 -> E4 F4)."""
+    return [n for i, n in enumerate(notes) if i == 0 or n != notes[i - 1]]
+
+
+@dataclass
+class ImitationResult:
+    """One imitation: executed and reference trajectories per modality (T x rows, in the
+    normalised spaces, sampled at the controller's ticks), the notes, and the measures."""
+
+    times: np.ndarray
+    executed: dict[str, np.ndarray]
+    reference: dict[str, np.ndarray]
+    notes_demonstrated: list[str]
+    notes_played: list[str]
+    neighbours: np.ndarray
+    void_searches: int
+    skipped_ticks: int
+    constrained_joints: list[str]
+    constrained_deviation_deg: list[float]
+    joint_positions: np.ndarray
+    image_size: tuple[int, int]
+    variant: dict
+    inferred_touch: np.ndarray | None = None
+    true_touch: np.ndarray | None = None
+    wall_seconds: float = 0.0
+    frames: list[np.ndarray] = field(default_factory=list, repr=False)
+    frame_times: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    frame_centres_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
+    frame_valid: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
+    provenance: dict = field(default_factory=dict)
+    replay: Run | None = field(default=None, repr=False)  # the run, to write its Meshcat replay
+
+    @property
+    def success(self) -> bool:
+        """The demonstrated notes occur in order in the notes played (the paper's III-A)."""
+        return demonstrated_notes_in_order(self.notes_played, self.notes_demonstrated)[0]
+
+    @property
+    def clean_success(self) -> bool:
+        """The notes played, immediate repeats merged, are exactly the demonstrated ones."""
+        return merged_repeats(self.notes_played) == list(self.notes_demonstrated)
+
+    @property
+    def wrong_notes(self) -> list[str]:
+        """The notes played that are not the in-order match of the demonstrated ones."""
+        _, matched = demonstrated_notes_in_order(self.notes_played, self.notes_demonstrated)
+        return [n for i, n in enumerate(self.notes_played) if i not in matched]
+
+    def errors(self) -> dict[str, float]:
+        """Mean absolute error between executed and reference, per modality, normalised."""
+        return {m: float(np.mean(np.abs(self.executed[m] - self.reference[m]))) for m in self.reference}
+
+    def vision_error_px(self) -> np.ndarray:
+        """(T,) distance between the tracked hand and the visual reference, in pixels."""
+        d = (self.executed["vision"] - self.reference["vision"]) * np.asarray(self.image_size, float)
+        return np.linalg.norm(d, axis=1)
+
+    def touch_error_percent(self) -> dict[str, float]:
+        """Percentage of control ticks where eps_T != 0 (paper III-C): for the executed (true,
+        measured) touch and, when inferred, for the inferred touch."""
+        ref = self.reference.get("touch")
+        if ref is None:
+            return {}
+        true = self.true_touch if self.true_touch is not None else self.executed["touch"][:, 0]
+        out = {"executed": 100.0 * float(np.mean(np.abs(true - ref[:, 0]) > 0.5))}
+        if self.inferred_touch is not None:
+            out["inferred"] = 100.0 * float(np.mean(np.abs(self.inferred_touch - ref[:, 0]) > 0.5))
+            out["inferred_agrees_with_reference"] = 100.0 - out["inferred"]
+        return out
+
+    def summary(self) -> dict:
+        px = self.vision_error_px()
+        return {
+            "notes_demonstrated": self.notes_demonstrated,
+            "notes_played": self.notes_played,
+            "success": self.success,
+            "clean_success": self.clean_success,
+            "wrong_notes": self.wrong_notes,
+            "errors_normalised": self.errors(),
+            "vision_error_px": {"mean": float(px.mean()), "median": float(np.median(px)), "max": float(px.max())},
+            "touch_error_percent": self.touch_error_percent(),
+            "void_searches": self.void_searches,
+            "skipped_ticks": self.skipped_ticks,
+            "control_ticks": len(self.times),
+            "neighbours_per_tick": {
+                "median": float(np.median(self.neighbours)),
+                "min": int(self.neighbours.min()),
+                "max": int(self.neighbours.max()),
+            },
+            "constrained_joints": self.constrained_joints,
+            "constrained_max_deviation_deg": self.constrained_deviation_deg,
+            "variant": self.variant,
+            "wall_seconds": self.wall_seconds,
+        }
+
+
+def _zoh(breaks: np.ndarray, values: np.ndarray) -> TrajectorySource:
+    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, values))
+
+
+def imitation_scenario(scenario: Scenario) -> Scenario:
+    """The scenario imitation runs in: the held joints also braked when asked."""
+    im = scenario.imitation
+    if not im.lock_constrained_joints:
+        return scenario
+    changed = copy.deepcopy(scenario)
+    changed.arm.locked_joints = sorted(set(changed.arm.locked_joints) | set(im.constrained_joints))
+    return changed
+
+
+def imitate(
+    dataset: SensorimotorDataset,
+    demonstration: Demonstration,
+    scenario: Scenario,
+    *,
+    progress: bool = True,
+    meshcat=None,
+    record: bool = True,
+) -> ImitationResult:
+    """Plays the demonstration back on the iCub station by range search over ``dataset``
+    (paper II-B), as ``scenario.imitation`` says; with ``record``, keeps the eye's frames
+    and a Meshcat replay for :func:`write_imitation`."""
+    scenario = imitation_scenario(scenario)
+    im = scenario.imitation
+    modalities = {m: dataset.blocks[m].shape[0] for m in dataset.modalities}
+    missing = [m for m in im.modalities if m not in modalities]
+    if missing:
+        raise DatasetError(f"modalities: the dataset has no {missing} (it has {dataset.modalities})")
+    if dataset.joint_names != list(K.ARM_JOINT_NAMES):
+        raise DatasetError(f"joint_names: expected the iCub arm's {list(K.ARM_JOINT_NAMES)}, got {dataset.joint_names}")
+    demonstration.check_against(modalities, dataset.normalisation)
+    cam = scenario.eye.camera
+    if demonstration.image_size not in (None, (cam.width, cam.height)):
+        raise DatasetError(
+            f"normalisation['vision']: the demonstration's image is {demonstration.image_size}, "
+            f"the scenario's camera {cam.width}x{cam.height}"
+        )
+    held = [K.ARM_JOINT_NAMES.index(n) for n in im.constrained_joints]
+    rows = {}
+    if "proprioception" in im.modalities:
+        rows["proprioception"] = held
+    rows["vision"] = None
+    if "touch" in im.modalities:
+        rows["touch"] = None
+
+    if record and meshcat is None:
+        meshcat = OfflineMeshcat()
+    if meshcat is not None:
+        target = keyboard_centre(scenario)
+        LookAt(meshcat, target, target + REPLAY_CAMERA_OFFSET)
+    rig = StartRig(scenario, meshcat=meshcat)
+    builder, station, senses = rig.builder, rig.station, rig.senses
+    sensed = senses.modality_ports()
+    start = im.start_s
+    controller = builder.AddNamedSystem(
+        "imitation_controller",
+        RangeSearchImitationController(
+            dataset, rows, im.search, period=im.period, send_period=im.send_period, start=start, validity=["vision"]
+        ),
+    )
+    builder.Connect(controller.GetOutputPort("velocity"), station.GetInputPort(f"{ARM_INSTANCE}.velocity"))
+    builder.Connect(
+        controller.GetOutputPort("command_timestamp"), station.GetInputPort(f"{ARM_INSTANCE}.command_timestamp")
+    )
+    builder.Connect(sensed["vision"], controller.GetInputPort("vision"))
+    builder.Connect(senses.hand_tracker.GetOutputPort("valid"), controller.GetInputPort("vision_valid"))
+    references = {}
+    breaks, values = demonstration.reference("vision", start=start)
+    references["vision"] = builder.AddNamedSystem("vision_reference", _zoh(breaks, values))
+    if "touch" in rows:
+        breaks_t, values_t = demonstration.reference("touch", start=start)
+        references["touch"] = builder.AddNamedSystem("touch_reference", _zoh(breaks_t, values_t))
+    lim = np.deg2rad(K.ARM_LIMITS_DEG)
+    home = np.deg2rad(scenario.arm.home_deg)
+    if "proprioception" in rows:
+        q_star = normalise_joints(home, lim[:, 0], lim[:, 1])[held]  # held at their start angles
+        references["proprioception"] = builder.AddNamedSystem("proprioception_reference", ConstantVectorSource(q_star))
+        builder.Connect(sensed["proprioception"], controller.GetInputPort("proprioception"))
+    for name, source in references.items():
+        builder.Connect(source.get_output_port(), controller.GetInputPort(f"{name}_reference"))
+
+    inference = None
+    touch_for_controller = sensed["touch"]
+    if "touch" in rows and im.dead_skin:
+        if im.infer_touch:
+            inference = builder.AddNamedSystem(
+                "touch_inference",
+                ModalityInference(dataset, {"proprioception": None}, "touch", period=im.period, start=start),
+            )
+            builder.Connect(sensed["proprioception"], inference.GetInputPort("proprioception"))
+            touch_for_controller = inference.GetOutputPort("touch_inferred")
+        else:
+            touch_for_controller = builder.AddNamedSystem("dead_skin", ConstantVectorSource([0.0])).get_output_port()
+    if "touch" in rows:
+        builder.Connect(touch_for_controller, controller.GetInputPort("touch"))
+
+    ports = {
+        "proprioception": sensed["proprioception"],
+        "vision": sensed["vision"],
+        "vision_valid": senses.hand_tracker.GetOutputPort("valid"),
+        "touch": sensed["touch"],
+        "neighbours": controller.GetOutputPort("num_neighbours"),
+        "joint_positions": station.GetOutputPort(f"{ARM_INSTANCE}.position_measured"),
+    }
+    for name, source in references.items():
+        ports[f"{name}_reference"] = source.get_output_port()
+    if inference is not None:
+        ports["touch_inferred"] = inference.GetOutputPort("touch_inferred")
+    log = PortLog(builder, "imitation_log", ports, im.period)
+    recorder = None
+    period = scenario.senses.tracker.period
+    if record:
+        recorder = builder.AddNamedSystem("eye_frames", EyeFrameRecorder(cam.width, cam.height, period))
+        builder.Connect(station.GetOutputPort("camera.rgb_image"), recorder.GetInputPort("color_image"))
+        frame_log = PortLog(
+            builder,
+            "tracker_log",
+            {"centre": sensed["vision"], "valid": senses.hand_tracker.GetOutputPort("valid")},
+            period,
+        )
+
+    run = BuildRun(rig, scenario, record=record)
+    t_end = start + demonstration.duration + im.period + 1e-6
+    run.advance(t_end, step=im.period, desc="imitation", unit="tick", progress=progress)
+    logged = log.read(run.context)
+    ticks = (logged["time"] >= start + im.period - 1e-9) & (logged["time"] <= start + demonstration.duration + 1e-9)
+    controller_context = controller.GetMyContextFromRoot(run.context)
+    events = station.GetOutputPort("keyboard.note_events").Eval(run.station_context())
+    q = logged["joint_positions"][ticks]
+    deviation = np.rad2deg(np.abs(q[:, held] - home[held]).max(axis=0)).tolist() if held else []
+    executed = {"vision": logged["vision"][ticks]}
+    reference = {"vision": logged["vision_reference"][ticks]}
+    if "touch" in rows:
+        executed["touch"] = logged["touch"][ticks]
+        reference["touch"] = logged["touch_reference"][ticks]
+    if "proprioception" in rows:
+        executed["proprioception"] = logged["proprioception"][ticks][:, held]
+        reference["proprioception"] = logged["proprioception_reference"][ticks]
+    result = ImitationResult(
+        times=logged["time"][ticks] - start,
+        executed=executed,
+        reference=reference,
+        notes_demonstrated=list(demonstration.notes),
+        notes_played=notes_played(events),
+        neighbours=logged["neighbours"][ticks, 0].astype(int),
+        void_searches=int(controller.GetOutputPort("void_searches").Eval(controller_context)[0]),
+        skipped_ticks=int(controller.GetOutputPort("skipped_ticks").Eval(controller_context)[0]),
+        constrained_joints=list(im.constrained_joints),
+        constrained_deviation_deg=deviation,
+        joint_positions=q,
+        image_size=(cam.width, cam.height),
+        variant={
+            "search": {
+                "radius": im.search.radius,
+                "k_nearest": im.search.k_nearest,
+                "include_return": im.search.include_return,
+                "row_weights": dict(im.search.row_weights),
+                "solver": im.search.solver,
+                "gain": im.search.gain,
+            },
+            "lock_constrained_joints": im.lock_constrained_joints,
+            "dead_skin": im.dead_skin,
+            "infer_touch": im.infer_touch,
+        },
+        inferred_touch=logged["touch_inferred"][ticks, 0] if inference is not None else None,
+        true_touch=logged["touch"][ticks, 0] if im.dead_skin and "touch" in rows else None,
+        wall_seconds=run.wall_seconds,
+        provenance={
+            "dataset_provenance": dataset.provenance,
+            "demonstration_provenance": {k: v for k, v in demonstration.provenance.items() if k != "scenario_yaml"},
+            "scenario_yaml": DumpScenario(scenario),
+        },
+    )
+    if recorder is not None:
+        tracked = frame_log.read(run.context)
+        frame_times = np.array(recorder.times)
+        index = np.minimum(np.searchsorted(tracked["time"], frame_times + 1e-9), len(tracked["time"]) - 1)
+        result.frames = list(recorder.frames)
+        result.frame_times = frame_times
+        result.frame_centres_px = tracked["centre"][index] * np.array([cam.width, cam.height], float)
+        result.frame_valid = tracked["valid"][index, 0] > 0.5
+        result.provenance["reference_breaks"] = breaks.tolist()
+        result.provenance["reference_values"] = values.tolist()
+    if meshcat is not None and record:
+        _draw_paths(meshcat, scenario, result, breaks, values)
+        result.replay = run
+    return result
+
+
+def back_project_to_plane(scenario: Scenario, pixels: np.ndarray, z: float) -> np.ndarray:
+    """World points (K, 3) where the eye's rays through ``pixels`` (K, 2) meet the plane z."""
+    fx, fy, cx, cy = intrinsics(scenario)
+    X = X_WEye(scenario)
+    rays_C = np.c_[(pixels[:, 0] - cx) / fx, (pixels[:, 1] - cy) / fy, np.ones(len(pixels))]
+    rays_W = rays_C @ X[:3, :3].T
+    origin = X[:3, 3]
+    s = (z - origin[2]) / rays_W[:, 2]
+    return origin + s[:, None] * rays_W
+
+
+def _draw_paths(meshcat, scenario: Scenario, result: ImitationResult, breaks, values) -> None:
+    """The hand's executed path (its centre, from the joint angles) and the visual
+    reference back-projected onto the key plane, as Meshcat lines in the replay."""
+    centre = np.r_[hand_centre(), 1.0]
+    executed = np.array([(palm_pose(q) @ centre)[:3] for q in result.joint_positions])
+    z = float(X_WKeyboard(scenario).translation()[2])
+    reference = back_project_to_plane(scenario, values.T * np.asarray(result.image_size, float), z)
+    meshcat.SetLine("/imitation/executed_hand_path", executed.T, 3.0, Rgba(0.1, 0.4, 1.0, 1.0))
+    meshcat.SetLine("/imitation/reference_on_key_plane", reference.T, 3.0, Rgba(1.0, 0.6, 0.0, 1.0))
+
+
+def reference_at(breaks: np.ndarray, values: np.ndarray, t: float) -> np.ndarray:
+    """The zero-order-hold reference's value at time ``t``."""
+    k = int(np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, values.shape[1] - 1))
+    return values[:, k]
+
+
+def write_imitation(result: ImitationResult, out: str | Path) -> dict:
+    """Writes result.json, fig5_imitation.png, eye.mp4 (the robot's eye with the reference
+    point and the tracked centre) and piano.html (the Meshcat replay) into ``out``."""
+    out = ensure_output_dir(out)
+    files = {"figure_5": str(write_bytes_atomic(out / "fig5_imitation.png", figure_5(result)))}
+    if result.frames:
+        breaks = np.asarray(result.provenance["reference_breaks"])
+        values = np.asarray(result.provenance["reference_values"])
+        size = np.asarray(result.image_size, float)
+        start = breaks[0]
+        frames = [
+            annotate(f, c, v, reference_at(breaks, values, t) * size if t >= start else None)
+            for f, c, v, t in zip(
+                result.frames, result.frame_centres_px, result.frame_valid, result.frame_times, strict=True
+            )
+        ]
+        fps = 1.0 / float(np.median(np.diff(result.frame_times)))
+        files["eye_video"] = str(write_video_atomic(out / "eye.mp4", frames, fps))
+    if result.replay is not None:
+        files["replay"] = str(result.replay.save_replay(out / "piano.html"))
+    files["result"] = str(out / "result.json")
+    summary = {**result.summary(), "files": files}
+    series = {
+        "times": result.times.tolist(),
+        "executed": {m: v.tolist() for m, v in result.executed.items()},
+        "reference": {m: v.tolist() for m, v in result.reference.items()},
+        "neighbours": result.neighbours.tolist(),
+    }
+    if result.inferred_touch is not None:
+        series["inferred_touch"] = result.inferred_touch.tolist()
+    write_json_atomic(out / "result.json", {**summary, "series": series})
+    return summary

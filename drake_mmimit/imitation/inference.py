@@ -1,0 +1,136 @@
+"""Inference on a missing modality (paper section II-C): the pure core and its LeafSystem.
+
+With modality m2 missing (e.g. the skin is dead) and m1 sensed (e.g. proprioception), the
+measured change of m1 over one tick is compared with what the primitives did: the columns
+of S_m1 near it (range search, kd-tree) give w = pinv(S~_m1) ds_m1, and the change of m2
+is inferred as S~_m2 w; integrated over the ticks it is the inferred state of m2 (touch
+clipped to [0, 1]).
+"""
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+from scipy.spatial import cKDTree
+
+from drake_mmimit.errors import ConfigError, DatasetError
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.imitation.search import ActiveRows, SearchSettings
+
+
+class ModalityInferenceCore:
+    """ds_m2 from ds_m1 by range search over the dataset (pure numpy/scipy).
+
+    ``source``: modality -> rows (None for all) of the sensed modalities; ``target``: the
+    missing one. ``settings``: radius or k nearest, and whether the return strokes count
+    (they are the only samples of touch turning off when babbling starts off the keys).
+    """
+
+    def __init__(
+        self,
+        dataset: SensorimotorDataset,
+        source: Mapping[str, Sequence[int] | None],
+        target: str,
+        settings: SearchSettings | None = None,
+    ):
+        self.settings = settings or SearchSettings(include_return=True)
+        self.settings.validate()
+        if target in source:
+            raise ConfigError(f"target: {target!r} cannot be inferred from itself")
+        rows = ActiveRows(source).resolve(dataset)
+        if target not in dataset.blocks:
+            raise DatasetError(f"target: the dataset has no {target!r} (it has {dataset.modalities})")
+        data = dataset.only_valid()
+        S1 = np.vstack([data.blocks[m][r] for m, r in rows.items()])
+        S2 = data.blocks[target]
+        if self.settings.include_return and data.A_return.shape[1]:
+            S1 = np.hstack([S1, np.vstack([data.return_blocks[m][r] for m, r in rows.items()])])
+            S2 = np.hstack([S2, data.return_blocks[target]])
+        self.rows, self.target = rows, target
+        self.S1, self.S2 = S1, S2
+        self._tree = cKDTree(S1.T)
+
+    def infer(self, ds_source: Sequence[float]) -> tuple[np.ndarray, int]:
+        """(ds_target, neighbours) for the change ``ds_source`` (at the primitives' scale)."""
+        ds = np.asarray(ds_source, float)
+        if ds.shape != (self.S1.shape[0],):
+            raise ConfigError(f"ds_source: expected {self.S1.shape[0]} values, got shape {ds.shape}")
+        if self.settings.k_nearest > 0:
+            _, idx = self._tree.query(ds, k=min(int(self.settings.k_nearest), self.S1.shape[1]))
+            idx = np.atleast_1d(idx)
+        else:
+            idx = np.array(self._tree.query_ball_point(ds, self.settings.radius), dtype=int)
+        if len(idx) == 0:
+            return np.zeros(self.S2.shape[0]), 0
+        w = np.linalg.pinv(self.S1[:, idx], rcond=self.settings.rcond) @ ds
+        return self.S2[:, idx] @ w, len(idx)
+
+
+class ModalityInference(LeafSystem):
+    """The inferred value of a missing modality (paper section II-C), every ``period`` s.
+
+    Each tick, the change of the sensed modalities since the last tick is scaled to the
+    primitives' half-stroke ((d/2) / period), the core infers the missing modality's
+    change, scaled back, and adds it to the estimate, which starts at ``initial`` and is
+    clipped to [0, 1] (touch). ``<target>_inferred`` is the estimate thresholded at 0.5
+    (touch is binary); ``<target>_estimate`` the estimate itself.
+
+    .. pydrake_system::
+
+        name: ModalityInference
+        input_ports:
+        - <modality> (each sensed source modality, in order)
+        output_ports:
+        - <target>_inferred
+        - <target>_estimate
+    """
+
+    def __init__(
+        self,
+        dataset: SensorimotorDataset,
+        source: Mapping[str, Sequence[int] | None],
+        target: str = "touch",
+        settings: SearchSettings | None = None,
+        period: float = 0.2,
+        start: float = 0.0,
+        initial: float = 0.0,
+    ):
+        super().__init__()
+        if not (np.isfinite(period) and period > 0):
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
+        self.core = ModalityInferenceCore(dataset, source, target, settings)
+        self._scale = (dataset.duration / 2) / period
+        self._inputs = []
+        for name, rows in self.core.rows.items():
+            self._inputs.append((self.DeclareVectorInputPort(name, dataset.blocks[name].shape[0]), np.array(rows)))
+        m1 = self.core.S1.shape[0]
+        m2 = self.core.S2.shape[0]
+        self._m1, self._m2 = m1, m2
+        self._s = np.zeros(m1)
+        # [previous source (m1), estimate (m2), started flag]
+        self._state = self.DeclareDiscreteState(np.r_[np.zeros(m1), np.full(m2, float(initial)), 0.0])
+        self.DeclarePeriodicDiscreteUpdateEvent(period, start, self._update)
+        ticket = {self.discrete_state_ticket(self._state)}
+        self.DeclareVectorOutputPort(f"{target}_inferred", m2, self._calc_inferred, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(f"{target}_estimate", m2, self._calc_estimate, prerequisites_of_calc=ticket)
+
+    def _update(self, context, discrete_state) -> None:
+        k = 0
+        for port, rows in self._inputs:
+            self._s[k : k + len(rows)] = port.Eval(context)[rows]
+            k += len(rows)
+        x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
+        m1, m2 = self._m1, self._m2
+        if x[-1] > 0.5:
+            ds, _ = self.core.infer((self._s - x[:m1]) * self._scale)
+            x[m1 : m1 + m2] = np.clip(x[m1 : m1 + m2] + ds / self._scale, 0.0, 1.0)
+        x[:m1] = self._s
+        x[-1] = 1.0
+
+    def _calc_inferred(self, context, output) -> None:
+        x = context.get_discrete_state(self._state).value()
+        output.SetFromVector((x[self._m1 : self._m1 + self._m2] > 0.5).astype(float))
+
+    def _calc_estimate(self, context, output) -> None:
+        x = context.get_discrete_state(self._state).value()
+        output.SetFromVector(x[self._m1 : self._m1 + self._m2])
