@@ -273,7 +273,8 @@ class DemonstrationConfig:
     pose), waits ``lead_in_s``, moves in ``move_s`` to ``clearance_m`` above key A, presses
     in ``press_s`` down to ``press_depth_m`` below its top (the key stops at its 10 mm dip),
     holds ``hold_s``, lifts in ``press_s``, moves across to key B the same way, presses,
-    holds, lifts, and rests. The robot's eye records ``points`` samples at ``rate_hz``
+    holds, lifts, and rests. With one key (section III-C's task: one note, held in
+    constant contact) it stops after the first lift. The robot's eye records ``points`` samples at ``rate_hz``
     (the paper: 135 points at about 5 Hz), from ``record_start_s`` (once the tracker sees
     the hand). Meanwhile the robot's arm is at ``arm_away_deg``, out of the camera's view.
     ``teacher_rgba``: the teacher hand's colour (default: the robot hand's skin);
@@ -298,15 +299,15 @@ class DemonstrationConfig:
 
     def path_seconds(self) -> float:
         """How long the teacher's path takes, lead-in to the last lift."""
-        return self.lead_in_s + 2 * (self.move_s + 2 * self.press_s + self.hold_s)
+        return self.lead_in_s + len(self.keys) * (self.move_s + 2 * self.press_s + self.hold_s)
 
     def record_seconds(self) -> float:
         """The time of the last recorded sample."""
         return self.record_start_s + (self.points - 1) / self.rate_hz
 
     def validate(self, prefix: str = "demonstration.") -> None:
-        if len(self.keys) != 2 or self.keys[0] == self.keys[1]:
-            _fail(prefix, "keys", "two different notes", self.keys)
+        if len(self.keys) not in (1, 2) or len(set(self.keys)) != len(self.keys):
+            _fail(prefix, "keys", "one note, or two different notes", self.keys)
         for key in self.keys:
             if key not in NOTE_NAMES:
                 _fail(prefix, "keys", f"notes the keyboard has ({', '.join(NOTE_NAMES)})", key)

@@ -257,26 +257,17 @@ def teacher_pad_path(config, pad_home: np.ndarray, X_WKeyboard: np.ndarray) -> t
 
     From the robot hand's resting pad position: wait, move to ``clearance_m`` above the
     black keys' tops over key A, press down to ``press_depth_m`` below the key's top, hold,
-    lift, move across to key B at the same clearance, press, hold, lift, rest.
+    lift, move across to key B at the same clearance, press, hold, lift, rest (with one
+    key, rest after the first lift).
     """
-    a, b = (key_top_point(n, X_WKeyboard) for n in config.keys)
     white_top = (np.asarray(X_WKeyboard) @ np.array([0.0, 0.0, 0.0, 1.0]))[2]
     lift = white_top + K.BLACK_KEY_RISE + config.clearance_m  # clear of the black keys' tops
-    above_a = np.array([a[0], a[1], lift])
-    above_b = np.array([b[0], b[1], lift])
-    down_a = a - [0.0, 0.0, config.press_depth_m]
-    down_b = b - [0.0, 0.0, config.press_depth_m]
-    legs = [
-        (config.lead_in_s, pad_home),
-        (config.move_s, above_a),
-        (config.press_s, down_a),
-        (config.hold_s, down_a),
-        (config.press_s, above_a),
-        (config.move_s, above_b),
-        (config.press_s, down_b),
-        (config.hold_s, down_b),
-        (config.press_s, above_b),
-    ]
+    legs = [(config.lead_in_s, pad_home)]
+    for note in config.keys:
+        top = key_top_point(note, X_WKeyboard)
+        above = np.array([top[0], top[1], lift])
+        down = top - [0.0, 0.0, config.press_depth_m]
+        legs += [(config.move_s, above), (config.press_s, down), (config.hold_s, down), (config.press_s, above)]
     times, points = [0.0], [np.asarray(pad_home, float)]
     for duration, point in legs:
         times.append(times[-1] + duration)

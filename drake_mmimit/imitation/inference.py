@@ -71,9 +71,10 @@ class ModalityInference(LeafSystem):
 
     Each tick, the change of the sensed modalities since the last tick is scaled to the
     primitives' half-stroke ((d/2) / period), the core infers the missing modality's
-    change, scaled back, and adds it to the estimate, which starts at ``initial`` and is
-    clipped to [0, 1] (touch). ``<target>_inferred`` is the estimate thresholded at 0.5
-    (touch is binary); ``<target>_estimate`` the estimate itself.
+    change, scaled back, and adds it to the estimate, which starts at ``initial`` (the
+    missing modality's last known value) and is clipped to [0, 1] (the normalised range).
+    ``<target>_inferred`` is the estimate thresholded at 0.5 (touch is binary);
+    ``<target>_estimate`` the estimate itself.
 
     .. pydrake_system::
 
@@ -93,7 +94,7 @@ class ModalityInference(LeafSystem):
         settings: SearchSettings | None = None,
         period: float = 0.2,
         start: float = 0.0,
-        initial: float = 0.0,
+        initial: float | Sequence[float] = 0.0,
     ):
         super().__init__()
         if not (np.isfinite(period) and period > 0):
@@ -108,7 +109,8 @@ class ModalityInference(LeafSystem):
         self._m1, self._m2 = m1, m2
         self._s = np.zeros(m1)
         # [previous source (m1), estimate (m2), started flag]
-        self._state = self.DeclareDiscreteState(np.r_[np.zeros(m1), np.full(m2, float(initial)), 0.0])
+        start_value = np.broadcast_to(np.asarray(initial, float), (m2,))
+        self._state = self.DeclareDiscreteState(np.r_[np.zeros(m1), start_value, 0.0])
         self.DeclarePeriodicDiscreteUpdateEvent(period, start, self._update)
         ticket = {self.discrete_state_ticket(self._state)}
         self.DeclareVectorOutputPort(f"{target}_inferred", m2, self._calc_inferred, prerequisites_of_calc=ticket)

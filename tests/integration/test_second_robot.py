@@ -19,14 +19,19 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer
+from pydrake.systems.primitives import Demultiplexer, TrajectorySource
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
+from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit.arm import MakeJointVelocityInterface
 from drake_mmimit.experiments.explore import write_exploration
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.exploration.wiring import AddExploration
+from drake_mmimit.imitation.controller import RangeSearchImitationController
+from drake_mmimit.imitation.inference import ModalityInference
+from drake_mmimit.imitation.search import SearchSettings
+from drake_mmimit.logs import PortLog
 from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.perception.proprioception import Proprioception
@@ -85,8 +90,9 @@ HAND = "0.93 0.78 0.62 1"
 START = {2: [0.5, 0.9], 3: [0.3, 0.6, 0.4]}
 
 
-def _explore_planar_arm(tmp_path, num_joints: int, textured: bool):
-    """Babbles a planar arm seen from above with proprioception and vision (no touch)."""
+def _planar_rig(tmp_path, num_joints: int, textured: bool):
+    """A planar arm seen from above by a camera, with its velocity interface, the
+    HandTracker and Proprioception: (builder, ports) before any method is added."""
     texture = str(models_dir() / HAND_TEXTURE) if textured else ""
     sdf = tmp_path / "planar.sdf"
     sdf.write_text(planar_arm_sdf(num_joints, texture))
@@ -106,9 +112,8 @@ def _explore_planar_arm(tmp_path, num_joints: int, textured: bool):
     builder.Connect(plant.get_state_output_port(arm), interface.GetInputPort("state"))
     builder.Connect(interface.GetOutputPort("desired_state"), plant.get_desired_state_input_port(arm))
     # A camera 0.35 m above the arm, looking straight down.
-    width, height = 160, 120
     scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(RenderEngineVtkParams()))
-    core = RenderCameraCore("vtk", CameraInfo(width, height, 1.2), ClippingRange(0.05, 3.0), RigidTransform())
+    core = RenderCameraCore("vtk", CameraInfo(WIDTH, HEIGHT, 1.2), ClippingRange(0.05, 3.0), RigidTransform())
     camera = builder.AddSystem(
         RgbdSensor(
             plant.GetBodyFrameIdOrThrow(plant.world_body().index()),
@@ -120,29 +125,41 @@ def _explore_planar_arm(tmp_path, num_joints: int, textured: bool):
     builder.Connect(scene_graph.get_query_output_port(), camera.query_object_input_port())
     # A plain, single-coloured hand needs the tracker's preset for untextured hands.
     flow = FlowTrackerConfig() if textured else FlowTrackerConfig.for_untextured([8, 55, 100], [24, 120, 255])
-    tracker = builder.AddSystem(HandTracker(width, height, period=1 / 15, config=flow))
+    tracker = builder.AddSystem(HandTracker(WIDTH, HEIGHT, period=1 / 15, config=flow))
     builder.Connect(camera.color_image_output_port(), tracker.GetInputPort("color_image"))
     demux = builder.AddSystem(Demultiplexer([num_joints, num_joints]))
     builder.Connect(plant.get_state_output_port(arm), demux.get_input_port())
-    lower, upper = [-2.0] * num_joints, [2.0] * num_joints
-    proprioception = builder.AddSystem(Proprioception(lower, upper))
+    proprioception = builder.AddSystem(Proprioception([-2.0] * num_joints, [2.0] * num_joints))
     builder.Connect(demux.get_output_port(0), proprioception.get_input_port())
+    ports = {
+        "proprioception": proprioception.get_output_port(),
+        "vision": tracker.GetOutputPort("hand_position"),
+        "vision_valid": tracker.GetOutputPort("valid"),
+        "velocity": interface.GetInputPort("velocity"),
+        "velocity_commanded": interface.GetOutputPort("velocity_commanded"),
+    }
+    return builder, ports
 
+
+WIDTH, HEIGHT = 160, 120
+
+
+def _explore_planar_arm(tmp_path, num_joints: int, textured: bool, n: int = 4):
+    """Babbles a planar arm seen from above with proprioception and vision (no touch)."""
+    builder, ports = _planar_rig(tmp_path, num_joints, textured)
+    lower, upper = [-2.0] * num_joints, [2.0] * num_joints
     primitives = ActuationPrimitives.sample(
-        4, [-0.4] * num_joints, [0.4] * num_joints, 1.0, np.random.default_rng(0), start=0.2
+        n, [-0.4] * num_joints, [0.4] * num_joints, 1.0, np.random.default_rng(0), start=0.2
     )
     exploration = AddExploration(
         builder=builder,
         primitives=primitives,
-        modality_ports={
-            "proprioception": proprioception.get_output_port(),
-            "vision": tracker.GetOutputPort("hand_position"),
-        },
-        velocity_input=interface.GetInputPort("velocity"),
-        validity_ports={"vision": tracker.GetOutputPort("valid")},
+        modality_ports={"proprioception": ports["proprioception"], "vision": ports["vision"]},
+        velocity_input=ports["velocity"],
+        validity_ports={"vision": ports["vision_valid"]},
         send_period=0.05,
         log_period=1 / 15,
-        applied_command=interface.GetOutputPort("velocity_commanded"),
+        applied_command=ports["velocity_commanded"],
     )
     simulator = Simulator(builder.Build())
     simulator.AdvanceTo(primitives.end_time + exploration.send_period)
@@ -151,7 +168,7 @@ def _explore_planar_arm(tmp_path, num_joints: int, textured: bool):
         joint_names=[f"j{k}" for k in range(num_joints)],
         joint_lower=lower,
         joint_upper=upper,
-        normalisation={"vision": {"kind": "image", "width": width, "height": height}},
+        normalisation={"vision": {"kind": "image", "width": WIDTH, "height": HEIGHT}},
         provenance={"robot": f"planar{num_joints}"},
     )
     return primitives, run
@@ -180,3 +197,67 @@ def test_exploration_builds_S_and_A_and_writes_every_output_for_a_planar_arm_wit
     assert summary["num_joints"] == num_joints and "primitives_changing_touch" not in summary
     assert summary["within_joint_limits"]
     assert SensorimotorDataset.load(tmp_path / "out" / "dataset.npz").equals(dataset)
+
+
+def test_the_controller_references_and_inference_run_unchanged_on_the_planar_arm(tmp_path):
+    """Issue #8, must-show 6: explore, then track a visual target trajectory (below 5% of
+    the image size), with the inference of vision from proprioception alongside."""
+    _, run = _explore_planar_arm(tmp_path, 3, True, n=24)
+    dataset = run.dataset
+    builder, ports = _planar_rig(tmp_path, 3, True)
+    start = 0.4
+    controller = builder.AddSystem(
+        RangeSearchImitationController(
+            dataset,
+            {"vision": None},
+            SearchSettings(k_nearest=20, include_return=True, solver="jacobian"),
+            period=0.2,
+            start=start,
+            validity=["vision"],
+        )
+    )
+    inference = builder.AddSystem(
+        ModalityInference(
+            dataset,
+            {"proprioception": None},
+            "vision",
+            SearchSettings(k_nearest=10, include_return=True),
+            start=start,
+            initial=run.signals["vision"][-1],  # where the hand was last seen
+        )
+    )
+    # The visual target: from where the hand starts, 12 px left and 8 px up over 3 s, then held
+    # (towards the base: away from the straight arm, where its image Jacobian is singular).
+    s0 = run.signals["vision"][int(np.argmax(run.valid("vision")))]
+    times = start + np.linspace(0.0, 3.0, 16)
+    path = s0[:, None] + np.outer([-12.0 / WIDTH, -8.0 / HEIGHT], np.linspace(0.0, 1.0, 16))
+    reference = builder.AddSystem(
+        TrajectorySource(PiecewisePolynomial.ZeroOrderHold(np.r_[times, times[-1] + 3.0], np.c_[path, path[:, -1]]))
+    )
+    builder.Connect(ports["vision"], controller.GetInputPort("vision"))
+    builder.Connect(ports["vision_valid"], controller.GetInputPort("vision_valid"))
+    builder.Connect(reference.get_output_port(), controller.GetInputPort("vision_reference"))
+    builder.Connect(controller.GetOutputPort("velocity"), ports["velocity"])
+    builder.Connect(ports["proprioception"], inference.GetInputPort("proprioception"))
+    log = PortLog(
+        builder,
+        "log",
+        {
+            "vision": ports["vision"],
+            "reference": reference.get_output_port(),
+            "inferred": inference.GetOutputPort("vision_estimate"),
+        },
+        0.2,
+    )
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(start + 6.0)
+    logged = log.read(simulator.get_context())
+    ticks = logged["time"] >= start + 0.2
+    error = np.linalg.norm(logged["vision"][ticks] - logged["reference"][ticks], axis=1)
+    assert error.mean() < 0.05, error.mean()  # 5% of the image size, in its normalised units
+    moved = logged["vision"][ticks][-1] - s0
+    assert np.linalg.norm(moved * [WIDTH, HEIGHT]) > 8.0  # it did follow the target away
+    # Inference ran on the same systems: its inferred change of vision follows the sensed one.
+    inferred_change = logged["inferred"][ticks][-1] - logged["inferred"][ticks][0]
+    sensed_change = logged["vision"][ticks][-1] - logged["vision"][ticks][0]
+    assert np.all(np.isfinite(logged["inferred"])) and np.dot(inferred_change, sensed_change) > 0
