@@ -46,7 +46,9 @@ def _dataset(seed: int, n: int, folder: Path) -> str:
 
 def _one(variant: str, seed: int, dataset: str, demonstration: str, out: str, lock: bool, dead_skin: bool) -> dict:
     scenario = Scenario(random_seed=seed)
-    scenario.imitation.search = Variant(variant)
+    preset = Variant(variant)
+    scenario.imitation.search = preset.search
+    scenario.imitation.modalities = preset.modalities
     scenario.imitation.lock_constrained_joints = lock
     scenario.imitation.dead_skin = dead_skin
     scenario.imitation.infer_touch = dead_skin

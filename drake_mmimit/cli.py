@@ -107,7 +107,9 @@ def _cmd_explore(args) -> int:
 
 def _apply_imitation_options(scenario: Scenario, args) -> None:
     if args.variant is not None:
-        scenario.imitation.search = Variant(args.variant)
+        preset = Variant(args.variant)
+        scenario.imitation.search = preset.search
+        scenario.imitation.modalities = preset.modalities
     if args.radius is not None:
         scenario.imitation.search.radius = args.radius
     if getattr(args, "lock_joint", False):

@@ -352,10 +352,11 @@ class DemonstrationConfig:
 class ImitationConfig:
     """The imitation phase (paper sections II-B, III): the controller and the task's faults.
 
-    ``modalities``: the senses imitated (rows: all of vision and touch; for
+    ``modalities``: the senses imitated (rows: all of vision, touch and orientation; for
     proprioception, only the ``constrained_joints``, each held at its start angle, the
-    paper's n = 3 shoulder yaw). ``search``: the range search and solve (the paper's variant
-    is ``SearchSettings()``). ``period``: the controller's tick (the paper's 5 Hz);
+    paper's n = 3 shoulder yaw). "orientation" (the hand's axis in the image) is ours.
+    ``search``: the range search and solve (the paper's variant is ``SearchSettings()``).
+    ``period``: the controller's tick (the paper's 5 Hz);
     ``send_period``: how often the command is re-sent for the arm's 100 ms timeout;
     ``start_s``: when control starts (the tracker must see the hand first).
     Faults: ``lock_constrained_joints`` also brakes those joints physically (the station's
@@ -375,7 +376,7 @@ class ImitationConfig:
     infer_touch: bool = False
 
     def validate(self, prefix: str = "imitation.") -> None:
-        allowed = ("proprioception", "vision", "touch")
+        allowed = ("proprioception", "vision", "touch", "orientation")
         if not self.modalities or any(m not in allowed for m in self.modalities):
             _fail(prefix, "modalities", f"some of {list(allowed)}", self.modalities)
         if "vision" not in self.modalities:

@@ -29,8 +29,14 @@ from drake_mmimit.scenario import Scenario
 from drake_mmimit.seeding import derive_seed
 from drake_mmimit.viz import TaxelVisualizer
 
-#: The paper's modalities on the iCub station and their sizes (rows of S_m, Eq. 2-4).
-ICUB_MODALITIES: dict[str, int] = {"proprioception": len(K.ARM_JOINT_NAMES), "vision": 2, "touch": 1}
+#: The modalities on the iCub station and their sizes (rows of S_m): the paper's three
+#: (Eq. 2-4) and the hand's orientation in the image, a second visual row of our own.
+ICUB_MODALITIES: dict[str, int] = {
+    "proprioception": len(K.ARM_JOINT_NAMES),
+    "vision": 2,
+    "touch": 1,
+    "orientation": 1,
+}
 
 #: How the iCub's fingertip collision geometries are named in our model: ``<part>_tip_collision``.
 TIP_GEOMETRY_SUFFIX = "_tip_collision"
@@ -43,7 +49,8 @@ def ModalityNormalisation(scenario: Scenario) -> dict[str, dict]:
     - proprioception: ``(q - lower) / (upper - lower)`` per joint (``lower``, ``upper`` in rad);
     - vision: the hand's centre in pixels / (``width``, ``height``) of the eye's image;
     - touch: p~, the mean of the fingertip taxels filtered over ``window`` samples of
-      ``period`` s and thresholded at ``threshold``, in {0, 1}.
+      ``period`` s and thresholded at ``threshold``, in {0, 1};
+    - orientation: the hand region's principal-axis angle / pi + 1/2, in [0, 1].
     """
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
     skin = scenario.senses.skin
@@ -59,6 +66,12 @@ def ModalityNormalisation(scenario: Scenario) -> dict[str, dict]:
         "vision": {
             "kind": "image",
             "formula": "pixel / (width, height)",
+            "width": int(cam.width),
+            "height": int(cam.height),
+        },
+        "orientation": {
+            "kind": "angle",
+            "formula": "principal-axis angle of the hand's colour region in the image / pi + 1/2",
             "width": int(cam.width),
             "height": int(cam.height),
         },
@@ -88,11 +101,13 @@ class Senses:
             "proprioception": self.proprioception.GetOutputPort("proprioception"),
             "vision": self.hand_tracker.GetOutputPort("hand_position"),
             "touch": self.tactile_binarizer.GetOutputPort("touch"),
+            "orientation": self.hand_tracker.GetOutputPort("hand_orientation"),
         }
 
     def validity_ports(self) -> dict[str, OutputPort]:
         """The modalities whose sample can be invalid -> the port that says so (1 = valid)."""
-        return {"vision": self.hand_tracker.GetOutputPort("valid")}
+        valid = self.hand_tracker.GetOutputPort("valid")
+        return {"vision": valid, "orientation": valid}
 
 
 def FingertipGeometries(plant, scene_graph, hand_body, parts) -> dict[GeometryId, str]:

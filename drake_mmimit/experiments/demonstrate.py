@@ -87,6 +87,7 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
         {
             "vision": tracker.GetOutputPort("hand_position"),
             "valid": tracker.GetOutputPort("valid"),
+            "orientation": tracker.GetOutputPort("hand_orientation"),
             "sounding": station.GetOutputPort("keyboard.notes_sounding"),
         },
         1.0 / demo.rate_hz,
@@ -113,7 +114,8 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
         touch=(logged["sounding"][keep][: demo.points].max(axis=1) > 0.5).astype(float),
         notes=notes_played(events),
         rate_hz=demo.rate_hz,
-        normalisation={"vision": ModalityNormalisation(scenario)["vision"]},
+        normalisation={m: ModalityNormalisation(scenario)[m] for m in ("vision", "orientation")},
+        orientation=logged["orientation"][keep][: demo.points, 0],
         provenance={
             "source": "simulation",
             "seed": scenario.random_seed,

@@ -197,6 +197,10 @@ def imitate(
     rows["vision"] = None
     if "touch" in im.modalities:
         rows["touch"] = None
+    if "orientation" in im.modalities:
+        if demonstration.orientation is None:
+            raise DatasetError("orientation: the demonstration has none recorded (imitate without it)")
+        rows["orientation"] = None
 
     if record and meshcat is None:
         meshcat = OfflineMeshcat()
@@ -222,9 +226,12 @@ def imitate(
     references = {}
     breaks, values = demonstration.reference("vision", start=start)
     references["vision"] = builder.AddNamedSystem("vision_reference", _zoh(breaks, values))
-    if "touch" in rows:
-        breaks_t, values_t = demonstration.reference("touch", start=start)
-        references["touch"] = builder.AddNamedSystem("touch_reference", _zoh(breaks_t, values_t))
+    for name in ("touch", "orientation"):
+        if name in rows:
+            breaks_m, values_m = demonstration.reference(name, start=start)
+            references[name] = builder.AddNamedSystem(f"{name}_reference", _zoh(breaks_m, values_m))
+    if "orientation" in rows:
+        builder.Connect(sensed["orientation"], controller.GetInputPort("orientation"))
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
     home = np.deg2rad(scenario.arm.home_deg)
     if "proprioception" in rows:
@@ -254,6 +261,7 @@ def imitate(
         "vision": sensed["vision"],
         "vision_valid": senses.hand_tracker.GetOutputPort("valid"),
         "touch": sensed["touch"],
+        "orientation": sensed["orientation"],
         "neighbours": controller.GetOutputPort("num_neighbours"),
         "joint_positions": station.GetOutputPort(f"{ARM_INSTANCE}.position_measured"),
     }
@@ -288,6 +296,9 @@ def imitate(
     if "touch" in rows:
         executed["touch"] = logged["touch"][ticks]
         reference["touch"] = logged["touch_reference"][ticks]
+    if "orientation" in rows:
+        executed["orientation"] = logged["orientation"][ticks]
+        reference["orientation"] = logged["orientation_reference"][ticks]
     if "proprioception" in rows:
         executed["proprioception"] = logged["proprioception"][ticks][:, held]
         reference["proprioception"] = logged["proprioception_reference"][ticks]
@@ -313,6 +324,7 @@ def imitate(
                 "solver": im.search.solver,
                 "gain": im.search.gain,
             },
+            "modalities": list(im.modalities),
             "lock_constrained_joints": im.lock_constrained_joints,
             "dead_skin": im.dead_skin,
             "infer_touch": im.infer_touch,

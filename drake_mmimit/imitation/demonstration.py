@@ -40,7 +40,8 @@ class Demonstration:
     ``times`` (T,) s from the first sample; ``vision`` (T, 2) the teacher hand's centre in
     the image, normalised by (width, height) as the dataset's vision block is
     (``normalisation["vision"]``); ``vision_valid`` (T,); ``touch`` (T,) in {0, 1};
-    ``notes`` the notes the teacher played, in order.
+    ``notes`` the notes the teacher played, in order; ``orientation`` (T,) the hand region's
+    principal axis in the image, normalised to [0, 1] (optional: our second visual row).
     """
 
     times: np.ndarray
@@ -51,9 +52,12 @@ class Demonstration:
     vision_valid: np.ndarray | None = None
     normalisation: dict[str, dict] = field(default_factory=dict)
     provenance: dict = field(default_factory=dict)
+    orientation: np.ndarray | None = None
 
     def __post_init__(self):
         self.times = np.asarray(self.times, float)
+        if self.orientation is not None:
+            self.orientation = np.asarray(self.orientation, float)
         self.vision = np.asarray(self.vision, float)
         self.touch = np.asarray(self.touch, float)
         self.notes = [str(n) for n in self.notes]
@@ -84,8 +88,11 @@ class Demonstration:
             raise DatasetError(f"touch: expected shape ({T},), got {self.touch.shape}")
         if self.vision_valid.shape != (T,):
             raise DatasetError(f"vision_valid: expected shape ({T},), got {self.vision_valid.shape}")
-        for name in ("times", "vision", "touch"):
-            if not np.all(np.isfinite(getattr(self, name))):
+        if self.orientation is not None and self.orientation.shape != (T,):
+            raise DatasetError(f"orientation: expected shape ({T},), got {self.orientation.shape}")
+        for name in ("times", "vision", "touch", "orientation"):
+            value = getattr(self, name)
+            if value is not None and not np.all(np.isfinite(value)):
                 raise DatasetError(f"{name}: contains NaN or infinite values")
         if not np.all((self.touch == 0) | (self.touch == 1)):
             raise DatasetError("touch: expected values in {0, 1}")
@@ -128,8 +135,10 @@ class Demonstration:
             values = self.vision[k0:].T
         elif name == "touch":
             values = self.touch[k0:][None, :]
+        elif name == "orientation" and self.orientation is not None:
+            values = self.orientation[k0:][None, :]
         else:
-            raise DatasetError(f"reference: expected 'vision' or 'touch', got {name!r}")
+            raise DatasetError(f"reference: expected 'vision', 'touch' or 'orientation' (if recorded), got {name!r}")
         breaks = np.r_[t, t[-1] + 1.0 / self.rate_hz]
         return breaks, np.hstack([values, values[:, -1:]])
 
@@ -152,6 +161,8 @@ class Demonstration:
             "normalisation_json": np.array(json.dumps(self.normalisation, sort_keys=True)),
             "provenance_json": np.array(json.dumps(self.provenance, sort_keys=True)),
         }
+        if self.orientation is not None:
+            arrays["orientation"] = self.orientation
         return write_atomic(path, lambda f: np.savez(f, **arrays), mode="wb")
 
     @staticmethod
@@ -174,6 +185,7 @@ class Demonstration:
                 rate_hz=f.read("rate_hz", number),
                 normalisation=f.read("normalisation_json", json_mapping),
                 provenance=f.read("provenance_json", json_mapping),
+                orientation=f.read("orientation", numbers) if "orientation" in f else None,
             )
         except DatasetError as e:
             raise f.error(e) from None
@@ -224,6 +236,7 @@ class Demonstration:
             rate_hz=rate,
             normalisation={"vision": {"kind": "image", "width": int(width), "height": int(height)}},
             provenance={"source": "video", "path": str(path), "fps": float(fps), "start": float(start)},
+            orientation=tracked["orientation"][frame_of],
         )
 
 

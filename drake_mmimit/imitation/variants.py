@@ -1,32 +1,50 @@
-"""Named solver variants of the imitation controller, measured side by side on the same
-datasets and demonstration (see the closing notes of issue #8 and
-``benchmarks/imitation_variants.py``). ``paper`` is the paper's variant (section II-B):
-first half-strokes only, a radius, w = pinv(S~) e."""
+"""Named variants of the imitation controller, measured side by side on the same datasets
+and demonstration (``benchmarks/imitation_variants.py``; the numbers are in the closing
+notes of issue #8). ``paper`` is the paper's variant (section II-B): the paper's three
+modalities, first half-strokes only, a radius of 0.3, w = pinv(S~) e."""
+
+from dataclasses import dataclass, field
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.imitation.search import SearchSettings
 
+PAPER_MODALITIES = ["proprioception", "vision", "touch"]
+WITH_ORIENTATION = [*PAPER_MODALITIES, "orientation"]
 
-def _variants() -> dict[str, SearchSettings]:
+
+@dataclass
+class ImitationPreset:
+    """The search settings and the imitated modalities of one named variant."""
+
+    search: SearchSettings
+    modalities: list[str] = field(default_factory=lambda: list(PAPER_MODALITIES))
+
+
+def _jacobian(**kwargs) -> SearchSettings:
+    return SearchSettings(k_nearest=30, include_return=True, row_weights={"touch": 0.25}, solver="jacobian", **kwargs)
+
+
+def _presets() -> dict[str, ImitationPreset]:
     return {
-        "paper": SearchSettings(radius=0.3),
-        "return": SearchSettings(radius=0.3, include_return=True),
-        "knn20": SearchSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25}),
-        "knn30": SearchSettings(k_nearest=30, include_return=True, row_weights={"touch": 0.25}),
-        "nnls": SearchSettings(radius=0.3, include_return=True, solver="nnls"),
-        "jacobian": SearchSettings(k_nearest=30, include_return=True, row_weights={"touch": 0.25}, solver="jacobian"),
-        "jacobian_posture": SearchSettings(
-            k_nearest=30, include_return=True, row_weights={"touch": 0.25}, solver="jacobian", posture_gain=1.0
+        "paper": ImitationPreset(SearchSettings(radius=0.3)),
+        "return": ImitationPreset(SearchSettings(radius=0.3, include_return=True)),
+        "knn20": ImitationPreset(SearchSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25})),
+        "knn20_orientation": ImitationPreset(
+            SearchSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25}), list(WITH_ORIENTATION)
         ),
+        "nnls": ImitationPreset(SearchSettings(radius=0.3, include_return=True, solver="nnls")),
+        "jacobian": ImitationPreset(_jacobian()),
+        "jacobian_posture": ImitationPreset(_jacobian(posture_gain=1.0)),
+        "jacobian_orientation": ImitationPreset(_jacobian(), list(WITH_ORIENTATION)),
     }
 
 
-VARIANT_NAMES = tuple(_variants())
+VARIANT_NAMES = tuple(_presets())
 
 
-def Variant(name: str) -> SearchSettings:
-    """The SearchSettings of the named variant (a fresh copy)."""
-    variants = _variants()
-    if name not in variants:
-        raise ConfigError(f"variant: expected one of {list(variants)}, got {name!r}")
-    return variants[name]
+def Variant(name: str) -> ImitationPreset:
+    """The named variant (a fresh copy)."""
+    presets = _presets()
+    if name not in presets:
+        raise ConfigError(f"variant: expected one of {list(presets)}, got {name!r}")
+    return presets[name]

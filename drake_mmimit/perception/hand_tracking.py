@@ -8,7 +8,13 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
 from drake_mmimit.errors import ConfigError
-from drake_mmimit.perception.optical_flow import FlowTracker, FlowTrackerConfig, FlowTrackerState, normalise
+from drake_mmimit.perception.optical_flow import (
+    FlowTracker,
+    FlowTrackerConfig,
+    FlowTrackerState,
+    normalise,
+    normalise_orientation,
+)
 
 
 class HandTracker(LeafSystem):
@@ -34,8 +40,12 @@ class HandTracker(LeafSystem):
         - num_features
         - valid
         - features
+        - hand_orientation
 
-    ``features`` is the (N, 2) pixel array of the features kept at the last tick.
+    ``features`` is the (N, 2) pixel array of the features kept at the last tick;
+    ``hand_orientation`` the principal axis of the hand's colour region, angle / pi + 1/2
+    in [0, 1] (an improvement beside the paper's centre: it says how the hand is turned,
+    which decides where the fingertips are).
     """
 
     def __init__(self, width: int, height: int, period: float = 1.0 / 15.0, config: FlowTrackerConfig | None = None):
@@ -60,6 +70,7 @@ class HandTracker(LeafSystem):
             self._calc_features,
             prerequisites_of_calc=ticket,
         )
+        self.DeclareVectorOutputPort("hand_orientation", 1, self._calc_orientation, prerequisites_of_calc=ticket)
 
     @property
     def period(self) -> float:
@@ -76,6 +87,9 @@ class HandTracker(LeafSystem):
         new_state, _ = self._core.step(self._tracked(context), frame)
         state.get_mutable_abstract_state(self._track_state).set_value(new_state)
         return EventStatus.Succeeded()
+
+    def _calc_orientation(self, context, output) -> None:
+        output.SetAtIndex(0, normalise_orientation(self._tracked(context).orientation))
 
     def _calc_position(self, context, output) -> None:
         output.SetFromVector(normalise(self._tracked(context).centre, *self._size))

@@ -128,6 +128,7 @@ class FlowTrackerState:
     points: np.ndarray | None = None  # (N, 2) float32 feature positions in the previous frame
     centre: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))  # last valid centre, px
     valid: bool = False
+    orientation: float = 0.0  # last valid principal-axis angle of the hand's region, rad
 
 
 @dataclass
@@ -136,6 +137,7 @@ class FlowResult:
     num_features: int
     valid: bool
     points: np.ndarray  # (N, 2) the features kept this frame
+    orientation: float = 0.0  # principal-axis angle of the hand's region, rad in (-pi/2, pi/2]
 
 
 class FlowTracker:
@@ -198,13 +200,15 @@ class FlowTracker:
         """
         problem = self.check_frame(frame)
         if problem is not None:
-            held = FlowResult(state.centre.copy(), 0, False, np.zeros((0, 2), np.float32))
+            held = FlowResult(state.centre.copy(), 0, False, np.zeros((0, 2), np.float32), state.orientation)
             # Nothing was tracked on this frame: the next good frame starts a new set.
-            return FlowTrackerState(None, None, state.centre.copy(), False), held
+            return FlowTrackerState(None, None, state.centre.copy(), False, state.orientation), held
         rgb = np.ascontiguousarray(frame[:, :, :3])
         gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
         mask = self.region(rgb, gray, state.gray)
         c = self.config
+        angle = region_orientation(mask, c.min_region_pixels)
+        orientation = state.orientation if angle is None else angle
         if c.detect_on == "mask":
             # Track the silhouette: the blurred mask is the image, its edges the region.
             gray = cv2.GaussianBlur(mask, (7, 7), 0)
@@ -234,8 +238,10 @@ class FlowTracker:
             centre = moved + c.anchor_gain * (points.mean(axis=0) - moved)
         else:
             centre = points.mean(axis=0).astype(float)
-        new_state = FlowTrackerState(gray, points, centre, valid)
-        return new_state, FlowResult(centre.copy(), int(len(points)), bool(valid), points)
+        if not valid:
+            orientation = state.orientation
+        new_state = FlowTrackerState(gray, points, centre, valid, orientation)
+        return new_state, FlowResult(centre.copy(), int(len(points)), bool(valid), points, orientation)
 
     def _track(self, prev: np.ndarray, gray: np.ndarray, points: np.ndarray, mask: np.ndarray) -> np.ndarray:
         c = self.config
@@ -263,6 +269,21 @@ class FlowTracker:
         near_region = cv2.dilate(mask, np.ones((5, 5), np.uint8))[yi, xi] > 0
         kept = keep & inside & near_region
         return p1[kept].astype(np.float32), flow[kept].astype(np.float32)
+
+
+def region_orientation(mask: np.ndarray, min_pixels: int = 20) -> float | None:
+    """The principal-axis angle (rad, in (-pi/2, pi/2], image x right and y down) of the
+    hand's region, from its second moments; None for a region of fewer than ``min_pixels``.
+    It says how the hand is turned in the image, which its centre does not."""
+    m = cv2.moments(mask, binaryImage=True)
+    if m["m00"] < min_pixels:
+        return None
+    return float(0.5 * np.arctan2(2.0 * m["mu11"], m["mu20"] - m["mu02"]))
+
+
+def normalise_orientation(angle: float) -> float:
+    """A principal-axis angle in (-pi/2, pi/2] -> [0, 1] (the paper's normalised spaces)."""
+    return float(angle) / np.pi + 0.5
 
 
 def normalise(centre_px: np.ndarray, width: int, height: int) -> np.ndarray:
@@ -299,13 +320,14 @@ def track_video(
 ) -> dict[str, np.ndarray]:
     """Runs the tracker over a video file (cv2.VideoCapture) or an array/iterable of RGB frames.
 
-    Returns ``centre_px`` (T, 2), ``hand_position`` (T, 2, normalised), ``num_features`` (T,)
-    and ``valid`` (T,). A file that does not open raises a one-line error.
+    Returns ``centre_px`` (T, 2), ``hand_position`` (T, 2, normalised), ``num_features`` (T,),
+    ``valid`` (T,) and ``orientation`` (T,: the region's principal axis, normalised to
+    [0, 1]). A file that does not open raises a one-line error.
     """
     frames = _frames_from(source)
     tracker = None
     state = FlowTrackerState()
-    centres, counts, valids = [], [], []
+    centres, counts, valids, angles = [], [], [], []
     size = (0, 0)
     for frame in frames:
         if tracker is None:
@@ -317,6 +339,7 @@ def track_video(
         centres.append(result.centre_px)
         counts.append(result.num_features)
         valids.append(result.valid)
+        angles.append(result.orientation)
     if tracker is None:
         raise InputFileError("video: no frames (expected a readable video file or a non-empty array of frames)")
     centre_px = np.array(centres)
@@ -325,4 +348,5 @@ def track_video(
         "hand_position": centre_px / np.array(size, float),
         "num_features": np.array(counts),
         "valid": np.array(valids),
+        "orientation": np.array([normalise_orientation(a) for a in angles]),
     }

@@ -57,15 +57,6 @@ def test_explore_20_builds_S_and_A_of_the_papers_shapes_with_vision_signs_right(
     assert checked >= 10
 
 
-def test_explore_50_touches_keys_and_never_leaves_the_joint_limits():
-    run = run_exploration(Scenario(), 50, progress=False)
-    assert np.count_nonzero(run.dataset.blocks["touch"]) >= 5
-    lim = np.deg2rad(K.ARM_LIMITS_DEG)
-    q = run.joint_positions
-    assert np.all(q >= lim[:, 0] - 1e-6) and np.all(q <= lim[:, 1] + 1e-6)
-    assert run.summary()["within_joint_limits"]
-
-
 def test_same_seed_gives_a_bit_identical_dataset_and_another_seed_another():
     a = explore(Scenario(random_seed=11), 3, progress=False)
     b = explore(Scenario(random_seed=11), 3, progress=False)

@@ -1,0 +1,118 @@
+"""The paper's imitation on the iCub station (issue #8): one N = 50 exploration and the
+default demonstration, shared by the tests of this module (they run on one worker)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_mmimit import icub_constants as K
+from drake_mmimit.cli import main
+from drake_mmimit.errors import DatasetError
+from drake_mmimit.experiments.demonstrate import run_demonstration
+from drake_mmimit.experiments.explore import run_exploration
+from drake_mmimit.experiments.imitate import demonstrated_notes_in_order, imitate, merged_repeats, write_imitation
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.scenario import Scenario
+
+
+@pytest.fixture(scope="module")
+def explored():
+    return run_exploration(Scenario(), 50, progress=False)
+
+
+@pytest.fixture(scope="module")
+def demonstration():
+    return run_demonstration(Scenario(), progress=False).demonstration
+
+
+@pytest.fixture(scope="module")
+def files(explored, demonstration, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("imitation_inputs")
+    return explored.dataset.save(folder / "dataset.npz"), demonstration.save(folder / "demonstration.npz")
+
+
+def test_explore_50_touches_keys_and_never_leaves_the_joint_limits(explored):
+    """Moved here from test_explore.py, to share its exploration with the imitation tests."""
+    assert np.count_nonzero(explored.dataset.blocks["touch"]) >= 5
+    lim = np.deg2rad(K.ARM_LIMITS_DEG)
+    q = explored.joint_positions
+    assert np.all(q >= lim[:, 0] - 1e-6) and np.all(q <= lim[:, 1] + 1e-6)
+    assert explored.summary()["within_joint_limits"]
+
+
+def test_success_is_the_demonstrated_notes_in_order_and_clean_success_nothing_else():
+    assert demonstrated_notes_in_order(["E4", "F4", "F4", "A4", "G4"], ["F4", "G4"]) == (True, [1, 4])
+    assert not demonstrated_notes_in_order(["G4", "F4"], ["F4", "G4"])[0]
+    assert merged_repeats(["F4", "F4", "G4", "G4"]) == ["F4", "G4"]
+
+
+def test_imitation_holds_the_shoulder_yaw_within_5_degrees_and_writes_every_output(explored, demonstration, tmp_path):
+    result = imitate(explored.dataset, demonstration, Scenario(), progress=False)
+    deviation = result.constrained_deviation_deg
+    assert result.constrained_joints == ["shoulder_yaw"] and deviation[0] < 5.0, deviation
+    summary = write_imitation(result, tmp_path)
+    for name in ("result.json", "fig5_imitation.png", "eye.mp4", "piano.html"):
+        assert (tmp_path / name).stat().st_size > 1000, name
+    saved = json.loads((tmp_path / "result.json").read_text())
+    assert saved["notes_demonstrated"] == ["F4", "G4"] and saved["notes_played"] == summary["notes_played"]
+    assert len(saved["series"]["times"]) == len(result.times) == summary["control_ticks"] > 100
+    html = (tmp_path / "piano.html").read_text()
+    assert "executed_hand_path" in html and "reference_on_key_plane" in html
+
+
+def test_a_braked_shoulder_yaw_stays_within_5_degrees_too(explored, demonstration):
+    scenario = Scenario()
+    scenario.imitation.lock_constrained_joints = True
+    result = imitate(explored.dataset, demonstration, scenario, progress=False, record=False)
+    assert result.constrained_deviation_deg[0] < 5.0
+
+
+def test_cli_piano_with_saved_files_prints_the_notes_and_writes_the_results(files, tmp_path, capsys):
+    dataset, demonstration = files
+    out = tmp_path / "piano"
+    assert main(["piano", "--dataset", str(dataset), "--demonstration", str(demonstration), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "notes demonstrated: F4 G4" in printed and "notes played:" in printed and "clean success" in printed
+    assert (out / "result.json").is_file() and (out / "eye.mp4").is_file()
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--radius", "0"], "expected a number > 0"),
+        (["--radius", "nan"], "expected a number > 0"),
+    ],
+)
+def test_cli_piano_refuses_a_bad_radius_with_one_line(files, tmp_path, capsys, argv, message):
+    with pytest.raises(SystemExit):
+        main(["piano", *argv, "--out", str(tmp_path)])
+    assert message in capsys.readouterr().err
+
+
+def test_cli_imitate_refuses_a_truncated_or_mismatched_file_with_one_line_before_simulating(files, tmp_path, capsys):
+    dataset, demonstration = files
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(dataset.read_bytes()[:300])
+    argv = ["imitate", "--dataset", str(truncated), "--demonstration", str(demonstration), "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert str(truncated) in err and len(err.splitlines()) == 1
+    # A dataset and a demonstration swapped: each file is refused as what it is not.
+    argv = ["imitate", "--dataset", str(demonstration), "--demonstration", str(dataset), "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_a_dataset_without_vision_is_refused_naming_the_field(explored, demonstration):
+    d = explored.dataset
+    no_vision = SensorimotorDataset(
+        blocks={"proprioception": d.blocks["proprioception"], "touch": d.blocks["touch"]},
+        A=d.A,
+        joint_names=d.joint_names,
+        joint_lower=d.joint_lower,
+        joint_upper=d.joint_upper,
+        duration=d.duration,
+    )
+    with pytest.raises(DatasetError, match="modalities"):
+        imitate(no_vision, demonstration, Scenario(), progress=False, record=False)
