@@ -26,7 +26,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.variants import VARIANT_NAMES, Variant
 from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_text_atomic
-from drake_mmimit.scenario import Scenario
+from drake_mmimit.scenario import LoadScenario, Scenario
 
 
 def _seeds(text: str) -> list[int]:
@@ -36,16 +36,24 @@ def _seeds(text: str) -> list[int]:
     return [int(s) for s in text.split(",")]
 
 
-def _dataset(seed: int, n: int, folder: Path) -> str:
+def _scenario(seed: int, scenario_file: str | None) -> Scenario:
+    scenario = LoadScenario(filename=scenario_file) if scenario_file else Scenario()
+    scenario.random_seed = seed
+    return scenario
+
+
+def _dataset(seed: int, n: int, folder: Path, scenario_file: str | None) -> str:
     path = folder / f"seed{seed}" / "dataset.npz"
     if not path.is_file():
-        run = run_exploration(Scenario(random_seed=seed), n, progress=False)
+        run = run_exploration(_scenario(seed, scenario_file), n, progress=False)
         write_exploration(run, path.parent)
     return str(path)
 
 
-def _one(variant: str, seed: int, dataset: str, demonstration: str, out: str, lock: bool, dead_skin: bool) -> dict:
-    scenario = Scenario(random_seed=seed)
+def _one(
+    variant: str, seed: int, dataset: str, demonstration: str, out: str, lock: bool, dead_skin: bool, scenario_file
+) -> dict:
+    scenario = _scenario(seed, scenario_file)
     preset = Variant(variant)
     scenario.imitation.search = preset.search
     scenario.imitation.modalities = preset.modalities
@@ -102,6 +110,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--lock-joint", action="store_true")
     parser.add_argument("--dead-skin", action="store_true")
+    parser.add_argument("--scenario", default=None, help="scenario YAML for every run (default: built-in)")
     parser.add_argument("--out", default="out/variants")
     args = parser.parse_args()
     out = ensure_output_dir(args.out)
@@ -111,10 +120,10 @@ def main() -> None:
     if demonstration is None:
         demonstration = str(out / "demonstration" / "demonstration.npz")
         if not Path(demonstration).is_file():
-            write_demonstration(run_demonstration(Scenario(), progress=False), out / "demonstration")
+            write_demonstration(run_demonstration(_scenario(0, args.scenario), progress=False), out / "demonstration")
     with ProcessPoolExecutor(args.workers) as pool:
         paths = {}
-        jobs = {pool.submit(_dataset, s, args.primitives, datasets): s for s in seeds}
+        jobs = {pool.submit(_dataset, s, args.primitives, datasets, args.scenario): s for s in seeds}
         for job in tqdm(as_completed(jobs), total=len(jobs), desc="datasets"):
             paths[jobs[job]] = job.result()
         results: dict[str, list[dict]] = {v: [] for v in args.variants}
@@ -126,7 +135,15 @@ def main() -> None:
                     results[variant].append(json.loads(path.read_text()))
                     continue
                 job = pool.submit(
-                    _one, variant, seed, paths[seed], demonstration, str(path), args.lock_joint, args.dead_skin
+                    _one,
+                    variant,
+                    seed,
+                    paths[seed],
+                    demonstration,
+                    str(path),
+                    args.lock_joint,
+                    args.dead_skin,
+                    args.scenario,
                 )
                 jobs[job] = variant
         for job in tqdm(as_completed(jobs), total=len(jobs), desc="imitations"):

@@ -196,11 +196,13 @@ class TrackerConfig:
 class SkinConfig:
     """TactileSkin and TactileBinarizer (the paper's p_l, p and p~): the skin's period,
     whether the palm is sensed, the blinking probability per taxel and tick, and the
-    binarizer's window (samples) and threshold."""
+    binarizer's window (samples) and threshold. ``min_force_n``: the contact force a
+    taxel needs to respond (0: any contact)."""
 
     period: float = 0.02
     include_palm: bool = False
     blink_probability: float = 0.0
+    min_force_n: float = 0.0
     window: int = 10
     threshold: float = 0.1
 
@@ -211,6 +213,8 @@ class SkinConfig:
             _fail(prefix, "blink_probability", "in [0, 0.5)", self.blink_probability)
         if not self.window >= 1:
             _fail(prefix, "window", ">= 1 sample", self.window)
+        if not self.min_force_n >= 0:
+            _fail(prefix, "min_force_n", ">= 0 N", self.min_force_n)
         if not 0 < self.threshold < 1:
             _fail(prefix, "threshold", "in (0, 1)", self.threshold)
 

@@ -160,6 +160,7 @@ def AddSenses(
             period=cfg.skin.period,
             blink_probability=cfg.skin.blink_probability,
             seed=derive_seed(scenario.random_seed, "tactile_skin.blink"),
+            min_force=cfg.skin.min_force_n,
         ),
     )
     builder.Connect(station.GetOutputPort("contact_results"), skin.GetInputPort("contact_results"))

@@ -36,6 +36,7 @@ def _presets() -> dict[str, ImitationPreset]:
         "jacobian": ImitationPreset(_jacobian()),
         "jacobian_posture": ImitationPreset(_jacobian(posture_gain=1.0)),
         "jacobian_orientation": ImitationPreset(_jacobian(), list(WITH_ORIENTATION)),
+        "jacobian_posture_orientation": ImitationPreset(_jacobian(posture_gain=1.0), list(WITH_ORIENTATION)),
     }
 
 

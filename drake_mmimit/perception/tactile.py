@@ -22,7 +22,9 @@ class TactileSkin(LeafSystem):
     Every ``period`` s (default 0.02 s, the iCub skin's 50 Hz) each contact point the plant
     reports on one of the ``sensed_geometry`` (geometry id -> the table part it carries:
     "index", ..., "palm" for the iCub) is taken into the hand body's frame; a taxel is on
-    (p_l = 1) when a contact point on its own part lies within its radius.
+    (p_l = 1) when a contact point on its own part lies within its radius and presses
+    with at least ``min_force`` N (default 0: any contact; the real skin's capacitive
+    taxels need some pressure to respond).
     ``blink_probability`` flips each taxel per tick (seeded by ``seed`` and the tick number,
     so runs repeat bit for bit), as the real skin blinks. ``pressure`` is the mean of the
     taxels on ``pressure_parts`` (default: every part but the palm: the paper's p over the
@@ -50,10 +52,14 @@ class TactileSkin(LeafSystem):
         blink_probability: float = 0.0,
         seed: int = 0,
         pressure_parts: Sequence[str] | None = None,
+        min_force: float = 0.0,
     ):
         super().__init__()
         if not period > 0:
             raise ConfigError(f"period: expected > 0 s, got {period!r}")
+        if not (np.isfinite(min_force) and min_force >= 0):
+            raise ConfigError(f"min_force: expected >= 0 N, got {min_force!r}")
+        self._min_force = float(min_force)
         if not 0 <= blink_probability < 0.5:
             raise ConfigError(f"blink_probability: expected in [0, 0.5), got {blink_probability!r}")
         parts = set(table.parts)
@@ -100,6 +106,8 @@ class TactileSkin(LeafSystem):
             pair = info.point_pair()
             part = self._part_of_geometry.get(pair.id_A) or self._part_of_geometry.get(pair.id_B)
             if part is None:
+                continue
+            if self._min_force > 0 and np.linalg.norm(info.contact_force()) < self._min_force:
                 continue
             if X_HW is None:
                 X_HW = self._poses.Eval(context)[self._hand_index].inverse()

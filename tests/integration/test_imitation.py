@@ -116,3 +116,26 @@ def test_a_dataset_without_vision_is_refused_naming_the_field(explored, demonstr
     )
     with pytest.raises(DatasetError, match="modalities"):
         imitate(no_vision, demonstration, Scenario(), progress=False, record=False)
+
+
+def test_with_the_skin_dead_the_one_note_task_plays_its_note_and_inferred_touch_agrees(explored, tmp_path):
+    """Section III-C: one note, held in constant contact, the fingertip skin dead; the
+    controller takes the touch inferred from proprioception in place of the missing sense.
+    The percentages of ticks with a touch error are reported beside the paper's."""
+    scenario = Scenario()
+    scenario.demonstration.keys = ["F4"]
+    scenario.demonstration.hold_s = 12.0
+    scenario.demonstration.points = 105
+    one_note = run_demonstration(scenario, progress=False).demonstration
+    assert one_note.notes == ["F4"]
+    scenario.imitation.dead_skin = True
+    scenario.imitation.infer_touch = True
+    result = imitate(explored.dataset, one_note, scenario, progress=False, record=False)
+    percent = result.touch_error_percent()
+    summary = write_imitation(result, tmp_path)
+    print(
+        f"III-C touch error: executed {percent['executed']:.1f}% inferred {percent['inferred']:.1f}% (paper 14.8%, 4%)"
+    )
+    assert "F4" in result.notes_played
+    assert percent["inferred_agrees_with_reference"] >= 90.0, percent
+    assert summary["touch_error_percent"] == percent and result.true_touch is not None
