@@ -201,6 +201,12 @@ def _cmd_piano(args) -> int:
     return 0
 
 
+def _add_common_options(parser) -> None:
+    parser.add_argument("--out", required=True, help="output folder (created if needed)")
+    parser.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
+    parser.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
+
+
 def _add_imitation_options(parser) -> None:
     parser.add_argument(
         "--variant", choices=VARIANT_NAMES, default=None, help="solver variant (default: the scenario's)"
@@ -240,9 +246,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_Formatter,
     )
     scene.add_argument("--seconds", type=_positive_float, default=2.0, help="simulated time (s)")
-    scene.add_argument("--out", required=True, help="output folder (created if needed)")
-    scene.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
-    scene.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
+    _add_common_options(scene)
     scene.set_defaults(func=_cmd_scene)
 
     explore = sub.add_parser(
@@ -258,9 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--duration", type=_positive_float, default=None, help="d, each primitive's duration (s); default: scenario's"
     )
     explore.add_argument("--seed", type=int, default=None, help="the scenario's random_seed; default: scenario's")
-    explore.add_argument("--out", required=True, help="output folder (created if needed)")
-    explore.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
-    explore.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
+    _add_common_options(explore)
     explore.set_defaults(func=_cmd_explore)
 
     piano = sub.add_parser(
@@ -272,13 +274,11 @@ def build_parser() -> argparse.ArgumentParser:
         "folders, result.json, fig5_imitation.png, eye.mp4 and piano.html.",
         formatter_class=_Formatter,
     )
-    piano.add_argument("--out", required=True, help="output folder (created if needed)")
+    _add_common_options(piano)
     piano.add_argument("--primitives", type=_positive_int, default=50, help="N, the number of babbling primitives")
     piano.add_argument("--seed", type=int, default=None, help="the scenario's random_seed; default: scenario's")
     piano.add_argument("--dataset", default=None, help="a dataset.npz to use instead of exploring")
     piano.add_argument("--demonstration", default=None, help="a demonstration.npz to use instead of demonstrating")
-    piano.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
-    piano.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
     _add_imitation_options(piano)
     piano.set_defaults(func=_cmd_piano)
 
@@ -289,9 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
         "Writes demonstration.npz, demonstration_eye.mp4 and demonstration.json.",
         formatter_class=_Formatter,
     )
-    demonstrate.add_argument("--out", required=True, help="output folder (created if needed)")
-    demonstrate.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
-    demonstrate.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
+    _add_common_options(demonstrate)
     demonstrate.set_defaults(func=_cmd_demonstrate)
 
     imitate_parser = sub.add_parser(
@@ -303,9 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     imitate_parser.add_argument("--dataset", required=True, help="the dataset.npz (from explore or piano)")
     imitate_parser.add_argument("--demonstration", required=True, help="the demonstration.npz (from demonstrate)")
-    imitate_parser.add_argument("--out", required=True, help="output folder (created if needed)")
-    imitate_parser.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
-    imitate_parser.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
+    _add_common_options(imitate_parser)
     _add_imitation_options(imitate_parser)
     imitate_parser.set_defaults(func=_cmd_imitate)
     return parser

@@ -6,7 +6,8 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -37,27 +38,33 @@ def ensure_output_dir(path: str | Path) -> Path:
     return path
 
 
-def write_atomic(path: str | Path, write: Callable[[Any], None], mode: str = "w") -> Path:
-    """Call ``write(f)`` on a temporary file beside ``path``, then rename it over ``path``.
-
-    An interrupted write leaves the previous file intact. The file gets the usual mode of a
-    new file (0666 less the umask, as ``open()`` gives), not mkstemp's private 0600.
-    """
+@contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` to write to; renamed over ``path`` when the block
+    ends without an exception (an interrupted write leaves the previous file intact), and
+    given the usual mode of a new file (0666 less the umask, as ``open()`` gives), not
+    mkstemp's private 0600."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f"{path.suffix}.tmp", dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, mode) as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
+        yield Path(tmp)
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    return path
+
+
+def write_atomic(path: str | Path, write: Callable[[Any], None], mode: str = "w") -> Path:
+    """Call ``write(f)`` on a temporary file beside ``path``, then rename it over ``path``."""
+    with atomic_path(path) as tmp, open(tmp, mode) as f:
+        write(f)
+        f.flush()
+        os.fsync(f.fileno())
+    return Path(path)
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
@@ -74,7 +81,7 @@ def write_json_atomic(path: str | Path, obj: Any) -> Path:
 
 def write_video_atomic(path: str | Path, frames, fps: float, crf: int = 10) -> Path:
     """Writes RGB frames (H, W, 3) uint8 as an H.264 MP4 (yuv420p, so browsers play it),
-    with imageio-ffmpeg's bundled encoder, to a temporary file renamed over ``path``.
+    with imageio-ffmpeg's bundled encoder, atomically.
     ``crf`` 10 (high quality): at 18, x264's losses moved the tracked hand by 3-4 px."""
     import imageio_ffmpeg  # a heavy import, needed only here
 
@@ -82,29 +89,19 @@ def write_video_atomic(path: str | Path, frames, fps: float, crf: int = 10) -> P
     if not frames:
         raise ValueError("frames: expected at least one frame")
     height, width = frames[0].shape[:2]
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         writer = imageio_ffmpeg.write_frames(
-            tmp,
+            str(tmp),
             (width, height),
             fps=fps,
             codec="libx264",
             pix_fmt_out="yuv420p",
             quality=None,
-            output_params=["-crf", str(crf)],
+            output_params=["-crf", str(crf), "-f", "mp4"],
             macro_block_size=1,
         )
         writer.send(None)
         for frame in frames:
             writer.send(np.ascontiguousarray(frame[:, :, :3], dtype=np.uint8).tobytes())
         writer.close()
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return Path(path)
