@@ -28,6 +28,7 @@ from pydrake.systems.sensors import CameraConfig
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, ScenarioError
 from drake_mmimit.imitation.search import SearchSettings
+from drake_mmimit.imitation.variants import DEFAULT_VARIANT, Variant
 from drake_mmimit.kinematics import eye_optical_frame, project
 from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
@@ -359,25 +360,28 @@ class ImitationConfig:
     ``modalities``: the senses imitated (rows: all of vision, touch and orientation; for
     proprioception, only the ``constrained_joints``, each held at its start angle, the
     paper's n = 3 shoulder yaw). "orientation" (the hand's axis in the image) is ours.
-    ``search``: the range search and solve (the paper's variant is ``SearchSettings()``).
+    ``search``: the range search and solve; the default is the variant that measured best
+    (:data:`~drake_mmimit.imitation.variants.DEFAULT_VARIANT`), the paper's is
+    ``Variant("paper")``.
     ``period``: the controller's tick (the paper's 5 Hz);
     ``send_period``: how often the command is re-sent for the arm's 100 ms timeout;
     ``start_s``: when control starts (the tracker must see the hand first).
     Faults: ``lock_constrained_joints`` also brakes those joints physically (the station's
     brake); ``dead_skin`` gives the controller an all-zero touch (the true touch is still
     measured, hidden, for the errors), and ``infer_touch`` then feeds it the touch inferred
-    from proprioception instead (section II-C).
+    from proprioception instead (section II-C), found by the range search ``inference``.
     """
 
     modalities: list[str] = field(default_factory=lambda: ["proprioception", "vision", "touch"])
     constrained_joints: list[str] = field(default_factory=lambda: ["shoulder_yaw"])
-    search: SearchSettings = field(default_factory=SearchSettings)
+    search: SearchSettings = field(default_factory=lambda: Variant(DEFAULT_VARIANT).search)
     period: float = 0.2
     send_period: float = 0.05
     start_s: float = 0.4
     lock_constrained_joints: bool = False
     dead_skin: bool = False
     infer_touch: bool = False
+    inference: SearchSettings = field(default_factory=lambda: SearchSettings(k_nearest=10, include_return=True))
 
     def validate(self, prefix: str = "imitation.") -> None:
         allowed = ("proprioception", "vision", "touch", "orientation")
@@ -391,6 +395,7 @@ class ImitationConfig:
         if "proprioception" in self.modalities and not self.constrained_joints:
             _fail(prefix, "constrained_joints", "at least one joint when proprioception is imitated", [])
         self.search.validate(f"{prefix}search.")
+        self.inference.validate(f"{prefix}inference.")
         if not self.period > 0:
             _fail(prefix, "period", "> 0 s", self.period)
         if not 0 < self.send_period <= self.period:

@@ -67,6 +67,7 @@ class ImitationResult:
     reference: dict[str, np.ndarray]
     notes_demonstrated: list[str]
     notes_played: list[str]
+    note_on_times: list[float]
     neighbours: np.ndarray
     void_searches: int
     skipped_ticks: int
@@ -128,6 +129,7 @@ class ImitationResult:
         return {
             "notes_demonstrated": self.notes_demonstrated,
             "notes_played": self.notes_played,
+            "note_on_times_s": [round(t, 3) for t in self.note_on_times],
             "success": self.success,
             "clean_success": self.clean_success,
             "wrong_notes": self.wrong_notes,
@@ -247,7 +249,9 @@ def imitate(
         if im.infer_touch:
             inference = builder.AddNamedSystem(
                 "touch_inference",
-                ModalityInference(dataset, {"proprioception": None}, "touch", period=im.period, start=start),
+                ModalityInference(
+                    dataset, {"proprioception": None}, "touch", im.inference, period=im.period, start=start
+                ),
             )
             builder.Connect(sensed["proprioception"], inference.GetInputPort("proprioception"))
             touch_for_controller = inference.GetOutputPort("touch_inferred")
@@ -308,6 +312,7 @@ def imitate(
         reference=reference,
         notes_demonstrated=list(demonstration.notes),
         notes_played=notes_played(events),
+        note_on_times=[float(e.time - start) for e in events if e.on],
         neighbours=logged["neighbours"][ticks, 0].astype(int),
         void_searches=int(controller.GetOutputPort("void_searches").Eval(controller_context)[0]),
         skipped_ticks=int(controller.GetOutputPort("skipped_ticks").Eval(controller_context)[0]),

@@ -25,7 +25,8 @@ class RangeSearchImitationController(LeafSystem):
     The command is re-stamped every ``send_period`` s (default 0.05 s), as a robot module
     streams it, so that a velocity interface with a 100 ms timeout keeps it. With the
     jacobian solver's ``posture_gain``, the posture at the first tick (all proprioception
-    rows) is kept in state and the null-space pull aims at it.
+    rows) is kept in state and the null-space pull aims at it. With ``hold_in_contact``, a
+    tick where touch is sensed and its reference is 1 commands zero (holds the key).
 
     .. pydrake_system::
 
@@ -82,6 +83,12 @@ class RangeSearchImitationController(LeafSystem):
             raise ConfigError("posture_gain: expected proprioception of every joint among the active modalities")
         names = list(self.core.rows)
         self._proprioception = self._sensed[names.index("proprioception")][0] if "proprioception" in names else None
+        self._hold = self.core.settings.hold_in_contact
+        if self._hold and "touch" not in names:
+            raise ConfigError("hold_in_contact: expected touch among the active modalities")
+        self._touch = (
+            (self._sensed[names.index("touch")][0], self._references[names.index("touch")]) if self._hold else None
+        )
         # [v (J), stamp, neighbours, void searches, skipped ticks, start posture (J), posture kept]
         self._state = self.DeclareDiscreteState(2 * J + 5)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, start, self._solve)
@@ -123,6 +130,11 @@ class RangeSearchImitationController(LeafSystem):
             x[J + 1] = 0.0
             x[J + 3] += 1.0
             return
+        if self._hold:
+            sensed, reference = self._touch
+            if sensed.Eval(context)[0] > 0.5 and reference.Eval(context)[0] > 0.5:
+                x[:J] = 0.0  # the key is down where it should be: hold it
+                return
         posture_error = None
         if self._posture:
             s = self._proprioception.Eval(context)

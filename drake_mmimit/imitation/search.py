@@ -48,7 +48,9 @@ class SearchSettings:
     ``solver``: "pinv" (w = pinv(S~) e by SVD), "nnls" (w >= 0) or "jacobian" (v = M+ e
     with M = S~ A~' (A~ A~' + ridge I)^-1). ``gain`` scales the command (1: reach the
     wanted displacement in one control period). ``posture_gain`` (1/s, jacobian only): the
-    null-space pull towards the start posture.
+    null-space pull towards the start posture. ``hold_in_contact``: while touch is sensed
+    and its reference says the key should be down, the controller holds still (a key
+    pressed where it should be is not corrected sideways).
     """
 
     radius: float = 0.3
@@ -60,6 +62,7 @@ class SearchSettings:
     rcond: float = 1e-6
     ridge: float = 1e-4
     posture_gain: float = 0.0
+    hold_in_contact: bool = False
 
     def validate(self, prefix: str = "") -> None:
         if not (np.isfinite(self.radius) and self.radius > 0):

@@ -37,10 +37,16 @@ def _presets() -> dict[str, ImitationPreset]:
         "jacobian_posture": ImitationPreset(_jacobian(posture_gain=1.0)),
         "jacobian_orientation": ImitationPreset(_jacobian(), list(WITH_ORIENTATION)),
         "jacobian_posture_orientation": ImitationPreset(_jacobian(posture_gain=1.0), list(WITH_ORIENTATION)),
+        "jacobian_hold": ImitationPreset(_jacobian(hold_in_contact=True)),
+        "jacobian_hold_orientation": ImitationPreset(_jacobian(hold_in_contact=True), list(WITH_ORIENTATION)),
     }
 
 
 VARIANT_NAMES = tuple(_presets())
+
+#: The default of ImitationConfig: the variant that measured best on the two-key task over
+#: exploration seeds 0-9 at N = 50 (most successes without leaving the held joint's 5 deg).
+DEFAULT_VARIANT = "jacobian"
 
 
 def Variant(name: str) -> ImitationPreset:
