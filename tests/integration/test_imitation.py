@@ -57,8 +57,10 @@ def test_imitation_holds_the_shoulder_yaw_within_5_degrees_and_writes_every_outp
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["notes_demonstrated"] == ["F4", "G4"] and saved["notes_played"] == summary["notes_played"]
     assert len(saved["series"]["times"]) == len(result.times) == summary["control_ticks"] > 100
-    html = (tmp_path / "piano.html").read_text()
-    assert "executed_hand_path" in html and "reference_on_key_plane" in html
+    # The replay shows the hand's executed path and the reference on the key plane.
+    assert result.replay.meshcat.HasPath("/imitation/executed_hand_path")
+    assert result.replay.meshcat.HasPath("/imitation/reference_on_key_plane")
+    assert "set_animation" in (tmp_path / "piano.html").read_text()
 
 
 def test_a_braked_shoulder_yaw_stays_within_5_degrees_too(explored, demonstration):
