@@ -141,10 +141,11 @@ def _print_imitation(summary: dict) -> None:
         f"{summary['control_ticks']} ticks; neighbours per tick median {summary['neighbours_per_tick']['median']:g}"
     )
     if summary["touch_error_percent"]:
+        inferred = "inferred" in summary["touch_error_percent"]
         print(
             "ticks with touch error != 0: "
             + ", ".join(f"{k} {v:.1f}%" for k, v in summary["touch_error_percent"].items())
-            + " (paper III-C: executed 14.8%, inferred 4%)"
+            + (" (paper III-C, one note with the skin dead: executed 14.8%, inferred 4%)" if inferred else "")
         )
     for path in summary["files"].values():
         print(f"wrote {path}")
