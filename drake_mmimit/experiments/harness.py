@@ -20,10 +20,21 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from tqdm import tqdm
 
-from drake_mmimit.scenario import Scenario
+from drake_mmimit.scenario import Scenario, keyboard_centre
 from drake_mmimit.senses import AddSenses, Senses
 from drake_mmimit.station import MakeStation
-from drake_mmimit.viz import find_visualizer, save_replay
+from drake_mmimit.viz import LookAt, find_visualizer, save_replay
+
+# A replay opens looking at the keyboard from in front of the robot, a little to its left
+# and above (world frame: x backwards, y to the robot's right, z up), so that the hand and
+# the keys fill the window.
+REPLAY_CAMERA_OFFSET = np.array([-0.30, -0.21, 0.24])
+
+
+def LookAtKeyboard(meshcat: Meshcat, scenario: Scenario) -> None:
+    """Points Meshcat's camera (and a replay's opening view) at the scenario's keyboard."""
+    target = keyboard_centre(scenario)
+    LookAt(meshcat, target, target + REPLAY_CAMERA_OFFSET)
 
 
 @dataclass

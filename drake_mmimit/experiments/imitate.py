@@ -23,7 +23,7 @@ from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import DatasetError
 from drake_mmimit.experiments.demonstrate import annotate
 from drake_mmimit.experiments.figures import figure_5
-from drake_mmimit.experiments.harness import BuildRun, Run, StartRig
+from drake_mmimit.experiments.harness import BuildRun, LookAtKeyboard, Run, StartRig
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.demonstration import Demonstration
@@ -35,10 +35,8 @@ from drake_mmimit.layout import hand_centre
 from drake_mmimit.logs import PortLog
 from drake_mmimit.perception.proprioception import normalise_joints
 from drake_mmimit.plumbing import ARM_INSTANCE
-from drake_mmimit.scenario import DumpScenario, Scenario, X_WEye, X_WKeyboard, intrinsics, keyboard_centre
-from drake_mmimit.viz import EyeFrameRecorder, LookAt, OfflineMeshcat
-
-REPLAY_CAMERA_OFFSET = np.array([-0.30, -0.21, 0.24])
+from drake_mmimit.scenario import DumpScenario, Scenario, X_WEye, X_WKeyboard, intrinsics
+from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
 
 def demonstrated_notes_in_order(played: Sequence[str], demonstrated: Sequence[str]) -> tuple[bool, list[int]]:
@@ -84,6 +82,9 @@ class ImitationResult:
     frame_centres_px: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
     frame_valid: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
     provenance: dict = field(default_factory=dict)
+    # The visual reference as the TrajectorySource holds it (for drawing it on the frames).
+    reference_breaks: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    reference_values: np.ndarray = field(default_factory=lambda: np.zeros((2, 0)), repr=False)
     replay: Run | None = field(default=None, repr=False)  # the run, to write its Meshcat replay
 
     @property
@@ -207,8 +208,7 @@ def imitate(
     if record and meshcat is None:
         meshcat = OfflineMeshcat()
     if meshcat is not None:
-        target = keyboard_centre(scenario)
-        LookAt(meshcat, target, target + REPLAY_CAMERA_OFFSET)
+        LookAtKeyboard(meshcat, scenario)
     rig = StartRig(scenario, meshcat=meshcat)
     builder, station, senses = rig.builder, rig.station, rig.senses
     sensed = senses.modality_ports()
@@ -351,8 +351,7 @@ def imitate(
         result.frame_times = frame_times
         result.frame_centres_px = tracked["centre"][index] * np.array([cam.width, cam.height], float)
         result.frame_valid = tracked["valid"][index, 0] > 0.5
-        result.provenance["reference_breaks"] = breaks.tolist()
-        result.provenance["reference_values"] = values.tolist()
+        result.reference_breaks, result.reference_values = breaks, values
     if meshcat is not None and record:
         _draw_paths(meshcat, scenario, result, breaks, values)
         result.replay = run
@@ -393,8 +392,7 @@ def write_imitation(result: ImitationResult, out: str | Path) -> dict:
     out = ensure_output_dir(out)
     files = {"figure_5": str(write_bytes_atomic(out / "fig5_imitation.png", figure_5(result)))}
     if result.frames:
-        breaks = np.asarray(result.provenance["reference_breaks"])
-        values = np.asarray(result.provenance["reference_values"])
+        breaks, values = result.reference_breaks, result.reference_values
         size = np.asarray(result.image_size, float)
         start = breaks[0]
         frames = [

@@ -14,19 +14,16 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit.errors import ConfigError
-from drake_mmimit.experiments.harness import BuildRun, StartRig
+from drake_mmimit.experiments.harness import BuildRun, LookAtKeyboard, StartRig
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_text_atomic
 from drake_mmimit.keyboard import notes_played
 from drake_mmimit.logs import PortLog
 from drake_mmimit.plumbing import ARM_INSTANCE
-from drake_mmimit.scenario import DumpScenario, Scenario, keyboard_centre
+from drake_mmimit.scenario import DumpScenario, Scenario
 from drake_mmimit.scripted import pad_velocity_to_joint_velocity
-from drake_mmimit.viz import LookAt, OfflineMeshcat
+from drake_mmimit.viz import OfflineMeshcat
 
 PRESS_DEPTH = 0.042  # m: the 3 cm gap from home to the key tops plus the key's dip, and a little
-# The replay opens looking at the keyboard from in front of the robot, a little to its
-# left and above (world frame: x backwards, y to the robot's right, z up).
-REPLAY_CAMERA_OFFSET = np.array([-0.30, -0.21, 0.24])
 
 
 def MakePressCommand(scenario: Scenario, seconds: float) -> TrajectorySource:
@@ -61,8 +58,7 @@ def run_scene(scenario: Scenario, seconds: float, out: str | Path, meshcat: Mesh
         raise ConfigError(f"seconds: expected > 0, got {seconds}")
     out = ensure_output_dir(out)
     meshcat = meshcat or OfflineMeshcat()
-    target = keyboard_centre(scenario)
-    LookAt(meshcat, target, target + REPLAY_CAMERA_OFFSET)
+    LookAtKeyboard(meshcat, scenario)
     rig = StartRig(scenario, meshcat=meshcat)
     command = rig.builder.AddNamedSystem("press_command", MakePressCommand(scenario, seconds))
     rig.builder.Connect(command.get_output_port(), rig.station.GetInputPort(f"{ARM_INSTANCE}.velocity"))
