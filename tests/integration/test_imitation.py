@@ -76,6 +76,8 @@ def test_cli_piano_with_saved_files_prints_the_notes_and_writes_the_results(file
     assert main(["piano", "--dataset", str(dataset), "--demonstration", str(demonstration), "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "notes demonstrated: F4 G4" in printed and "notes played:" in printed and "clean success" in printed
+    # Issue #8, must-show 3 (its first half): with the defaults, seed 0 plays F4 then G4.
+    assert "success (demonstrated notes in order): True" in printed
     assert (out / "result.json").is_file() and (out / "eye.mp4").is_file()
 
 
