@@ -108,6 +108,7 @@ class ModalityInference(LeafSystem):
         m2 = self.core.S2.shape[0]
         self._m1, self._m2 = m1, m2
         self._s = np.zeros(m1)
+        self._binary = np.zeros(m2)
         # [previous source (m1), estimate (m2), started flag]
         start_value = np.broadcast_to(np.asarray(initial, float), (m2,))
         self._state = self.DeclareDiscreteState(np.r_[np.zeros(m1), start_value, 0.0])
@@ -131,7 +132,8 @@ class ModalityInference(LeafSystem):
 
     def _calc_inferred(self, context, output) -> None:
         x = context.get_discrete_state(self._state).value()
-        output.SetFromVector((x[self._m1 : self._m1 + self._m2] > 0.5).astype(float))
+        np.greater(x[self._m1 : self._m1 + self._m2], 0.5, out=self._binary, casting="unsafe")
+        output.SetFromVector(self._binary)
 
     def _calc_estimate(self, context, output) -> None:
         x = context.get_discrete_state(self._state).value()
