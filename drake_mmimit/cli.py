@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -181,6 +182,7 @@ def _cmd_piano(args) -> int:
         scenario.random_seed = args.seed
     _apply_imitation_options(scenario, args)
     ValidateScenario(scenario)
+    started = time.perf_counter()
     out = Path(args.out)
     # Files given on the command line are read before any simulation runs.
     dataset = SensorimotorDataset.load(args.dataset) if args.dataset else None
@@ -199,6 +201,7 @@ def _cmd_piano(args) -> int:
     print(f"3/3 imitation ({args.variant or 'default'} variant)")
     result = imitate(dataset, demonstration, scenario, meshcat=meshcat)
     _print_imitation(write_imitation(result, out))
+    print(f"piano took {time.perf_counter() - started:.0f} s wall in all")
     return 0
 
 

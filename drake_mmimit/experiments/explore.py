@@ -109,7 +109,7 @@ def write_exploration(run: ExplorationRun, out: str | Path) -> dict:
     }
     if "vision" in run.signals and run.image_size is not None:
         files["figure_4"] = str(write_bytes_atomic(out / "fig4_visual_trajectories.png", figure_4(run)))
-    summary = {**run.summary(), "seed": run.dataset.seed, "files": files}
     files["summary"] = str(out / "exploration.json")
+    summary = {**run.summary(), "seed": run.dataset.seed, "files": files}
     write_json_atomic(out / "exploration.json", summary)
     return summary

@@ -38,7 +38,6 @@ def _presets() -> dict[str, ImitationPreset]:
         "jacobian_orientation": ImitationPreset(_jacobian(), list(WITH_ORIENTATION)),
         "jacobian_posture_orientation": ImitationPreset(_jacobian(posture_gain=1.0), list(WITH_ORIENTATION)),
         "jacobian_hold": ImitationPreset(_jacobian(hold_in_contact=True)),
-        "jacobian_hold_orientation": ImitationPreset(_jacobian(hold_in_contact=True), list(WITH_ORIENTATION)),
     }
 
 

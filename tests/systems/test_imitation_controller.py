@@ -60,3 +60,27 @@ def test_dut_has_the_babbling_sources_command_ports_so_either_plugs_into_the_sta
     babbling = BabblingSource(ActuationPrimitives(np.ones((1, 3)), 2.0))
     for name in ("velocity", "command_timestamp"):
         assert dut.GetOutputPort(name).size() == babbling.GetOutputPort(name).size()
+
+
+def test_dut_holds_still_while_touch_is_sensed_where_its_reference_wants_it():
+    rng = np.random.default_rng(2)
+    A = rng.uniform(-0.1, 0.1, (3, 200))
+    dataset = SensorimotorDataset(
+        blocks={"vision": M @ A, "touch": rng.integers(-1, 2, (1, 200)).astype(float)},
+        A=A,
+        joint_names=list("abc"),
+        joint_lower=[-1] * 3,
+        joint_upper=[1] * 3,
+        duration=2.0,
+    )
+    for hold, moving in ((True, False), (False, True)):
+        dut = RangeSearchImitationController(
+            dataset, {"vision": None, "touch": None}, SearchSettings(k_nearest=20, hold_in_contact=hold)
+        )
+        context = dut.CreateDefaultContext()
+        dut.GetInputPort("vision").FixValue(context, [0.0, 0.0])
+        dut.GetInputPort("vision_reference").FixValue(context, [0.03, -0.02])  # a wanted move
+        dut.GetInputPort("touch").FixValue(context, [1.0])
+        dut.GetInputPort("touch_reference").FixValue(context, [1.0])
+        Simulator(dut, context).AdvanceTo(0.1)
+        assert np.any(dut.GetOutputPort("velocity").Eval(context) != 0) == moving

@@ -190,3 +190,27 @@ def test_taxels_are_drawn_on_the_hand_in_meshcat():
     simulator = Simulator(builder.Build())
     simulator.AdvanceTo(0.1)
     assert meshcat.HasPath("/taxels/000/on") and meshcat.HasPath("/taxels/059/off")
+
+
+def _taxels_during_a_press(scenario):
+    builder = DiagramBuilder()
+    station = add_station(builder, scenario)
+    senses = AddSenses(builder=builder, station=station, scenario=scenario)
+    q0, command = press_plan(scenario, "E4")
+    builder.AddSystem(command)
+    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity"))
+    taxels = _log(builder, senses.tactile_skin.GetOutputPort("taxels"), 60, scenario.senses.skin.period)
+    simulator = Simulator(builder.Build())
+    set_arm_start(simulator, station, q0)
+    simulator.AdvanceTo(1.2)
+    return taxels.FindLog(simulator.get_context()).data().T
+
+
+def test_a_force_threshold_keeps_the_taxels_off_until_the_contact_presses_that_hard():
+    light, firm, impossible = Scenario(), Scenario(), Scenario()
+    firm.senses.skin.min_force_n = 1.2  # the key's spring gives about 1 N; its stop more
+    impossible.senses.skin.min_force_n = 100.0
+    any_contact = _taxels_during_a_press(light).any(axis=1)
+    pressed = _taxels_during_a_press(firm).any(axis=1)
+    assert any_contact.sum() > pressed.sum() > 0
+    assert not _taxels_during_a_press(impossible).any()

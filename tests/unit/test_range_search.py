@@ -89,3 +89,14 @@ def test_bad_settings_are_refused_with_one_line_naming_the_field(kwargs, message
     with pytest.raises((ConfigError, DatasetError)) as info:
         RangeSearchImitation(dataset, args["rows"], args["settings"])
     assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_the_posture_pull_moves_only_what_the_sensed_rows_do_not_feel():
+    M, dataset = _linear_dataset()
+    rows = {"vision": None}  # 2 sensed rows of a 3-joint arm: one direction unfelt
+    plain = RangeSearchImitation(dataset, rows, SearchSettings(k_nearest=40, solver="jacobian"))
+    pulled = RangeSearchImitation(dataset, rows, SearchSettings(k_nearest=40, solver="jacobian", posture_gain=1.0))
+    e = np.array([0.02, -0.01])
+    extra = pulled.command(e, posture_error=[0.1, -0.2, 0.3]).command - plain.command(e).command
+    assert np.linalg.norm(extra) > 1e-3  # the pull does move the joints
+    np.testing.assert_allclose(M[:2] @ extra, 0.0, atol=1e-3 * np.linalg.norm(extra))  # unseen by vision
