@@ -1,0 +1,208 @@
+"""The strict score of a performance against a demonstration: the right key at the right
+moment (issue "Play the piece"; DESIGN.md, "Success"). Pure Python and numpy, no pydrake.
+
+The paper (section III-A) counts a repetition as a success when the two demonstrated notes
+were played; it does not say when, or what else sounded. Here, strictest first:
+
+- **note-accurate**: each demonstrated press has a window, the teacher's key down widened by
+  ``tolerance_s`` on each side (the robot may lag); every window sounds exactly its key,
+  once (a re-strike is an extra note), and nothing sounds outside every window. A note
+  belongs to the window its onset falls in.
+- **per-tick key F1** (RoboPianist's key-press F1): at ticks ``tick_s`` apart, the keys down
+  against the teacher's keys down, true/false positives and negatives pooled over the run;
+  RoboPianist's per-tick mean (a tick silent on both sides scores 1) beside it. The mean is
+  dominated by silence here and barely separates variants; the pooled F1 leads.
+
+The notes are :class:`NoteSpan` (key, on, off) on one clock: the imitation's, where the
+demonstration's first sample is t = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from drake_mmimit.errors import ConfigError
+
+#: Each demonstrated press's window is widened by this on each side by default (s).
+DEFAULT_TOLERANCE_S = 1.0
+#: The per-tick F1's sampling interval (s): the keyboard monitor's period.
+DEFAULT_TICK_S = 0.01
+
+
+class NoteSpan(NamedTuple):
+    """One note: its key name, and when it started and stopped sounding (s). ``off`` is
+    ``inf`` for a note still sounding at the end of the run."""
+
+    key: str
+    on: float
+    off: float
+
+
+def spans_from_events(events: Iterable, t_end: float = math.inf, t0: float = 0.0) -> list[NoteSpan]:
+    """Note spans from note on/off events (objects with ``time``, ``note``, ``on``, as the
+    keyboard's :class:`~drake_mmimit.keyboard.NoteEvent`), their times shifted by ``-t0``;
+    a note still on at the end gets ``off = t_end``. Ordered by onset."""
+    open_at: dict[str, float] = {}
+    spans = []
+    for e in sorted(events, key=lambda e: float(e.time)):
+        t = float(e.time) - t0
+        if e.on:
+            if e.note in open_at:  # an on without its off: close the earlier one here
+                spans.append(NoteSpan(e.note, open_at[e.note], t))
+            open_at[e.note] = t
+        elif e.note in open_at:
+            spans.append(NoteSpan(e.note, open_at.pop(e.note), t))
+    spans += [NoteSpan(k, on, t_end) for k, on in open_at.items()]
+    return sorted(spans, key=lambda s: (s.on, s.key))
+
+
+@dataclass
+class WindowResult:
+    """One demonstrated press: its key, its window (s) and the notes whose onsets fell in it."""
+
+    key: str
+    start: float
+    end: float
+    sounded: list[NoteSpan] = field(default_factory=list)
+
+    @property
+    def right(self) -> bool:
+        """The window sounded exactly its key, once."""
+        return len(self.sounded) == 1 and self.sounded[0].key == self.key
+
+    def to_dict(self) -> dict:
+        return {
+            "key": self.key,
+            "window_s": [round(self.start, 3), round(self.end, 3)],
+            "sounded": [s.key for s in self.sounded],
+            "onsets_s": [round(s.on, 3) for s in self.sounded],
+            "right": self.right,
+        }
+
+
+@dataclass
+class StrictScore:
+    """The strict score of one run (see the module doc)."""
+
+    windows: list[WindowResult]
+    stray: list[NoteSpan]
+    tolerance_s: float
+    tick_s: float
+    tp: int
+    fp: int
+    fn: int
+    tick_mean_f1: float
+
+    @property
+    def note_accurate(self) -> bool:
+        return all(w.right for w in self.windows) and not self.stray
+
+    @property
+    def windows_right(self) -> int:
+        return sum(w.right for w in self.windows)
+
+    @property
+    def precision(self) -> float:
+        return self.tp / (self.tp + self.fp) if self.tp + self.fp else 1.0
+
+    @property
+    def recall(self) -> float:
+        return self.tp / (self.tp + self.fn) if self.tp + self.fn else 1.0
+
+    @property
+    def f1(self) -> float:
+        p, r = self.precision, self.recall
+        return 2 * p * r / (p + r) if p + r else 0.0
+
+    def to_dict(self) -> dict:
+        return {
+            "note_accurate": self.note_accurate,
+            "windows_right": self.windows_right,
+            "windows": [w.to_dict() for w in self.windows],
+            "stray_notes": [s.key for s in self.stray],
+            "stray_onsets_s": [round(s.on, 3) for s in self.stray],
+            "tolerance_s": self.tolerance_s,
+            "tick_s": self.tick_s,
+            "tick_precision": self.precision,
+            "tick_recall": self.recall,
+            "tick_f1": self.f1,
+            "tick_mean_f1_robopianist": self.tick_mean_f1,
+        }
+
+    def verdict(self) -> str:
+        """One line a user reads first: the verdict, then each window and the strays."""
+        windows = "; ".join(
+            f"{w.key} at {w.start + self.tolerance_s:.1f}-{w.end - self.tolerance_s:.1f} s: "
+            f"{' '.join(s.key for s in w.sounded) or '(nothing)'}{'' if w.right else ' (wrong)'}"
+            for w in self.windows
+        )
+        stray = " ".join(f"{s.key}@{s.on:.1f}s" for s in self.stray) or "none"
+        head = "NOTE-ACCURATE" if self.note_accurate else "NOT note-accurate"
+        return (
+            f"{head} ({self.windows_right}/{len(self.windows)} windows right, +-{self.tolerance_s:g} s): "
+            f"{windows}; stray notes: {stray}; key F1 {self.f1:.2f}"
+        )
+
+
+def _check(demonstrated: Sequence[NoteSpan], tolerance_s: float, tick_s: float) -> None:
+    if not (math.isfinite(tolerance_s) and tolerance_s >= 0):
+        raise ConfigError(f"tolerance_s: expected a number >= 0 s, got {tolerance_s!r}")
+    if not (math.isfinite(tick_s) and tick_s > 0):
+        raise ConfigError(f"tick_s: expected a number > 0 s, got {tick_s!r}")
+    for s in demonstrated:
+        if not s.off > s.on:
+            raise ConfigError(f"demonstrated: expected each press to end after it starts, got {s}")
+
+
+def _assign(windows: list[WindowResult], note: NoteSpan) -> WindowResult | None:
+    """The window a note's onset belongs to: among those containing it, one of its own key
+    still unmatched, else the one whose press starts nearest."""
+    inside = [w for w in windows if w.start <= note.on <= w.end]
+    if not inside:
+        return None
+    own = [w for w in inside if w.key == note.key and not w.sounded]
+    pool = own or inside
+    return min(pool, key=lambda w: abs(w.start - note.on))
+
+
+def _keys_down(spans: Sequence[NoteSpan], t: float) -> set[str]:
+    return {s.key for s in spans if s.on <= t < s.off}
+
+
+def strict_score(
+    demonstrated: Sequence[NoteSpan],
+    played: Sequence[NoteSpan],
+    *,
+    tolerance_s: float = DEFAULT_TOLERANCE_S,
+    tick_s: float = DEFAULT_TICK_S,
+    t_end: float | None = None,
+) -> StrictScore:
+    """Scores ``played`` against ``demonstrated`` (see the module doc). The per-tick F1 runs
+    from t = 0 to ``t_end`` (default: the last window's end), ticks ``tick_s`` apart."""
+    _check(demonstrated, tolerance_s, tick_s)
+    demonstrated = sorted(demonstrated, key=lambda s: s.on)
+    played = sorted(played, key=lambda s: s.on)
+    windows = [WindowResult(s.key, s.on - tolerance_s, s.off + tolerance_s) for s in demonstrated]
+    stray = []
+    for note in played:
+        window = _assign(windows, note)
+        (window.sounded if window is not None else stray).append(note)
+    if t_end is None:
+        ends = [w.end for w in windows] + [s.on for s in played]
+        t_end = max(ends) if ends else 0.0
+    tp = fp = fn = 0
+    tick_f1 = []
+    n_ticks = int(math.floor(t_end / tick_s + 1e-9)) + 1
+    for i in range(n_ticks):
+        t = i * tick_s
+        truth, down = _keys_down(demonstrated, t), _keys_down(played, t)
+        a, b, c = len(truth & down), len(down - truth), len(truth - down)
+        tp, fp, fn = tp + a, fp + b, fn + c
+        p = a / (a + b) if a + b else 1.0  # RoboPianist: sklearn with zero_division = 1
+        r = a / (a + c) if a + c else 1.0
+        tick_f1.append(2 * p * r / (p + r) if p + r else 0.0)
+    mean_f1 = sum(tick_f1) / len(tick_f1) if tick_f1 else 1.0
+    return StrictScore(windows, stray, float(tolerance_s), float(tick_s), tp, fp, fn, mean_f1)
