@@ -11,9 +11,9 @@ import json
 import platform
 import time
 
-from drake_mmimit.experiments.demonstrate import run_demonstration
-from drake_mmimit.experiments.explore import run_exploration
 from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_text_atomic
+from drake_mmimit.pipelines.demonstrate import run_demonstration
+from drake_mmimit.pipelines.explore import run_exploration
 from drake_mmimit.scenario import Scenario
 
 try:

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_mmimit.experiments.explore import sample_primitives
-from drake_mmimit.experiments.harness import BuildRun, StartRig
 from drake_mmimit.exploration.babbling import BabblingSource
 from drake_mmimit.io import write_json_atomic
+from drake_mmimit.pipelines.explore import sample_primitives
+from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.scenario import Scenario
 from drake_mmimit.station import MakeStation
 

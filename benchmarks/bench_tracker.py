@@ -25,12 +25,13 @@ try:
     from benchmarks.bench_senses import render_ms
 except ImportError:  # run as a script from inside benchmarks/
     from bench_senses import render_ms
-from drake_mmimit.experiments.explore import sample_primitives
 from drake_mmimit.exploration.babbling import BabblingSource
+from drake_mmimit.geometry import X_WEye, intrinsics
 from drake_mmimit.io import write_json_atomic, write_text_atomic
 from drake_mmimit.kinematics import project
 from drake_mmimit.layout import hand_centre
-from drake_mmimit.scenario import Scenario, X_WEye, intrinsics
+from drake_mmimit.pipelines.explore import sample_primitives
+from drake_mmimit.scenario import Scenario
 from drake_mmimit.senses import AddSenses
 from drake_mmimit.station import MakeStation
 

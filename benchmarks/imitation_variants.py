@@ -19,14 +19,14 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from drake_mmimit.experiments.demonstrate import run_demonstration, write_demonstration
-from drake_mmimit.experiments.explore import run_exploration, write_exploration
-from drake_mmimit.experiments.imitate import imitate
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
-from drake_mmimit.imitation.variants import VARIANT_NAMES, Variant
 from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_text_atomic
+from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
+from drake_mmimit.pipelines.explore import run_exploration, write_exploration
+from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import LoadScenario, Scenario
+from drake_mmimit.settings import VARIANT_NAMES, Variant
 
 
 def _seeds(text: str) -> list[int]:

@@ -39,13 +39,13 @@ from pydrake.systems.sensors import ImageRgba8U
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit import icub_constants as K
-from drake_mmimit.experiments.imitate import imitate
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.diffik import DiffIKImitationController
 from drake_mmimit.imitation.search import RangeSearchImitation
-from drake_mmimit.imitation.variants import Variant
+from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import Scenario
+from drake_mmimit.settings import Variant
 from drake_mmimit.station import MakeStation
 
 ROWS = {"proprioception": [2], "vision": None, "touch": None}

@@ -7,27 +7,29 @@ import argparse
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from pydrake.geometry import Meshcat
 
 from drake_mmimit.errors import ConfigError, InputError
-from drake_mmimit.experiments.demonstrate import run_demonstration, write_demonstration
-from drake_mmimit.experiments.explore import run_exploration, write_exploration
-from drake_mmimit.experiments.imitate import imitate, write_imitation
 from drake_mmimit.experiments.inference import inference_line, inference_scenario, run_inference
 from drake_mmimit.experiments.primitives import DEFAULT_NS, learning_curve_table, run_learning_curve
 from drake_mmimit.experiments.report import write_report
-from drake_mmimit.experiments.scene import run_scene
 from drake_mmimit.experiments.success import run_success, success_line
 from drake_mmimit.experiments.sweep import MakeExecutor
 from drake_mmimit.experiments.table1 import run_table1, table_markdown
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
-from drake_mmimit.imitation.variants import VARIANT_NAMES, Variant
-from drake_mmimit.io import ensure_output_dir
+from drake_mmimit.io import check_output_dir, removed_if_refused
+from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
+from drake_mmimit.pipelines.explore import run_exploration, write_exploration
+from drake_mmimit.pipelines.imitate import imitate, write_imitation
+from drake_mmimit.pipelines.scene import run_scene
 from drake_mmimit.scenario import LoadScenario, Scenario, ValidateScenario
+from drake_mmimit.settings import VARIANT_NAMES, Variant
 
 
 def _version() -> str:
@@ -289,40 +291,222 @@ def _cmd_bench(args) -> int:
     return subprocess.call(command, cwd=root)
 
 
-def _add_experiment_options(parser, repetitions: int) -> None:
-    parser.add_argument("--out", required=True, help="output folder (created if needed; rerun to resume)")
-    parser.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
-    parser.add_argument("--repetitions", type=_positive_int, default=repetitions, help="repetitions (seeds)")
-    parser.add_argument("--seed", type=int, default=None, help="the first repetition's seed; default: scenario's")
-    parser.add_argument("--workers", type=_positive_int, default=1, help="local worker processes")
-    parser.add_argument("--dask", default=None, help="a Dask scheduler address (tcp://host:port) to run on instead")
-    parser.add_argument(
-        "--datasets",
-        default=None,
-        help="folder of cached explorations, shared between experiments (default: OUT/datasets)",
-    )
-    parser.add_argument("--demonstration", default=None, help="a demonstration.npz (default: simulated once in OUT)")
+# ---------------------------------------------------------------------------- the options
+def _option(*flags: str, **kwargs) -> tuple[tuple[str, ...], dict]:
+    return flags, kwargs
 
 
-def _add_common_options(parser) -> None:
-    parser.add_argument("--out", required=True, help="output folder (created if needed)")
-    parser.add_argument("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
-    parser.add_argument("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
-
-
-def _add_imitation_options(parser) -> None:
-    parser.add_argument(
-        "--variant", choices=VARIANT_NAMES, default=None, help="solver variant (default: the scenario's)"
-    )
-    parser.add_argument(
-        "--radius", type=_positive_float, default=None, help="range-search radius r (default: the variant's)"
-    )
-    parser.add_argument("--lock-joint", action="store_true", help="also brake the held joint physically")
-    parser.add_argument(
+OUT = _option("--out", required=True, help="output folder (created if needed)")
+SCENARIO = _option("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
+MESHCAT = _option("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
+COMMON = [OUT, SCENARIO, MESHCAT]
+SEED = _option("--seed", type=int, default=None, help="the scenario's random_seed; default: scenario's")
+PRIMITIVES = _option("--primitives", type=_positive_int, default=50, help="N, primitives per exploration")
+IMITATION = [
+    _option("--variant", choices=VARIANT_NAMES, default=None, help="solver variant (default: the scenario's)"),
+    _option("--radius", type=_positive_float, default=None, help="range-search radius r (default: the variant's)"),
+    _option("--lock-joint", action="store_true", help="also brake the held joint physically"),
+    _option(
         "--dead-skin",
         action="store_true",
         help="the skin is dead: the controller uses touch inferred from proprioception",
-    )
+    ),
+]
+#: The experiments that take no imitation options still read them (as their defaults).
+NO_IMITATION_OPTIONS = {"variant": None, "radius": None, "lock_joint": False, "dead_skin": False}
+
+
+def _experiment_options(repetitions: int) -> list:
+    return [
+        _option("--out", required=True, help="output folder (created if needed; rerun to resume)"),
+        SCENARIO,
+        _option("--repetitions", type=_positive_int, default=repetitions, help="repetitions (seeds)"),
+        _option("--seed", type=int, default=None, help="the first repetition's seed; default: scenario's"),
+        _option("--workers", type=_positive_int, default=1, help="local worker processes"),
+        _option("--dask", default=None, help="a Dask scheduler address (tcp://host:port) to run on instead"),
+        _option(
+            "--datasets",
+            default=None,
+            help="folder of cached explorations, shared between experiments (default: OUT/datasets)",
+        ),
+        _option("--demonstration", default=None, help="a demonstration.npz (default: simulated once in OUT)"),
+    ]
+
+
+@dataclass
+class Command:
+    """One (sub)command of the CLI: its name, help, description, options and handler; a
+    command with ``children`` is a group of subcommands (``experiment``)."""
+
+    name: str
+    help: str
+    description: str
+    options: list = field(default_factory=list)
+    func: Callable | None = None
+    defaults: dict = field(default_factory=dict)
+    children: list[Command] = field(default_factory=list)
+    dest: str = "command"
+
+
+EXPERIMENTS = [
+    Command(
+        "success",
+        "the two-key task repeated (paper III-A: 45/50)",
+        "The two-key task repeated R times, each with a new exploration (and new sensor noise, if the scenario "
+        "has any): successes / R with a 95% Wilson interval.\nWrites success.json, success.csv, success.md, "
+        "fig5_repetitions.png and fig4_visual_trajectories_seed<k>_n<N>.png (the first seed's babbling).",
+        [
+            *_experiment_options(50),
+            PRIMITIVES,
+            _option(
+                "--controller",
+                choices=("range_search", "diffik"),
+                default=None,
+                help="the controller (default: scenario's)",
+            ),
+            *IMITATION,
+        ],
+        _cmd_experiment_success,
+    ),
+    Command(
+        "table1",
+        "Table I: the effect of r and N (paper III-B)",
+        "Table I: r in {0.05, 0.1, 0.25, 0.3, 0.35} at N = 50 and N in {20, 50} at r = 0.3, over repetitions, as "
+        "median [25th; 75th percentile] per modality beside the paper's values.\nWrites table1.csv, table1.md, "
+        "table1.png, table1.json and fig5_repetitions.png (N = 20 against N = 50).",
+        [*_experiment_options(10), _option("--variant", choices=VARIANT_NAMES, default="paper", help="the variant")],
+        _cmd_experiment_table1,
+        {k: v for k, v in NO_IMITATION_OPTIONS.items() if k != "variant"},
+    ),
+    Command(
+        "inference",
+        "one note held with the skin dead, touch inferred (paper III-C)",
+        "One note held in constant contact, the touch sensors unavailable, the controller fed the touch inferred "
+        "from proprioception: the percentage of control ticks with a touch error, executed and inferred (the "
+        "paper: 14.8% and 4%).\nWrites inference.json, inference.csv and inference.md.",
+        [
+            *_experiment_options(10),
+            PRIMITIVES,
+            _option("--key", default="F4", help="the note held"),
+            _option("--hold", type=_positive_float, default=12.0, help="how long the teacher holds it (s)"),
+        ],
+        _cmd_experiment_inference,
+        NO_IMITATION_OPTIONS,
+    ),
+    Command(
+        "primitives",
+        "the learning curve: success against N (beyond the paper)",
+        "The two-key task for each N, with the same seeds at every N (each seed babbles once, max N primitives; "
+        "each N uses the first N).\nWrites learning_curve.json, .csv, .md and .png.",
+        [
+            *_experiment_options(10),
+            _option("--primitives", type=_positive_int, nargs="+", default=list(DEFAULT_NS), help="the values of N"),
+            *IMITATION,
+        ],
+        _cmd_experiment_primitives,
+    ),
+    Command(
+        "report",
+        "one results table from the experiments in a folder, beside the paper's numbers",
+        "Read the summaries of the experiments in OUT's subfolders (success, table1, inference, learning curve) "
+        "and write OUT/results.md and OUT/results.json.",
+        [_option("--out", required=True, help="the folder holding the experiments' folders")],
+        _cmd_experiment_report,
+    ),
+]
+
+COMMANDS = [
+    Command(
+        "scene",
+        "simulate the station at home with a scripted key press",
+        "Simulate the iCub arm, keyboard and left eye at the home pose while the middle finger presses the key "
+        "below it once.\nWrites eye.png (the eye's raw image), eye_tracked.png (with the tracked hand marked), "
+        "hand_track.csv, scene.html (an offline Meshcat replay) and scene.json.",
+        [_option("--seconds", type=_positive_float, default=2.0, help="simulated time (s)"), *COMMON],
+        _cmd_scene,
+    ),
+    Command(
+        "explore",
+        "babble actuation primitives and record S and A (paper II-A)",
+        "Babble N random velocity primitives (paper Eq. 1) and record what each did to proprioception, vision "
+        "and touch: S (Eq. 2-5) and A (Eq. 6).\nWrites dataset.npz, fig2_exploration.png, "
+        "fig4_visual_trajectories.png and exploration.json.",
+        [
+            _option("--primitives", type=_positive_int, required=True, help="N, the number of primitives"),
+            _option(
+                "--duration",
+                type=_positive_float,
+                default=None,
+                help="d, each primitive's duration (s); default: scenario's",
+            ),
+            SEED,
+            *COMMON,
+        ],
+        _cmd_explore,
+    ),
+    Command(
+        "piano",
+        "the paper's experiment: explore, watch the teacher play two notes, play them back",
+        "The main job (paper III-A). The robot babbles N primitives (or loads a dataset), watches the teacher's "
+        "hand play two notes in its eye (or loads a demonstration), then plays them back by range search over "
+        "what it learned, with its shoulder yaw held.\nWrites exploration/ and demonstration/ folders, "
+        "result.json, fig5_imitation.png, piano_roll.png, eye.mp4 and piano.html.",
+        [
+            *COMMON,
+            _option("--primitives", type=_positive_int, default=50, help="N, the number of babbling primitives"),
+            SEED,
+            _option("--dataset", default=None, help="a dataset.npz to use instead of exploring"),
+            _option("--demonstration", default=None, help="a demonstration.npz to use instead of demonstrating"),
+            *IMITATION,
+        ],
+        _cmd_piano,
+    ),
+    Command(
+        "demonstrate",
+        "the teacher plays the scenario's two notes in front of the robot's eye",
+        "Simulate the teacher's demonstration (paper III) and record it as the robot sees it.\n"
+        "Writes demonstration.npz, demonstration_eye.mp4 and demonstration.json.",
+        COMMON,
+        _cmd_demonstrate,
+    ),
+    Command(
+        "imitate",
+        "play back a saved demonstration with a saved dataset",
+        "Imitate (paper II-B) a demonstration.npz with a dataset.npz.\n"
+        "Writes result.json, fig5_imitation.png, piano_roll.png, eye.mp4 and piano.html.",
+        [
+            _option("--dataset", required=True, help="the dataset.npz (from explore or piano)"),
+            _option("--demonstration", required=True, help="the demonstration.npz (from demonstrate)"),
+            *COMMON,
+            *IMITATION,
+        ],
+        _cmd_imitate,
+    ),
+    Command(
+        "experiment",
+        "the paper's experiments over repetitions (section III), resumable, on local workers or Dask",
+        "Run one of the paper's experiments over repetitions, each with its own seed. Each repetition's result "
+        "is written to OUT/trials as it finishes; rerunning the same command resumes.",
+        children=EXPERIMENTS,
+        dest="experiment",
+    ),
+    Command(
+        "bench",
+        "the speed benchmarks (python -m benchmarks): loop overhead, controller step, DiffIK, main job",
+        "Run benchmarks/ from the source tree; writes OUT/<name>.json and OUT/benchmarks.md.",
+        [
+            _option("--out", required=True, help="output folder (created if needed)"),
+            _option(
+                "--only",
+                nargs="+",
+                choices=("controller", "diffik", "loop", "profile", "piano"),
+                default=None,
+                help="which benchmarks (default: all)",
+            ),
+        ],
+        _cmd_bench,
+    ),
+]
 
 
 class _Formatter(argparse.RawDescriptionHelpFormatter):
@@ -335,176 +519,38 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
         return text
 
 
+def _add_commands(sub, commands: list[Command]) -> None:
+    for command in commands:
+        parser = sub.add_parser(
+            command.name, help=command.help, description=command.description, formatter_class=_Formatter
+        )
+        for flags, kwargs in command.options:
+            parser.add_argument(*flags, **kwargs)
+        if command.children:
+            _add_commands(
+                parser.add_subparsers(dest=command.dest, required=True, metavar="EXPERIMENT"), command.children
+            )
+        else:
+            parser.set_defaults(func=command.func, **command.defaults)
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The drake-mmimit parser, from the tables COMMANDS and EXPERIMENTS."""
     parser = argparse.ArgumentParser(prog="drake-mmimit", description=__doc__, formatter_class=_Formatter)
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    scene = sub.add_parser(
-        "scene",
-        help="simulate the station at home with a scripted key press",
-        description="Simulate the iCub arm, keyboard and left eye at the home pose while the middle finger "
-        "presses the key below it once.\nWrites eye.png (the eye's raw image), eye_tracked.png (with the "
-        "tracked hand marked), hand_track.csv, scene.html (an offline Meshcat replay) and scene.json.",
-        formatter_class=_Formatter,
-    )
-    scene.add_argument("--seconds", type=_positive_float, default=2.0, help="simulated time (s)")
-    _add_common_options(scene)
-    scene.set_defaults(func=_cmd_scene)
-
-    explore = sub.add_parser(
-        "explore",
-        help="babble actuation primitives and record S and A (paper II-A)",
-        description="Babble N random velocity primitives (paper Eq. 1) and record what each did to "
-        "proprioception, vision and touch: S (Eq. 2-5) and A (Eq. 6).\nWrites dataset.npz, "
-        "fig2_exploration.png, fig4_visual_trajectories.png and exploration.json.",
-        formatter_class=_Formatter,
-    )
-    explore.add_argument("--primitives", type=_positive_int, required=True, help="N, the number of primitives")
-    explore.add_argument(
-        "--duration", type=_positive_float, default=None, help="d, each primitive's duration (s); default: scenario's"
-    )
-    explore.add_argument("--seed", type=int, default=None, help="the scenario's random_seed; default: scenario's")
-    _add_common_options(explore)
-    explore.set_defaults(func=_cmd_explore)
-
-    piano = sub.add_parser(
-        "piano",
-        help="the paper's experiment: explore, watch the teacher play two notes, play them back",
-        description="The main job (paper III-A). The robot babbles N primitives (or loads a dataset), watches "
-        "the teacher's hand play two notes in its eye (or loads a demonstration), then plays them back by range "
-        "search over what it learned, with its shoulder yaw held.\nWrites exploration/ and demonstration/ "
-        "folders, result.json, fig5_imitation.png, eye.mp4 and piano.html.",
-        formatter_class=_Formatter,
-    )
-    _add_common_options(piano)
-    piano.add_argument("--primitives", type=_positive_int, default=50, help="N, the number of babbling primitives")
-    piano.add_argument("--seed", type=int, default=None, help="the scenario's random_seed; default: scenario's")
-    piano.add_argument("--dataset", default=None, help="a dataset.npz to use instead of exploring")
-    piano.add_argument("--demonstration", default=None, help="a demonstration.npz to use instead of demonstrating")
-    _add_imitation_options(piano)
-    piano.set_defaults(func=_cmd_piano)
-
-    demonstrate = sub.add_parser(
-        "demonstrate",
-        help="the teacher plays the scenario's two notes in front of the robot's eye",
-        description="Simulate the teacher's demonstration (paper III) and record it as the robot sees it.\n"
-        "Writes demonstration.npz, demonstration_eye.mp4 and demonstration.json.",
-        formatter_class=_Formatter,
-    )
-    _add_common_options(demonstrate)
-    demonstrate.set_defaults(func=_cmd_demonstrate)
-
-    imitate_parser = sub.add_parser(
-        "imitate",
-        help="play back a saved demonstration with a saved dataset",
-        description="Imitate (paper II-B) a demonstration.npz with a dataset.npz.\n"
-        "Writes result.json, fig5_imitation.png, eye.mp4 and piano.html.",
-        formatter_class=_Formatter,
-    )
-    imitate_parser.add_argument("--dataset", required=True, help="the dataset.npz (from explore or piano)")
-    imitate_parser.add_argument("--demonstration", required=True, help="the demonstration.npz (from demonstrate)")
-    _add_common_options(imitate_parser)
-    _add_imitation_options(imitate_parser)
-    imitate_parser.set_defaults(func=_cmd_imitate)
-
-    experiment = sub.add_parser(
-        "experiment",
-        help="the paper's experiments over repetitions (section III), resumable, on local workers or Dask",
-        description="Run one of the paper's experiments over repetitions, each with its own seed. Each "
-        "repetition's result is written to OUT/trials as it finishes; rerunning the same command resumes.",
-        formatter_class=_Formatter,
-    )
-    which = experiment.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
-    success = which.add_parser(
-        "success",
-        help="the two-key task repeated (paper III-A: 45/50)",
-        description="The two-key task repeated R times, each with a new exploration (and new sensor noise, "
-        "if the scenario has any): successes / R with a 95% Wilson interval.\n"
-        "Writes success.json, success.csv, success.md, "
-        "fig5_repetitions.png and fig4_visual_trajectories_seed<k>_n<N>.png (the first seed's babbling).",
-        formatter_class=_Formatter,
-    )
-    _add_experiment_options(success, repetitions=50)
-    success.add_argument("--primitives", type=_positive_int, default=50, help="N, primitives per exploration")
-    success.add_argument(
-        "--controller", choices=("range_search", "diffik"), default=None, help="the controller (default: scenario's)"
-    )
-    _add_imitation_options(success)
-    success.set_defaults(func=_cmd_experiment_success)
-
-    table1 = which.add_parser(
-        "table1",
-        help="Table I: the effect of r and N (paper III-B)",
-        description="Table I: r in {0.05, 0.1, 0.25, 0.3, 0.35} at N = 50 and N in {20, 50} at r = 0.3, over "
-        "repetitions, as median [25th; 75th percentile] per modality beside the paper's values.\nWrites "
-        "table1.csv, table1.md, table1.png, table1.json and fig5_repetitions.png (N = 20 against N = 50).",
-        formatter_class=_Formatter,
-    )
-    _add_experiment_options(table1, repetitions=10)
-    table1.add_argument("--variant", choices=VARIANT_NAMES, default="paper", help="the solver variant")
-    table1.set_defaults(func=_cmd_experiment_table1, radius=None, lock_joint=False, dead_skin=False)
-
-    inference = which.add_parser(
-        "inference",
-        help="one note held with the skin dead, touch inferred (paper III-C)",
-        description="One note held in constant contact, the touch sensors unavailable, the controller fed the "
-        "touch inferred from proprioception: the percentage of control ticks with a touch error, executed and "
-        "inferred (the paper: 14.8% and 4%).\nWrites inference.json, inference.csv and inference.md.",
-        formatter_class=_Formatter,
-    )
-    _add_experiment_options(inference, repetitions=10)
-    inference.add_argument("--primitives", type=_positive_int, default=50, help="N, primitives per exploration")
-    inference.add_argument("--key", default="F4", help="the note held")
-    inference.add_argument("--hold", type=_positive_float, default=12.0, help="how long the teacher holds it (s)")
-    inference.set_defaults(func=_cmd_experiment_inference, variant=None, radius=None, lock_joint=False, dead_skin=False)
-
-    curve = which.add_parser(
-        "primitives",
-        help="the learning curve: success against N (beyond the paper)",
-        description="The two-key task for each N, with the same seeds at every N (each seed babbles once, "
-        "max N primitives; each N uses the first N).\nWrites learning_curve.json, .csv, .md and .png.",
-        formatter_class=_Formatter,
-    )
-    _add_experiment_options(curve, repetitions=10)
-    curve.add_argument("--primitives", type=_positive_int, nargs="+", default=list(DEFAULT_NS), help="the values of N")
-    _add_imitation_options(curve)
-    curve.set_defaults(func=_cmd_experiment_primitives)
-
-    report = which.add_parser(
-        "report",
-        help="one results table from the experiments in a folder, beside the paper's numbers",
-        description="Read the summaries of the experiments in OUT's subfolders (success, table1, inference, "
-        "learning curve) and write OUT/results.md and OUT/results.json.",
-        formatter_class=_Formatter,
-    )
-    report.add_argument("--out", required=True, help="the folder holding the experiments' folders")
-    report.set_defaults(func=_cmd_experiment_report)
-
-    bench = sub.add_parser(
-        "bench",
-        help="the speed benchmarks (python -m benchmarks): loop overhead, controller step, DiffIK, main job",
-        description="Run benchmarks/ from the source tree; writes OUT/<name>.json and OUT/benchmarks.md.",
-        formatter_class=_Formatter,
-    )
-    bench.add_argument("--out", required=True, help="output folder (created if needed)")
-    bench.add_argument(
-        "--only",
-        nargs="+",
-        choices=("controller", "diffik", "loop", "profile", "piano"),
-        default=None,
-        help="which benchmarks (default: all)",
-    )
-    bench.set_defaults(func=_cmd_bench)
+    _add_commands(parser.add_subparsers(dest="command", required=True, metavar="COMMAND"), COMMANDS)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        # Bad input is refused where it enters, before any simulation runs.
-        ensure_output_dir(Path(args.out))
-        return args.func(args)
+        # Bad input is refused where it enters, before any simulation runs, and a refused
+        # run leaves nothing behind: the folder is checked, not made, and what a refused
+        # run created is removed.
+        check_output_dir(Path(args.out))
+        with removed_if_refused(args.out, InputError):
+            return args.func(args)
     except InputError as e:  # the project's own input errors: one line. Anything else is a bug.
         command = args.command + (f" {args.experiment}" if getattr(args, "experiment", None) else "")
         print(f"drake-mmimit {command}: error: {e}", file=sys.stderr)

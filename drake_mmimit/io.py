@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -21,6 +22,61 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+def check_folder(path: str | Path, option: str) -> Path:
+    """``path`` as a folder given by ``option`` (existing or not): refused in one line when it
+    is an existing file."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputPathError(f"{option}: {path} is an existing file (expected a folder)")
+    return path
+
+
+def check_output_dir(path: str | Path) -> Path:
+    """Checks that the output folder ``path`` could be used, creating nothing: an existing
+    writable folder, or a new one whose nearest existing parent is a writable folder. A
+    one-line OutputPathError otherwise. Call it where the input enters; create the folder
+    (:func:`ensure_output_dir`) only once the input is accepted."""
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir():
+            raise OutputPathError(f"--out: {path} is an existing file (expected a folder, new or existing)")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise OutputPathError(f"--out: the folder {path} is not writable")
+        return path
+    parent = path.absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OutputPathError(f"--out: cannot create the folder {path} ({parent} is a file)")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputPathError(f"--out: cannot create the folder {path} ({parent} is not writable)")
+    return path
+
+
+def new_folders(path: str | Path) -> list[Path]:
+    """The folders that creating ``path`` would create, outermost first (none if it exists)."""
+    path = Path(path).absolute()
+    missing = []
+    while not path.exists():
+        missing.append(path)
+        path = path.parent
+    return missing[::-1]
+
+
+@contextmanager
+def removed_if_refused(path: str | Path, refused: type[BaseException]) -> Iterator[None]:
+    """Runs the block; if it raises ``refused`` (the input was refused), removes the folders
+    of ``path`` that did not exist before it, with whatever was written into them, so that a
+    refused run leaves nothing behind."""
+    created = new_folders(path)
+    try:
+        yield
+    except refused:
+        if created and created[0].exists():
+            shutil.rmtree(created[0])
+        raise
 
 
 def ensure_output_dir(path: str | Path) -> Path:

@@ -23,17 +23,34 @@ class NpzFields:
         self.where = f"{what} file {self.path}: "
         if not self.path.is_file():
             raise DatasetError(f"{what} file: {self.path} does not exist")
+        # Field by field: a field that cannot be read (an object array, which would need
+        # pickle, or a damaged member) is refused by name when it is read, not before.
+        self.data: dict[str, np.ndarray] = {}
+        self._unreadable: dict[str, str] = {}
         try:
             with np.load(self.path, allow_pickle=False) as npz:
-                self.data = {k: npz[k] for k in npz.files}
+                for k in npz.files:
+                    try:
+                        self.data[k] = npz[k]
+                    except ValueError as e:
+                        pickled = "pickle" in str(e).lower()
+                        self._unreadable[k] = (
+                            "an object array, which only pickle can read (expected numbers, booleans or strings)"
+                            if pickled
+                            else f"unreadable ({type(e).__name__})"
+                        )
+                    except (zipfile.BadZipFile, EOFError, OSError) as e:
+                        self._unreadable[k] = f"truncated or damaged ({type(e).__name__})"
         except (zipfile.BadZipFile, EOFError, OSError, ValueError) as e:
             raise DatasetError(self.where + f"truncated or not a {what} .npz ({type(e).__name__})") from None
 
     def __contains__(self, name: str) -> bool:
-        return name in self.data
+        return name in self.data or name in self._unreadable
 
     def read(self, name: str, parse: Callable[[np.ndarray], Any]) -> Any:
         """``parse(array)`` of field ``name``; a DatasetError naming it if missing or malformed."""
+        if name in self._unreadable:
+            raise DatasetError(self.where + f"field {name} is {self._unreadable[name]}")
         if name not in self.data:
             raise DatasetError(self.where + f"field {name} missing")
         try:

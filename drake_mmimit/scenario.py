@@ -7,7 +7,7 @@ bad key, type or value is refused at load with a one-line :class:`ScenarioError`
 the dotted field and what it expects.
 
 The scene's geometry derived from a scenario (the eye's pose, its intrinsics, the
-keyboard's pose) is here too: validation needs it, and so does every user of the station.
+keyboard's pose) is :mod:`drake_mmimit.geometry`, below this module.
 ``DumpScenario`` is the inverse of ``LoadScenario`` (provenance that rebuilds the run).
 """
 
@@ -20,19 +20,18 @@ from pathlib import Path
 import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
-from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.sensors import CameraConfig
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, ScenarioError
-from drake_mmimit.imitation.search import SearchSettings
-from drake_mmimit.imitation.variants import DEFAULT_VARIANT, Variant
-from drake_mmimit.kinematics import eye_optical_frame, project
+from drake_mmimit.geometry import X_WEye, intrinsics, keyboard_centre
+from drake_mmimit.kinematics import project
 from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
+from drake_mmimit.settings import DEFAULT_VARIANT, SearchSettings, Variant
 
 __all__ = [
     "ArmConfig",
@@ -48,10 +47,6 @@ __all__ = [
     "SkinConfig",
     "TrackerConfig",
     "ValidateScenario",
-    "X_WEye",
-    "X_WKeyboard",
-    "intrinsics",
-    "keyboard_centre",
 ]
 
 
@@ -369,7 +364,7 @@ class ImitationConfig:
     "diffik" (the model-based baseline: Drake's DifferentialInverseKinematics with the
     plant's Jacobian and the camera model, :mod:`drake_mmimit.imitation.diffik`).
     ``search``: the range search and solve; the default is the variant that measured best
-    (:data:`~drake_mmimit.imitation.variants.DEFAULT_VARIANT`), the paper's is
+    (:data:`~drake_mmimit.settings.DEFAULT_VARIANT`), the paper's is
     ``Variant("paper")``.
     ``period``: the controller's tick (the paper's 5 Hz);
     ``send_period``: how often the command is re-sent for the arm's 100 ms timeout;
@@ -610,27 +605,3 @@ def DumpScenario(scenario: Scenario) -> str:
     """The whole scenario as YAML (Drake's ``yaml_dump_typed``): every field, so that
     ``LoadScenario(data=...)`` rebuilds exactly this scenario (provenance of a run)."""
     return yaml_dump_typed(scenario)
-
-
-# ---------------------------------------------------------------------------- geometry
-def intrinsics(scenario: Scenario) -> tuple[float, float, float, float]:
-    """(fx, fy, cx, cy) in pixels of the eye camera."""
-    c = scenario.eye.camera
-    return c.focal_x(), c.focal_y(), c.principal_point()[0], c.principal_point()[1]
-
-
-def X_WEye(scenario: Scenario) -> np.ndarray:
-    """Root-frame pose (4x4) of the left-eye optical frame from the scenario's head angles."""
-    return eye_optical_frame(scenario.eye.head_deg())
-
-
-def X_WKeyboard(scenario: Scenario) -> RigidTransform:
-    """Pose of the keyboard frame (front edge of C4, on the white key tops) in the world."""
-    kb = scenario.keyboard
-    return RigidTransform(RollPitchYaw(0.0, 0.0, np.deg2rad(kb.yaw_deg)), [kb.x, kb.y, kb.z])
-
-
-def keyboard_centre(scenario: Scenario) -> np.ndarray:
-    """World position of the middle of the octave's white key tops."""
-    octave = 8 * K.WHITE_KEY_PITCH
-    return X_WKeyboard(scenario).multiply(np.array([-K.WHITE_KEY_LENGTH / 2, octave / 2, 0.0]))

@@ -16,9 +16,10 @@ from scipy.optimize import least_squares
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError
+from drake_mmimit.geometry import X_WKeyboard
 from drake_mmimit.kinematics import palm_pose
 from drake_mmimit.layout import finger_segments, key_layout
-from drake_mmimit.scenario import Scenario, X_WKeyboard
+from drake_mmimit.scenario import Scenario
 
 PLAYING_FINGER = "middle"
 

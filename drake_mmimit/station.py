@@ -29,6 +29,7 @@ from pydrake.systems.sensors import RgbdSensor
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.arm import JointVelocityInterface
+from drake_mmimit.geometry import X_WEye, X_WKeyboard
 from drake_mmimit.keyboard import KeyboardMonitor
 from drake_mmimit.kinematics import palm_pose
 from drake_mmimit.layout import NOTE_NAMES
@@ -43,7 +44,7 @@ from drake_mmimit.plumbing import (
     TEACHER_INSTANCE,
     ConfigureParser,
 )
-from drake_mmimit.scenario import Scenario, ValidateScenario, X_WEye, X_WKeyboard
+from drake_mmimit.scenario import Scenario, ValidateScenario
 from drake_mmimit.viz import AddMeshcat
 
 LOCKED_KP_FACTOR = 50.0  # our choice: a brake, not a servo
@@ -57,6 +58,81 @@ def X_WTeacherBase(scenario: Scenario) -> RigidTransform:
     """Where the teacher's hand starts: the robot hand's pose at the home angles (the
     teacher shows from nearly the robot's point of view, paper section III)."""
     return RigidTransform(palm_pose(np.deg2rad(scenario.arm.home_deg)))
+
+
+def _add_arm_and_keyboard(plant, parser, scenario: Scenario):
+    """The arm (welded at its chest, gravity compensated, its servos' gains; a locked joint
+    braked) and the keyboard (welded where the scenario puts it)."""
+    arm = parser.AddModels(url=ARM_URL)[0]
+    keyboard = parser.AddModels(url=KEYBOARD_URL)[0]
+    plant.RenameModelInstance(arm, ARM_INSTANCE)
+    plant.RenameModelInstance(keyboard, KEYBOARD_INSTANCE)
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("chest", arm))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("keybed", keyboard), X_WKeyboard(scenario))
+    if scenario.arm.gravity_compensated:
+        plant.set_gravity_enabled(arm, False)
+    for j, name in enumerate(K.ARM_JOINT_NAMES):
+        # A locked (broken) joint is held by a brake: its servo made much stiffer.
+        brake = name in scenario.arm.locked_joints
+        kp = scenario.arm.kp[j] * (LOCKED_KP_FACTOR if brake else 1.0)
+        kd = scenario.arm.kd[j] * (LOCKED_KD_FACTOR if brake else 1.0)
+        plant.GetJointActuatorByName(name, arm).set_controller_gains(PdControllerGains(p=kp, d=kd))
+    return arm, keyboard
+
+
+def _add_teacher_hand(plant, parser, scenario: Scenario):
+    """The teacher's hand on its three servoed slides, from where the robot's hand rests."""
+    rgba = " ".join(f"{c:.4g}" for c in scenario.demonstration.teacher_rgba)
+    sdf = teacher_hand_sdf(rgba, f"package://{PACKAGE_NAME}/{HAND_TEXTURE}")
+    teacher_hand = parser.AddModelsFromString(sdf, "sdf")[0]
+    plant.RenameModelInstance(teacher_hand, TEACHER_INSTANCE)
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("teacher_base", teacher_hand), X_WTeacherBase(scenario))
+    plant.set_gravity_enabled(teacher_hand, False)
+    for name in TEACHER_SLIDE_NAMES:
+        gains = PdControllerGains(p=TEACHER_KP, d=TEACHER_KD)
+        plant.GetJointActuatorByName(name, teacher_hand).set_controller_gains(gains)
+    return teacher_hand
+
+
+def _add_arm_interface(builder, plant, arm, scenario: Scenario) -> None:
+    """The arm's velocity interface and the arm's exported ports (``icub.*``)."""
+    locked = [name in scenario.arm.locked_joints for name in K.ARM_JOINT_NAMES]
+    lim = np.deg2rad(K.ARM_LIMITS_DEG)
+    interface = builder.AddNamedSystem(
+        f"{ARM_INSTANCE}.velocity_interface",
+        JointVelocityInterface(
+            lim[:, 0],
+            lim[:, 1],
+            np.deg2rad(scenario.arm.velocity_limit_deg_s),
+            period=scenario.arm.servo_period,
+            timeout=scenario.arm.command_timeout,
+            locked=locked,
+            max_following_error=np.deg2rad(scenario.arm.max_following_error_deg),
+        ),
+    )
+    builder.Connect(plant.get_state_output_port(arm), interface.GetInputPort("state"))
+    builder.Connect(interface.GetOutputPort("desired_state"), plant.get_desired_state_input_port(arm))
+    builder.ExportInput(interface.GetInputPort("velocity"), f"{ARM_INSTANCE}.velocity")
+    builder.ExportInput(interface.GetInputPort("command_timestamp"), f"{ARM_INSTANCE}.command_timestamp")
+    builder.ExportOutput(plant.get_state_output_port(arm), f"{ARM_INSTANCE}.state_estimated")
+    builder.ExportOutput(interface.GetOutputPort("desired_state"), f"{ARM_INSTANCE}.desired_state")
+    builder.ExportOutput(interface.GetOutputPort("velocity_commanded"), f"{ARM_INSTANCE}.velocity_commanded")
+    demux = builder.AddNamedSystem(f"{ARM_INSTANCE}.state_demux", Demultiplexer([7, 7]))
+    builder.Connect(plant.get_state_output_port(arm), demux.get_input_port())
+    builder.ExportOutput(demux.get_output_port(0), f"{ARM_INSTANCE}.position_measured")
+
+
+def _add_keyboard_monitor(builder, plant, keyboard, scenario: Scenario) -> None:
+    """The keyboard's monitor (key travel -> notes) and the keyboard's exported ports."""
+    kb = scenario.keyboard
+    monitor = builder.AddNamedSystem(
+        f"{KEYBOARD_INSTANCE}.monitor",
+        KeyboardMonitor(NOTE_NAMES, K.KEY_DIP, kb.sound_fraction, kb.release_fraction, kb.monitor_period),
+    )
+    builder.Connect(plant.get_state_output_port(keyboard), monitor.GetInputPort("keyboard_state"))
+    builder.ExportOutput(plant.get_state_output_port(keyboard), f"{KEYBOARD_INSTANCE}.state")
+    for port in ("key_travel", "notes_sounding", "note_events"):
+        builder.ExportOutput(monitor.GetOutputPort(port), f"{KEYBOARD_INSTANCE}.{port}")
 
 
 def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, *, teacher: bool = False) -> Diagram:
@@ -98,82 +174,21 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, *, teacher: 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
     parser = ConfigureParser(Parser(plant))
-    arm = parser.AddModels(url=ARM_URL)[0]
-    keyboard = parser.AddModels(url=KEYBOARD_URL)[0]
-    plant.RenameModelInstance(arm, ARM_INSTANCE)
-    plant.RenameModelInstance(keyboard, KEYBOARD_INSTANCE)
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("chest", arm))
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("keybed", keyboard), X_WKeyboard(scenario))
-    if scenario.arm.gravity_compensated:
-        plant.set_gravity_enabled(arm, False)
-    for j, name in enumerate(K.ARM_JOINT_NAMES):
-        # A locked (broken) joint is held by a brake: its servo made much stiffer.
-        brake = name in scenario.arm.locked_joints
-        kp = scenario.arm.kp[j] * (LOCKED_KP_FACTOR if brake else 1.0)
-        kd = scenario.arm.kd[j] * (LOCKED_KD_FACTOR if brake else 1.0)
-        plant.GetJointActuatorByName(name, arm).set_controller_gains(PdControllerGains(p=kp, d=kd))
-    teacher_hand = None
-    if teacher:
-        rgba = " ".join(f"{c:.4g}" for c in scenario.demonstration.teacher_rgba)
-        sdf = teacher_hand_sdf(rgba, f"package://{PACKAGE_NAME}/{HAND_TEXTURE}")
-        teacher_hand = parser.AddModelsFromString(sdf, "sdf")[0]
-        plant.RenameModelInstance(teacher_hand, TEACHER_INSTANCE)
-        plant.WeldFrames(
-            plant.world_frame(), plant.GetFrameByName("teacher_base", teacher_hand), X_WTeacherBase(scenario)
-        )
-        plant.set_gravity_enabled(teacher_hand, False)
-        for name in TEACHER_SLIDE_NAMES:
-            gains = PdControllerGains(p=TEACHER_KP, d=TEACHER_KD)
-            plant.GetJointActuatorByName(name, teacher_hand).set_controller_gains(gains)
+    arm, keyboard = _add_arm_and_keyboard(plant, parser, scenario)
+    teacher_hand = _add_teacher_hand(plant, parser, scenario) if teacher else None
     plant.Finalize()
     # During the demonstration the robot's arm is out of the camera's view.
     start_deg = scenario.demonstration.arm_away_deg if teacher else scenario.arm.home_deg
     plant.SetDefaultPositions(arm, np.deg2rad(start_deg))
-
-    locked = [name in scenario.arm.locked_joints for name in K.ARM_JOINT_NAMES]
-    lim = np.deg2rad(K.ARM_LIMITS_DEG)
-    interface = builder.AddNamedSystem(
-        f"{ARM_INSTANCE}.velocity_interface",
-        JointVelocityInterface(
-            lim[:, 0],
-            lim[:, 1],
-            np.deg2rad(scenario.arm.velocity_limit_deg_s),
-            period=scenario.arm.servo_period,
-            timeout=scenario.arm.command_timeout,
-            locked=locked,
-            max_following_error=np.deg2rad(scenario.arm.max_following_error_deg),
-        ),
-    )
-    builder.Connect(plant.get_state_output_port(arm), interface.GetInputPort("state"))
-    builder.Connect(interface.GetOutputPort("desired_state"), plant.get_desired_state_input_port(arm))
-    builder.ExportInput(interface.GetInputPort("velocity"), f"{ARM_INSTANCE}.velocity")
-    builder.ExportInput(interface.GetInputPort("command_timestamp"), f"{ARM_INSTANCE}.command_timestamp")
-    builder.ExportOutput(plant.get_state_output_port(arm), f"{ARM_INSTANCE}.state_estimated")
-    builder.ExportOutput(interface.GetOutputPort("desired_state"), f"{ARM_INSTANCE}.desired_state")
-    builder.ExportOutput(interface.GetOutputPort("velocity_commanded"), f"{ARM_INSTANCE}.velocity_commanded")
-    demux = builder.AddNamedSystem(f"{ARM_INSTANCE}.state_demux", Demultiplexer([7, 7]))
-    builder.Connect(plant.get_state_output_port(arm), demux.get_input_port())
-    builder.ExportOutput(demux.get_output_port(0), f"{ARM_INSTANCE}.position_measured")
-
-    kb = scenario.keyboard
-    monitor = builder.AddNamedSystem(
-        f"{KEYBOARD_INSTANCE}.monitor",
-        KeyboardMonitor(NOTE_NAMES, K.KEY_DIP, kb.sound_fraction, kb.release_fraction, kb.monitor_period),
-    )
-    builder.Connect(plant.get_state_output_port(keyboard), monitor.GetInputPort("keyboard_state"))
-    builder.ExportOutput(plant.get_state_output_port(keyboard), f"{KEYBOARD_INSTANCE}.state")
-    for port in ("key_travel", "notes_sounding", "note_events"):
-        builder.ExportOutput(monitor.GetOutputPort(port), f"{KEYBOARD_INSTANCE}.{port}")
-
+    _add_arm_interface(builder, plant, arm, scenario)
+    _add_keyboard_monitor(builder, plant, keyboard, scenario)
     if teacher_hand is not None:
         builder.ExportInput(plant.get_desired_state_input_port(teacher_hand), f"{TEACHER_INSTANCE}.desired_state")
         builder.ExportOutput(plant.get_state_output_port(teacher_hand), f"{TEACHER_INSTANCE}.state")
-
     _add_eye_camera(builder, plant, scene_graph, scenario)
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
-
     if meshcat is not None:
         AddMeshcat(builder, plant, scene_graph, meshcat)
     diagram = builder.Build()

@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from drake_mmimit.errors import ConfigError
-from drake_mmimit.experiments.figures import figure_learning_curve
 from drake_mmimit.experiments.repetitions import StartRepetitions
 from drake_mmimit.experiments.stats import wilson_interval
 from drake_mmimit.experiments.success import csv_text
 from drake_mmimit.io import write_bytes_atomic, write_json_atomic, write_text_atomic
+from drake_mmimit.pipelines.figures import figure_learning_curve
 from drake_mmimit.scenario import Scenario
 
 DEFAULT_NS = (10, 20, 30, 50, 100)

@@ -26,13 +26,13 @@ import numpy as np
 from tqdm import tqdm
 
 from drake_mmimit.errors import ConfigError
-from drake_mmimit.experiments.demonstrate import run_demonstration, write_demonstration
-from drake_mmimit.experiments.explore import run_exploration, write_exploration
-from drake_mmimit.experiments.imitate import imitate
 from drake_mmimit.experiments.sweep import RunSweep, Trial, check_config
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
-from drake_mmimit.io import ensure_output_dir
+from drake_mmimit.io import check_folder, check_output_dir, ensure_output_dir
+from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
+from drake_mmimit.pipelines.explore import run_exploration, write_exploration
+from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import (
     DemonstrationConfig,
     DumpScenario,
@@ -127,8 +127,7 @@ def demonstration_for(scenario: Scenario, out: Path, given: str | None, *, progr
     """The demonstration the repetitions imitate: ``given`` (a demonstration.npz), or the
     one recorded in ``out/demonstration`` (simulated once, reused on a rerun)."""
     if given is not None:
-        Demonstration.load(given)  # refused here, before any simulation, if malformed
-        return Path(given)
+        return Path(given)  # StartRepetitions has loaded it (refused there if malformed)
     path = out / "demonstration" / "demonstration.npz"
     if not path.is_file():
         write_demonstration(run_demonstration(scenario, progress=progress), path.parent)
@@ -228,6 +227,13 @@ def StartRepetitions(
     (the scenario, the demonstration and ``config``), then gets the demonstration
     (``demonstration`` or simulated once in ``out``)."""
     repetitions = check_repetitions(repetitions)
+    # Every input file goes through its loader first, and the folders are checked before
+    # anything is created: a refused experiment leaves nothing behind.
+    if demonstration is not None:
+        Demonstration.load(demonstration)
+    check_output_dir(out)
+    if datasets is not None:
+        check_folder(datasets, "--datasets")
     out = ensure_output_dir(out)
     config = {
         "scenario_yaml": DumpScenario(scenario),

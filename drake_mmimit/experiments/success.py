@@ -18,10 +18,10 @@ import io
 from concurrent.futures import Executor
 from pathlib import Path
 
-from drake_mmimit.experiments.figures import figure_5_repetitions
 from drake_mmimit.experiments.repetitions import StartRepetitions
 from drake_mmimit.experiments.stats import wilson_interval
 from drake_mmimit.io import write_bytes_atomic, write_json_atomic, write_text_atomic
+from drake_mmimit.pipelines.figures import figure_5_repetitions
 from drake_mmimit.scenario import Scenario
 
 PAPER = {"successes": 45, "repetitions": 50, "rate": 0.9}

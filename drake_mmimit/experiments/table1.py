@@ -30,13 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_mmimit.experiments.figures import figure_5_repetitions, figure_table1
 from drake_mmimit.experiments.repetitions import StartRepetitions, check_repetitions
 from drake_mmimit.experiments.stats import format_median_iqr, median_iqr
 from drake_mmimit.experiments.success import csv_text
-from drake_mmimit.imitation.variants import Variant
 from drake_mmimit.io import write_bytes_atomic, write_json_atomic, write_text_atomic
+from drake_mmimit.pipelines.figures import figure_5_repetitions, figure_table1
 from drake_mmimit.scenario import Scenario
+from drake_mmimit.settings import Variant
 
 MODALITIES = ("proprioception", "vision", "touch")
 #: (label, N, r) of each row; the paper's rows first in its order, then ours.

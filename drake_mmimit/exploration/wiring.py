@@ -2,7 +2,7 @@
 
 ``AddExploration`` adds a :class:`BabblingSource` and a :class:`SensorimotorRecorder` to a
 builder and connects them to the ports the caller names: a velocity input and one output
-port per sensed modality. Nothing here knows the iCub; ``drake_mmimit.experiments.explore``
+port per sensed modality. Nothing here knows the iCub; ``drake_mmimit.pipelines.explore``
 is its use on the iCub station, and ``tests/integration/test_second_robot.py`` another.
 """
 

@@ -10,7 +10,8 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
-from drake_mmimit.imitation.search import ActiveRows, RangeSearchImitation, SearchSettings
+from drake_mmimit.imitation.search import ActiveRows, RangeSearchImitation
+from drake_mmimit.settings import SearchSettings
 
 
 class RangeSearchImitationController(LeafSystem):

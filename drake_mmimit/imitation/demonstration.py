@@ -10,7 +10,7 @@ field). ``Demonstration.from_video`` makes one from a recorded video file throug
 same optical-flow core the robot's HandTracker uses.
 
 ``teacher_pad_path`` is the teacher's scripted path (pure geometry); the simulated
-demonstration itself (:func:`drake_mmimit.experiments.demonstrate.demonstrate`) runs it in
+demonstration itself (:func:`drake_mmimit.pipelines.demonstrate.demonstrate`) runs it in
 the station with the robot's camera and tracker.
 """
 

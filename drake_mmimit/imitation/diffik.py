@@ -30,9 +30,10 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
 from drake_mmimit.layout import hand_centre
 from drake_mmimit.plumbing import ARM_URL, ConfigureParser
-from drake_mmimit.scenario import Scenario, X_WEye, X_WKeyboard, intrinsics
+from drake_mmimit.scenario import Scenario
 from drake_mmimit.scripted import pad_point_in_hand
 
 #: Our choices for the baseline (the teacher's path used the same heights: a model-based

@@ -15,7 +15,8 @@ from scipy.spatial import cKDTree
 
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
-from drake_mmimit.imitation.search import ActiveRows, SearchSettings
+from drake_mmimit.imitation.search import ActiveRows
+from drake_mmimit.settings import SearchSettings
 
 
 class ModalityInferenceCore:

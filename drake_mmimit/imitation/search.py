@@ -26,7 +26,7 @@ proprioception too (measured in Table I: ``drake-mmimit experiment table1``).
 """
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import nnls
@@ -34,57 +34,7 @@ from scipy.spatial import cKDTree
 
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
-
-SOLVERS = ("pinv", "nnls", "jacobian")
-
-
-@dataclass
-class SearchSettings:
-    """How neighbours are found and combined (defaults: the paper's variant, section II-B).
-
-    ``radius``: r of the range search, in the normalised units of S. ``k_nearest`` > 0
-    takes the k nearest columns instead (then ``radius`` is unused). ``include_return``
-    adds each primitive's return stroke (-v_i and its effect) as a column. ``row_weights``
-    maps a modality to the weight of its rows in the search and the solve (default 1).
-    ``solver``: "pinv" (w = pinv(S~) e by SVD), "nnls" (w >= 0) or "jacobian" (v = M+ e
-    with M = S~ A~' (A~ A~' + ridge I)^-1). ``gain`` scales the command (1: reach the
-    wanted displacement in one control period). ``posture_gain`` (1/s, jacobian only): the
-    null-space pull towards the start posture. ``hold_in_contact``: while touch is sensed
-    and its reference says the key should be down, the controller holds still (a key
-    pressed where it should be is not corrected sideways).
-    """
-
-    radius: float = 0.3
-    k_nearest: int = 0
-    include_return: bool = False
-    row_weights: dict[str, float] = field(default_factory=dict)
-    solver: str = "pinv"
-    gain: float = 1.0
-    rcond: float = 1e-6
-    ridge: float = 1e-4
-    posture_gain: float = 0.0
-    hold_in_contact: bool = False
-
-    def validate(self, prefix: str = "") -> None:
-        if not (np.isfinite(self.radius) and self.radius > 0):
-            raise ConfigError(f"{prefix}radius: expected a number > 0, got {self.radius!r}")
-        if int(self.k_nearest) != self.k_nearest or self.k_nearest < 0:
-            raise ConfigError(f"{prefix}k_nearest: expected a whole number >= 0, got {self.k_nearest!r}")
-        if self.solver not in SOLVERS:
-            raise ConfigError(f"{prefix}solver: expected one of {list(SOLVERS)}, got {self.solver!r}")
-        if not (np.isfinite(self.gain) and self.gain > 0):
-            raise ConfigError(f"{prefix}gain: expected a number > 0, got {self.gain!r}")
-        if not (np.isfinite(self.ridge) and self.ridge >= 0):
-            raise ConfigError(f"{prefix}ridge: expected a number >= 0, got {self.ridge!r}")
-        if not (np.isfinite(self.posture_gain) and self.posture_gain >= 0):
-            raise ConfigError(f"{prefix}posture_gain: expected a number >= 0 (1/s), got {self.posture_gain!r}")
-        if self.posture_gain > 0 and self.solver != "jacobian":
-            raise ConfigError(
-                f"{prefix}posture_gain: expected 0 unless solver is 'jacobian', got {self.posture_gain!r}"
-            )
-        for name, weight in self.row_weights.items():
-            if not (np.isfinite(weight) and weight > 0):
-                raise ConfigError(f"{prefix}row_weights[{name!r}]: expected a number > 0, got {weight!r}")
+from drake_mmimit.settings import SearchSettings
 
 
 @dataclass(frozen=True)

@@ -5,19 +5,8 @@ a bug and shows its traceback."""
 import pytest
 
 from drake_mmimit import cli
-from drake_mmimit.experiments import harness
 from drake_mmimit.experiments.sweep import check_config
 from drake_mmimit.perception.tactile import TactileBinarizer
-
-
-@pytest.fixture
-def no_simulation(monkeypatch):
-    """Fails the test if a run is built: bad input must be refused before any work."""
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("a simulation was built for bad input")
-
-    monkeypatch.setattr(harness.Simulator, "__init__", refuse)
 
 
 def test_a_bug_raising_value_error_inside_a_system_shows_its_traceback(tmp_path, monkeypatch):

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from drake_mmimit.experiments.demonstrate import run_demonstration, write_demonstration
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import write_video_atomic
+from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
 from drake_mmimit.scenario import Scenario
 
 

@@ -12,12 +12,12 @@ from pathlib import Path
 
 import pytest
 
-from drake_mmimit.experiments.demonstrate import run_demonstration, write_demonstration
-from drake_mmimit.experiments.explore import run_exploration
-from drake_mmimit.experiments.imitate import imitate
 from drake_mmimit.experiments.success import run_success
 from drake_mmimit.experiments.sweep import MakeExecutor
 from drake_mmimit.imitation.demonstration import Demonstration
+from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
+from drake_mmimit.pipelines.explore import run_exploration
+from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import LoadScenario
 
 TINY = Path(__file__).resolve().parent.parent / "data" / "tiny_experiment.yaml"

@@ -7,10 +7,11 @@ import pytest
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.cli import main
-from drake_mmimit.experiments.explore import explore, run_exploration, sample_primitives
 from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.geometry import X_WEye, intrinsics
 from drake_mmimit.kinematics import project
-from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, X_WEye, intrinsics
+from drake_mmimit.pipelines.explore import explore, run_exploration, sample_primitives
+from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
 from drake_mmimit.station import MakeStation
 
 

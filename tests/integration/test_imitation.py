@@ -9,10 +9,10 @@ import pytest
 from drake_mmimit import icub_constants as K
 from drake_mmimit.cli import main
 from drake_mmimit.errors import DatasetError
-from drake_mmimit.experiments.demonstrate import run_demonstration
-from drake_mmimit.experiments.explore import run_exploration
-from drake_mmimit.experiments.imitate import demonstrated_notes_in_order, imitate, merged_repeats, write_imitation
 from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.pipelines.demonstrate import run_demonstration
+from drake_mmimit.pipelines.explore import run_exploration
+from drake_mmimit.pipelines.imitate import demonstrated_notes_in_order, imitate, merged_repeats, write_imitation
 from drake_mmimit.scenario import Scenario
 
 

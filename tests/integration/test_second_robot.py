@@ -19,23 +19,24 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer, TrajectorySource
+from pydrake.systems.primitives import Demultiplexer
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
-from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit.arm import MakeJointVelocityInterface
-from drake_mmimit.experiments.explore import write_exploration
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.exploration.wiring import AddExploration
 from drake_mmimit.imitation.controller import RangeSearchImitationController
+from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.inference import ModalityInference
-from drake_mmimit.imitation.search import SearchSettings
-from drake_mmimit.logs import PortLog
+from drake_mmimit.imitation.wiring import AddImitation
 from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.perception.proprioception import Proprioception
+from drake_mmimit.pipelines.explore import write_exploration
 from drake_mmimit.plumbing import HAND_TEXTURE, models_dir
+from drake_mmimit.scenario import ImitationConfig
+from drake_mmimit.settings import SearchSettings
 
 LINK = 0.12
 
@@ -200,22 +201,20 @@ def test_exploration_builds_S_and_A_and_writes_every_output_for_a_planar_arm_wit
 
 
 def test_the_controller_references_and_inference_run_unchanged_on_the_planar_arm(tmp_path):
-    """Issue #8, must-show 6: explore, then track a visual target trajectory (below 5% of
-    the image size), with the inference of vision from proprioception alongside."""
+    """Issue #8, must-show 6, through AddImitation (issue #16): explore, then imitate a visual
+    demonstration (below 5% of the image size), with the inference of vision from
+    proprioception alongside."""
     _, run = _explore_planar_arm(tmp_path, 3, True, n=24)
     dataset = run.dataset
     builder, ports = _planar_rig(tmp_path, 3, True)
     start = 0.4
-    controller = builder.AddSystem(
-        RangeSearchImitationController(
-            dataset,
-            {"vision": None},
-            SearchSettings(k_nearest=20, include_return=True, solver="jacobian"),
-            period=0.2,
-            start=start,
-            validity=["vision"],
-        )
-    )
+    # The demonstration: from where the hand starts, 12 px left and 8 px up over 3 s, then held
+    # (towards the base: away from the straight arm, where its image Jacobian is singular).
+    s0 = run.signals["vision"][int(np.argmax(run.valid("vision")))]
+    times = np.arange(31) / 5.0
+    ramp = np.clip(times / 3.0, 0.0, 1.0)
+    path = s0[None, :] + np.outer(ramp, [-12.0 / WIDTH, -8.0 / HEIGHT])
+    demonstration = Demonstration(times=times, vision=path, touch=np.zeros(len(times)), notes=[], rate_hz=5.0)
     inference = builder.AddSystem(
         ModalityInference(
             dataset,
@@ -226,38 +225,33 @@ def test_the_controller_references_and_inference_run_unchanged_on_the_planar_arm
             initial=run.signals["vision"][-1],  # where the hand was last seen
         )
     )
-    # The visual target: from where the hand starts, 12 px left and 8 px up over 3 s, then held
-    # (towards the base: away from the straight arm, where its image Jacobian is singular).
-    s0 = run.signals["vision"][int(np.argmax(run.valid("vision")))]
-    times = start + np.linspace(0.0, 3.0, 16)
-    path = s0[:, None] + np.outer([-12.0 / WIDTH, -8.0 / HEIGHT], np.linspace(0.0, 1.0, 16))
-    reference = builder.AddSystem(
-        TrajectorySource(PiecewisePolynomial.ZeroOrderHold(np.r_[times, times[-1] + 3.0], np.c_[path, path[:, -1]]))
-    )
-    builder.Connect(ports["vision"], controller.GetInputPort("vision"))
-    builder.Connect(ports["vision_valid"], controller.GetInputPort("vision_valid"))
-    builder.Connect(reference.get_output_port(), controller.GetInputPort("vision_reference"))
-    builder.Connect(controller.GetOutputPort("velocity"), ports["velocity"])
     builder.Connect(ports["proprioception"], inference.GetInputPort("proprioception"))
-    log = PortLog(
-        builder,
-        "log",
-        {
-            "vision": ports["vision"],
-            "reference": reference.get_output_port(),
-            "inferred": inference.GetOutputPort("vision_estimate"),
-        },
-        0.2,
+    dut = AddImitation(
+        builder=builder,
+        dataset=dataset,
+        demonstration=demonstration,
+        modality_ports={"vision": ports["vision"], "proprioception": ports["proprioception"]},
+        validity_ports={"vision": ports["vision_valid"]},
+        velocity_input=ports["velocity"],
+        settings=ImitationConfig(
+            modalities=["vision"],
+            constrained_joints=[],
+            search=SearchSettings(k_nearest=20, include_return=True, solver="jacobian"),
+            period=0.2,
+            start_s=start,
+        ),
+        log_ports={"inferred": inference.GetOutputPort("vision_estimate")},
     )
+    assert isinstance(dut.controller, RangeSearchImitationController) and dut.rows == {"vision": None}
     simulator = Simulator(builder.Build())
-    simulator.AdvanceTo(start + 6.0)
-    logged = log.read(simulator.get_context())
-    ticks = logged["time"] >= start + 0.2
-    error = np.linalg.norm(logged["vision"][ticks] - logged["reference"][ticks], axis=1)
+    simulator.AdvanceTo(dut.end_time)
+    logged = dut.read(simulator.get_context())
+    assert len(logged["time"]) == 30 and dut.counters(simulator.get_context())["void_searches"] == 0
+    error = np.linalg.norm(logged["vision"] - logged["vision_reference"], axis=1)
     assert error.mean() < 0.05, error.mean()  # 5% of the image size, in its normalised units
-    moved = logged["vision"][ticks][-1] - s0
+    moved = logged["vision"][-1] - s0
     assert np.linalg.norm(moved * [WIDTH, HEIGHT]) > 8.0  # it did follow the target away
     # Inference ran on the same systems: its inferred change of vision follows the sensed one.
-    inferred_change = logged["inferred"][ticks][-1] - logged["inferred"][ticks][0]
-    sensed_change = logged["vision"][ticks][-1] - logged["vision"][ticks][0]
+    inferred_change = logged["inferred"][-1] - logged["inferred"][0]
+    sensed_change = logged["vision"][-1] - logged["vision"][0]
     assert np.all(np.isfinite(logged["inferred"])) and np.dot(inferred_change, sensed_change) > 0

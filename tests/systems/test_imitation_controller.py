@@ -9,7 +9,7 @@ from drake_mmimit.exploration.babbling import BabblingSource
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.imitation.controller import RangeSearchImitationController
-from drake_mmimit.imitation.search import SearchSettings
+from drake_mmimit.settings import SearchSettings
 
 M = np.array([[0.8, -0.3, 0.1], [0.2, 0.5, -0.4]])
 

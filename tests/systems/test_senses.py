@@ -8,15 +8,16 @@ from pydrake.systems.primitives import VectorLogSink
 from pydrake.systems.sensors import ImageRgba8U
 
 from drake_mmimit import icub_constants as K
-from drake_mmimit.experiments.explore import sample_primitives
 from drake_mmimit.exploration.babbling import BabblingSource
+from drake_mmimit.geometry import X_WEye, intrinsics
 from drake_mmimit.kinematics import project
 from drake_mmimit.layout import hand_centre
 from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.touch import TaxelTable
+from drake_mmimit.pipelines.explore import sample_primitives
 from drake_mmimit.plumbing import models_dir
-from drake_mmimit.scenario import Scenario, X_WEye, intrinsics
+from drake_mmimit.scenario import Scenario
 from drake_mmimit.scripted import press_plan
 from drake_mmimit.senses import AddSenses
 from drake_mmimit.station import MakeStation

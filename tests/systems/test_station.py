@@ -10,9 +10,10 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ScenarioError
+from drake_mmimit.geometry import X_WEye, intrinsics
 from drake_mmimit.kinematics import project
 from drake_mmimit.plumbing import models_dir
-from drake_mmimit.scenario import LoadScenario, Scenario, X_WEye, intrinsics
+from drake_mmimit.scenario import LoadScenario, Scenario
 from drake_mmimit.station import MakeStation
 
 

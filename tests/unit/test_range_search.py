@@ -5,7 +5,8 @@ import pytest
 
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
-from drake_mmimit.imitation.search import RangeSearchImitation, SearchSettings
+from drake_mmimit.imitation.search import RangeSearchImitation
+from drake_mmimit.settings import SearchSettings
 
 
 def _linear_dataset(n=300, seed=0):

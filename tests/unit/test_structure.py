@@ -79,6 +79,73 @@ def test_the_import_graph_of_the_package_has_no_cycle():
     )
 
 
+# The layers, bottom first (README, "Layout"); a module imports only from its own layer or
+# those below it. Every module must be placed here: a new one is placed on purpose.
+LAYERS = {
+    "bottom": ["errors", "plumbing", "seeding"],
+    "pure cores and data": [
+        "icub_constants",
+        "kinematics",
+        "layout",
+        "geometry",
+        "io",
+        "npz",
+        "score",
+        "settings",
+        "model_writer",
+        "perception.optical_flow",
+        "perception.touch",
+        "exploration.primitives",
+        "exploration.dataset",
+        "imitation.search",
+        "imitation.demonstration",
+    ],
+    "scenario": ["scenario"],
+    "systems": [
+        "arm",
+        "keyboard",
+        "station",
+        "senses",
+        "logs",
+        "viz",
+        "scripted",
+        "perception.hand_tracking",
+        "perception.tactile",
+        "perception.proprioception",
+        "exploration.babbling",
+        "exploration.recorder",
+        "imitation.controller",
+        "imitation.inference",
+        "imitation.diffik",
+    ],
+    "wiring": ["exploration.wiring", "imitation.wiring"],
+    "pipelines (run once)": ["pipelines.*"],
+    "experiments (the paper's tables)": ["experiments.*"],
+    "command": ["cli"],
+}
+
+
+def _layer(module: str) -> int:
+    short = module.removeprefix("drake_mmimit").removeprefix(".")
+    if short in ("", "perception", "exploration", "imitation", "pipelines", "experiments"):
+        return 0  # a package's __init__ imports nothing
+    for rank, names in enumerate(LAYERS.values()):
+        for name in names:
+            if short == name or (name.endswith(".*") and short.startswith(name[:-1])):
+                return rank
+    raise AssertionError(f"{module} is in no layer of LAYERS: place it")
+
+
+def test_every_module_imports_only_from_its_layer_or_below():
+    wrong = [
+        f"{m} ({list(LAYERS)[_layer(m)]}) imports {d} ({list(LAYERS)[_layer(d)]})"
+        for m, deps in _graph().items()
+        for d in sorted(deps)
+        if _layer(d) > _layer(m)
+    ]
+    assert not wrong
+
+
 def test_no_module_imports_the_package_inside_a_function():
     offenders = []
     for name, path in MODULES.items():

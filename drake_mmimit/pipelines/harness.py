@@ -20,7 +20,8 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from tqdm import tqdm
 
-from drake_mmimit.scenario import Scenario, keyboard_centre
+from drake_mmimit.geometry import keyboard_centre
+from drake_mmimit.scenario import Scenario
 from drake_mmimit.senses import AddSenses, Senses
 from drake_mmimit.station import MakeStation
 from drake_mmimit.viz import LookAt, find_visualizer, save_replay

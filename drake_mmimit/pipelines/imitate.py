@@ -16,27 +16,25 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Rgba
-from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
-from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import DatasetError
-from drake_mmimit.experiments.demonstrate import annotate
-from drake_mmimit.experiments.figures import figure_5
-from drake_mmimit.experiments.harness import BuildRun, LookAtKeyboard, Run, StartRig
 from drake_mmimit.exploration.dataset import SensorimotorDataset
-from drake_mmimit.imitation.controller import RangeSearchImitationController
+from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.diffik import DiffIKImitationController
-from drake_mmimit.imitation.inference import ModalityInference
+from drake_mmimit.imitation.wiring import AddImitation, Imitation
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import notes_played
 from drake_mmimit.kinematics import palm_pose
 from drake_mmimit.layout import hand_centre
 from drake_mmimit.logs import PortLog
 from drake_mmimit.perception.proprioception import normalise_joints
+from drake_mmimit.pipelines.demonstrate import annotate
+from drake_mmimit.pipelines.figures import figure_5
+from drake_mmimit.pipelines.harness import BuildRun, LookAtKeyboard, Run, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
-from drake_mmimit.scenario import DumpScenario, Scenario, X_WEye, X_WKeyboard, intrinsics
+from drake_mmimit.scenario import DumpScenario, ImitationConfig, Scenario
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
 
@@ -153,10 +151,6 @@ class ImitationResult:
         }
 
 
-def _zoh(breaks: np.ndarray, values: np.ndarray) -> TrajectorySource:
-    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, values))
-
-
 def imitation_scenario(scenario: Scenario) -> Scenario:
     """The scenario imitation runs in: the held joints also braked when asked."""
     im = scenario.imitation
@@ -167,23 +161,10 @@ def imitation_scenario(scenario: Scenario) -> Scenario:
     return changed
 
 
-def imitate(
-    dataset: SensorimotorDataset | None,
-    demonstration: Demonstration,
-    scenario: Scenario,
-    *,
-    progress: bool = True,
-    meshcat=None,
-    record: bool = True,
-) -> ImitationResult:
-    """Plays the demonstration back on the iCub station by range search over ``dataset``
-    (paper II-B), as ``scenario.imitation`` says; with ``record``, keeps the eye's frames
-    and a Meshcat replay for :func:`write_imitation`. With ``imitation.controller`` =
-    "diffik" the model-based baseline plays instead (``dataset`` unused, may be None)."""
-    scenario = imitation_scenario(scenario)
+def check_imitation_inputs(dataset: SensorimotorDataset | None, demonstration: Demonstration, scenario: Scenario):
+    """Refuses (one line) a dataset or a demonstration the iCub scenario cannot imitate with."""
     im = scenario.imitation
-    model_based = im.controller == "diffik"
-    if not model_based:
+    if im.controller != "diffik":
         if dataset is None:
             raise DatasetError("dataset: the range-search controller needs one (babble first)")
         modalities = {m: dataset.blocks[m].shape[0] for m in dataset.modalities}
@@ -201,168 +182,130 @@ def imitate(
             f"normalisation['vision']: the demonstration's image is {demonstration.image_size}, "
             f"the scenario's camera {cam.width}x{cam.height}"
         )
-    held = [K.ARM_JOINT_NAMES.index(n) for n in im.constrained_joints]
-    rows = {}
-    if "proprioception" in im.modalities:
-        rows["proprioception"] = held
-    rows["vision"] = None
-    if "touch" in im.modalities:
-        rows["touch"] = None
-    if "orientation" in im.modalities:
-        if demonstration.orientation is None:
-            raise DatasetError("orientation: the demonstration has none recorded (imitate without it)")
-        rows["orientation"] = None
+    if "orientation" in im.modalities and demonstration.orientation is None:
+        raise DatasetError("orientation: the demonstration has none recorded (imitate without it)")
 
+
+def _baseline(scenario: Scenario, station) -> tuple[ImitationConfig, DiffIKImitationController, dict]:
+    """The model-based baseline in the range search's slots: its settings (it reads the
+    touch reference, press or not, never the skin), the controller and its extra input."""
+    im = copy.deepcopy(scenario.imitation)
+    im.modalities = list(dict.fromkeys([*im.modalities, "touch"]))
+    im.dead_skin = im.infer_touch = False
+    held = [K.ARM_JOINT_NAMES.index(n) for n in im.constrained_joints]
+    controller = DiffIKImitationController(
+        scenario, period=im.period, send_period=im.send_period, start=im.start_s, constrained=held
+    )
+    return im, controller, {"joint_positions": station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")}
+
+
+def _variant(im: ImitationConfig) -> dict:
+    s = im.search
+    return {
+        "search": {
+            "radius": s.radius,
+            "k_nearest": s.k_nearest,
+            "include_return": s.include_return,
+            "row_weights": dict(s.row_weights),
+            "solver": s.solver,
+            "gain": s.gain,
+        },
+        "modalities": list(im.modalities),
+        "controller": im.controller,
+        "lock_constrained_joints": im.lock_constrained_joints,
+        "dead_skin": im.dead_skin,
+        "infer_touch": im.infer_touch,
+    }
+
+
+def imitate(
+    dataset: SensorimotorDataset | None,
+    demonstration: Demonstration,
+    scenario: Scenario,
+    *,
+    progress: bool = True,
+    meshcat=None,
+    record: bool = True,
+) -> ImitationResult:
+    """Plays the demonstration back on the iCub station by range search over ``dataset``
+    (paper II-B), as ``scenario.imitation`` says; with ``record``, keeps the eye's frames
+    and a Meshcat replay for :func:`write_imitation`. With ``imitation.controller`` =
+    "diffik" the model-based baseline plays instead (``dataset`` unused, may be None).
+    The wiring is :func:`~drake_mmimit.imitation.wiring.AddImitation`'s."""
+    scenario = imitation_scenario(scenario)
+    check_imitation_inputs(dataset, demonstration, scenario)
     if record and meshcat is None:
         meshcat = OfflineMeshcat()
     if meshcat is not None:
         LookAtKeyboard(meshcat, scenario)
     rig = StartRig(scenario, meshcat=meshcat)
-    builder, station, senses = rig.builder, rig.station, rig.senses
+    station, senses = rig.station, rig.senses
     sensed = senses.modality_ports()
-    start = im.start_s
-    if model_based:
-        controller = builder.AddNamedSystem(
-            "imitation_controller",
-            DiffIKImitationController(
-                scenario, period=im.period, send_period=im.send_period, start=start, constrained=held
-            ),
-        )
-        builder.Connect(
-            station.GetOutputPort(f"{ARM_INSTANCE}.position_measured"), controller.GetInputPort("joint_positions")
-        )
-        builder.Connect(sensed["vision"], controller.GetInputPort("vision"))
-        builder.Connect(senses.hand_tracker.GetOutputPort("valid"), controller.GetInputPort("vision_valid"))
-        rows["touch"] = None  # the baseline needs the touch reference (press or not), not the sense
-    else:
-        controller = builder.AddNamedSystem(
-            "imitation_controller",
-            RangeSearchImitationController(
-                dataset, rows, im.search, period=im.period, send_period=im.send_period, start=start, validity=["vision"]
-            ),
-        )
-        builder.Connect(sensed["vision"], controller.GetInputPort("vision"))
-        builder.Connect(senses.hand_tracker.GetOutputPort("valid"), controller.GetInputPort("vision_valid"))
-    builder.Connect(controller.GetOutputPort("velocity"), station.GetInputPort(f"{ARM_INSTANCE}.velocity"))
-    builder.Connect(
-        controller.GetOutputPort("command_timestamp"), station.GetInputPort(f"{ARM_INSTANCE}.command_timestamp")
-    )
-    references = {}
-    breaks, values = demonstration.reference("vision", start=start)
-    references["vision"] = builder.AddNamedSystem("vision_reference", _zoh(breaks, values))
-    for name in ("touch", "orientation"):
-        if name in rows:
-            breaks_m, values_m = demonstration.reference(name, start=start)
-            references[name] = builder.AddNamedSystem(f"{name}_reference", _zoh(breaks_m, values_m))
-    if "orientation" in rows and not model_based:
-        builder.Connect(sensed["orientation"], controller.GetInputPort("orientation"))
+    joints = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")
+    settings, controller, extra = scenario.imitation, None, {}
+    if scenario.imitation.controller == "diffik":
+        settings, controller, extra = _baseline(scenario, station)
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
-    home = np.deg2rad(scenario.arm.home_deg)
-    if "proprioception" in rows:
-        q_star = normalise_joints(home, lim[:, 0], lim[:, 1])[held]  # held at their start angles
-        references["proprioception"] = builder.AddNamedSystem("proprioception_reference", ConstantVectorSource(q_star))
-        if not model_based:
-            builder.Connect(sensed["proprioception"], controller.GetInputPort("proprioception"))
-    for name, source in references.items():
-        if not model_based or name in ("vision", "touch"):
-            builder.Connect(source.get_output_port(), controller.GetInputPort(f"{name}_reference"))
-
-    inference = None
-    touch_for_controller = sensed["touch"]
-    if "touch" in rows and im.dead_skin and not model_based:
-        if im.infer_touch:
-            inference = builder.AddNamedSystem(
-                "touch_inference",
-                ModalityInference(
-                    dataset, {"proprioception": None}, "touch", im.inference, period=im.period, start=start
-                ),
-            )
-            builder.Connect(sensed["proprioception"], inference.GetInputPort("proprioception"))
-            touch_for_controller = inference.GetOutputPort("touch_inferred")
-        else:
-            touch_for_controller = builder.AddNamedSystem("dead_skin", ConstantVectorSource([0.0])).get_output_port()
-    if "touch" in rows and not model_based:
-        builder.Connect(touch_for_controller, controller.GetInputPort("touch"))
-
-    ports = {
-        "proprioception": sensed["proprioception"],
-        "vision": sensed["vision"],
-        "vision_valid": senses.hand_tracker.GetOutputPort("valid"),
-        "touch": sensed["touch"],
-        "orientation": sensed["orientation"],
-        "joint_positions": station.GetOutputPort(f"{ARM_INSTANCE}.position_measured"),
-    }
-    for name, source in references.items():
-        ports[f"{name}_reference"] = source.get_output_port()
-    if not model_based:
-        ports["neighbours"] = controller.GetOutputPort("num_neighbours")
-    if inference is not None:
-        ports["touch_inferred"] = inference.GetOutputPort("touch_inferred")
-    log = PortLog(builder, "imitation_log", ports, im.period)
-    recorder = None
-    period = scenario.senses.tracker.period
-    if record:
-        recorder = builder.AddNamedSystem("eye_frames", EyeFrameRecorder(cam.width, cam.height, period))
-        builder.Connect(station.GetOutputPort("camera.rgb_image"), recorder.GetInputPort("color_image"))
-        frame_log = PortLog(
-            builder,
-            "tracker_log",
-            {"centre": sensed["vision"], "valid": senses.hand_tracker.GetOutputPort("valid")},
-            period,
-        )
-
+    imitation = AddImitation(
+        builder=rig.builder,
+        dataset=dataset,
+        demonstration=demonstration,
+        modality_ports={m: sensed[m] for m in ("proprioception", "vision", "touch", "orientation")},
+        validity_ports={"vision": senses.hand_tracker.GetOutputPort("valid")},
+        velocity_input=station.GetInputPort(f"{ARM_INSTANCE}.velocity"),
+        timestamp_input=station.GetInputPort(f"{ARM_INSTANCE}.command_timestamp"),
+        settings=settings,
+        joint_names=K.ARM_JOINT_NAMES,
+        start_proprioception=normalise_joints(np.deg2rad(scenario.arm.home_deg), lim[:, 0], lim[:, 1]),
+        controller=controller,
+        extra_inputs=extra,
+        log_ports={"joint_positions": joints},
+    )
+    frames = _add_frame_recorder(rig, scenario) if record else None
     run = BuildRun(rig, scenario, record=record)
-    t_end = start + demonstration.duration + im.period + 1e-6
-    run.advance(t_end, step=im.period, desc="imitation", unit="tick", progress=progress)
-    logged = log.read(run.context)
-    ticks = (logged["time"] >= start + im.period - 1e-9) & (logged["time"] <= start + demonstration.duration + 1e-9)
-    controller_context = controller.GetMyContextFromRoot(run.context)
+    run.advance(imitation.end_time, step=settings.period, desc="imitation", unit="tick", progress=progress)
     events = station.GetOutputPort("keyboard.note_events").Eval(run.station_context())
-    q = logged["joint_positions"][ticks]
-    deviation = np.rad2deg(np.abs(q[:, held] - home[held]).max(axis=0)).tolist() if held else []
-    executed = {"vision": logged["vision"][ticks]}
-    reference = {"vision": logged["vision_reference"][ticks]}
-    if "touch" in rows:
-        executed["touch"] = logged["touch"][ticks]
-        reference["touch"] = logged["touch_reference"][ticks]
-    if "orientation" in rows:
-        executed["orientation"] = logged["orientation"][ticks]
-        reference["orientation"] = logged["orientation_reference"][ticks]
+    result = _result(imitation, run, scenario, dataset, demonstration, events)
+    if frames is not None:
+        _attach_frames(result, frames, run, demonstration.reference("vision", start=imitation.start))
+    if meshcat is not None and record:
+        _draw_paths(meshcat, scenario, result, result.reference_values)
+        result.replay = run
+    return result
+
+
+def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonstration, events) -> ImitationResult:
+    """The ImitationResult of a finished run, from the imitation's log and the note events."""
+    logged = imitation.read(run.context)
+    held, rows, start = imitation.held, imitation.rows, imitation.start
+    home = np.deg2rad(scenario.arm.home_deg)
+    q = logged["joint_positions"]
+    executed = {m: logged[m] for m in rows if m != "proprioception"}
+    reference = {m: logged[f"{m}_reference"] for m in rows if m != "proprioception"}
     if "proprioception" in rows:
-        executed["proprioception"] = logged["proprioception"][ticks][:, held]
-        reference["proprioception"] = logged["proprioception_reference"][ticks]
-    result = ImitationResult(
-        times=logged["time"][ticks] - start,
+        executed["proprioception"] = logged["proprioception"][:, held]
+        reference["proprioception"] = logged["proprioception_reference"]
+    counters = imitation.counters(run.context)
+    cam = scenario.eye.camera
+    inferred = imitation.inference is not None
+    return ImitationResult(
+        times=logged["time"],
         executed=executed,
         reference=reference,
         notes_demonstrated=list(demonstration.notes),
         notes_played=notes_played(events),
         note_on_times=[float(e.time - start) for e in events if e.on],
         # The baseline searches nothing: no neighbours, no void searches, no skipped ticks.
-        neighbours=np.zeros(int(ticks.sum()), int) if model_based else logged["neighbours"][ticks, 0].astype(int),
-        void_searches=0 if model_based else int(controller.GetOutputPort("void_searches").Eval(controller_context)[0]),
-        skipped_ticks=0 if model_based else int(controller.GetOutputPort("skipped_ticks").Eval(controller_context)[0]),
-        constrained_joints=list(im.constrained_joints),
-        constrained_deviation_deg=deviation,
+        neighbours=logged["neighbours"][:, 0].astype(int) if imitation.searches else np.zeros(len(q), int),
+        void_searches=counters["void_searches"],
+        skipped_ticks=counters["skipped_ticks"],
+        constrained_joints=list(scenario.imitation.constrained_joints),
+        constrained_deviation_deg=np.rad2deg(np.abs(q[:, held] - home[held]).max(axis=0)).tolist() if held else [],
         joint_positions=q,
         image_size=(cam.width, cam.height),
-        variant={
-            "search": {
-                "radius": im.search.radius,
-                "k_nearest": im.search.k_nearest,
-                "include_return": im.search.include_return,
-                "row_weights": dict(im.search.row_weights),
-                "solver": im.search.solver,
-                "gain": im.search.gain,
-            },
-            "modalities": list(im.modalities),
-            "controller": im.controller,
-            "lock_constrained_joints": im.lock_constrained_joints,
-            "dead_skin": im.dead_skin,
-            "infer_touch": im.infer_touch,
-        },
-        inferred_touch=logged["touch_inferred"][ticks, 0] if inference is not None else None,
-        true_touch=logged["touch"][ticks, 0] if im.dead_skin and "touch" in rows else None,
+        variant=_variant(scenario.imitation),
+        inferred_touch=logged["touch_inferred"][:, 0] if inferred else None,
+        true_touch=logged["touch"][:, 0] if imitation.touch_dead else None,
         wall_seconds=run.wall_seconds,
         provenance={
             "dataset_provenance": dataset.provenance if dataset is not None else None,
@@ -370,19 +313,29 @@ def imitate(
             "scenario_yaml": DumpScenario(scenario),
         },
     )
-    if recorder is not None:
-        tracked = frame_log.read(run.context)
-        frame_times = np.array(recorder.times)
-        index = np.minimum(np.searchsorted(tracked["time"], frame_times + 1e-9), len(tracked["time"]) - 1)
-        result.frames = list(recorder.frames)
-        result.frame_times = frame_times
-        result.frame_centres_px = tracked["centre"][index] * np.array([cam.width, cam.height], float)
-        result.frame_valid = tracked["valid"][index, 0] > 0.5
-        result.reference_breaks, result.reference_values = breaks, values
-    if meshcat is not None and record:
-        _draw_paths(meshcat, scenario, result, breaks, values)
-        result.replay = run
-    return result
+
+
+def _add_frame_recorder(rig, scenario: Scenario) -> tuple[EyeFrameRecorder, PortLog]:
+    """The eye's frames and the tracked centre at the tracker's rate, for eye.mp4."""
+    cam, period = scenario.eye.camera, scenario.senses.tracker.period
+    recorder = rig.builder.AddNamedSystem("eye_frames", EyeFrameRecorder(cam.width, cam.height, period))
+    rig.builder.Connect(rig.station.GetOutputPort("camera.rgb_image"), recorder.GetInputPort("color_image"))
+    tracker = rig.senses.hand_tracker
+    ports = {"centre": tracker.GetOutputPort("hand_position"), "valid": tracker.GetOutputPort("valid")}
+    return recorder, PortLog(rig.builder, "tracker_log", ports, period)
+
+
+def _attach_frames(result: ImitationResult, frames, run: Run, reference) -> None:
+    recorder, frame_log = frames
+    size = np.array(result.image_size, float)
+    tracked = frame_log.read(run.context)
+    frame_times = np.array(recorder.times)
+    index = np.minimum(np.searchsorted(tracked["time"], frame_times + 1e-9), len(tracked["time"]) - 1)
+    result.frames = list(recorder.frames)
+    result.frame_times = frame_times
+    result.frame_centres_px = tracked["centre"][index] * size
+    result.frame_valid = tracked["valid"][index, 0] > 0.5
+    result.reference_breaks, result.reference_values = reference
 
 
 def back_project_to_plane(scenario: Scenario, pixels: np.ndarray, z: float) -> np.ndarray:
@@ -396,7 +349,7 @@ def back_project_to_plane(scenario: Scenario, pixels: np.ndarray, z: float) -> n
     return origin + s[:, None] * rays_W
 
 
-def _draw_paths(meshcat, scenario: Scenario, result: ImitationResult, breaks, values) -> None:
+def _draw_paths(meshcat, scenario: Scenario, result: ImitationResult, values) -> None:
     """The hand's executed path (its centre, from the joint angles) and the visual
     reference back-projected onto the key plane, as Meshcat lines in the replay."""
     centre = np.r_[hand_centre(), 1.0]

@@ -14,13 +14,14 @@ import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_mmimit.experiments.harness import BuildRun, StartRig
+from drake_mmimit.geometry import X_WKeyboard
 from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path
 from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import NoteEvent, notes_played
 from drake_mmimit.logs import PortLog
+from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import TEACHER_INSTANCE
-from drake_mmimit.scenario import DumpScenario, Scenario, X_WKeyboard
+from drake_mmimit.scenario import DumpScenario, Scenario
 from drake_mmimit.scripted import pad_position
 from drake_mmimit.senses import ModalityNormalisation
 from drake_mmimit.station import X_WTeacherBase

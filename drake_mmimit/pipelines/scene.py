@@ -14,10 +14,10 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit.errors import ConfigError
-from drake_mmimit.experiments.harness import BuildRun, LookAtKeyboard, StartRig
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_text_atomic
 from drake_mmimit.keyboard import notes_played
 from drake_mmimit.logs import PortLog
+from drake_mmimit.pipelines.harness import BuildRun, LookAtKeyboard, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
 from drake_mmimit.scenario import DumpScenario, Scenario
 from drake_mmimit.scripted import pad_velocity_to_joint_velocity

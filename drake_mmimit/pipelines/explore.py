@@ -12,12 +12,12 @@ import numpy as np
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError
-from drake_mmimit.experiments.figures import figure_2, figure_4
-from drake_mmimit.experiments.harness import BuildRun, StartRig
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.exploration.wiring import AddExploration, ExplorationRun
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic
+from drake_mmimit.pipelines.figures import figure_2, figure_4
+from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
 from drake_mmimit.scenario import DumpScenario, Scenario
 from drake_mmimit.seeding import rng_for

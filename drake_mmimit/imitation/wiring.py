@@ -1,0 +1,235 @@
+"""The imitation phase (paper sections II-B and II-C) wired to any robot: the mirror of
+:func:`~drake_mmimit.exploration.wiring.AddExploration`.
+
+``AddImitation`` adds the references made from a demonstration (Drake's TrajectorySource
+over its zero-order holds, a constant for each held joint), the controller (the range
+search over what babbling learned, or any controller with the same slots, such as the
+model-based :class:`~drake_mmimit.imitation.diffik.DiffIKImitationController`), the
+missing-sense handling (a dead skin, touch inferred from proprioception) and a log, and
+connects them to the ports the caller names. Nothing here knows the iCub:
+:func:`drake_mmimit.pipelines.imitate.imitate` is its use on the iCub station, and
+``tests/integration/test_second_robot.py`` another.
+
+The slots, by port name: a controller's input ``<m>`` takes the sensed modality ``m``
+(``modality_ports``), ``<m>_reference`` its reference, ``<m>_valid`` its validity
+(``validity_ports``), and any other input a port of ``extra_inputs``; its outputs
+``velocity`` and ``command_timestamp`` go to ``velocity_input`` and ``timestamp_input``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem, OutputPort
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_mmimit.errors import ConfigError, DatasetError
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.imitation.controller import RangeSearchImitationController
+from drake_mmimit.imitation.demonstration import Demonstration
+from drake_mmimit.imitation.inference import ModalityInference
+from drake_mmimit.logs import PortLog
+from drake_mmimit.scenario import ImitationConfig
+
+#: The rows a demonstration can give a reference for (proprioception's comes from the held joints).
+DEMONSTRATED = ("vision", "touch", "orientation")
+
+
+@dataclass
+class Imitation:
+    """The systems :func:`AddImitation` added, and what a caller reads of them after a run."""
+
+    controller: LeafSystem
+    references: dict[str, LeafSystem]
+    rows: dict[str, list[int] | None]
+    held: list[int]
+    start: float
+    period: float
+    duration: float
+    log: PortLog
+    inference: ModalityInference | None = None
+    touch_dead: bool = False
+    logged_modalities: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def searches(self) -> bool:
+        """Whether the controller is the range search (it counts neighbours and void searches)."""
+        return isinstance(self.controller, RangeSearchImitationController)
+
+    @property
+    def end_time(self) -> float:
+        """When the run should stop: one control tick past the demonstration's end."""
+        return self.start + self.duration + self.period + 1e-6
+
+    def read(self, root_context) -> dict[str, np.ndarray]:
+        """The log at the control ticks of the demonstration's span; ``time`` on the
+        imitation's clock (0 at the demonstration's first valid sample)."""
+        logged = self.log.read(root_context)
+        t = logged["time"]
+        ticks = (t >= self.start + self.period - 1e-9) & (t <= self.start + self.duration + 1e-9)
+        out = {name: values[ticks] for name, values in logged.items()}
+        out["time"] = t[ticks] - self.start
+        return out
+
+    def counters(self, root_context) -> dict[str, int]:
+        """The range search's void searches and skipped ticks (0 for other controllers)."""
+        if not self.searches:
+            return {"void_searches": 0, "skipped_ticks": 0}
+        context = self.controller.GetMyContextFromRoot(root_context)
+        return {
+            name: int(self.controller.GetOutputPort(name).Eval(context)[0])
+            for name in ("void_searches", "skipped_ticks")
+        }
+
+
+def imitated_rows(settings: ImitationConfig, joint_names: Sequence[str]) -> tuple[dict, list[int]]:
+    """The active rows (modality -> row indices, None for all) and the held joints' indices."""
+    unknown = [n for n in settings.constrained_joints if n not in joint_names]
+    if unknown:
+        raise ConfigError(f"constrained_joints: {unknown} are not joints of the robot {list(joint_names)}")
+    held = [list(joint_names).index(n) for n in settings.constrained_joints]
+    rows: dict[str, list[int] | None] = {}
+    if "proprioception" in settings.modalities:
+        rows["proprioception"] = held
+    for name in DEMONSTRATED:
+        if name in settings.modalities:
+            rows[name] = None
+    return rows, held
+
+
+def _references(builder, demonstration, rows, held, start, start_proprioception) -> dict[str, LeafSystem]:
+    references = {}
+    for name in DEMONSTRATED:
+        if name in rows:
+            if name == "orientation" and demonstration.orientation is None:
+                raise DatasetError("orientation: the demonstration has none recorded (imitate without it)")
+            breaks, values = demonstration.reference(name, start=start)
+            trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, values)
+            references[name] = builder.AddNamedSystem(f"{name}_reference", TrajectorySource(trajectory))
+    if "proprioception" in rows:
+        if start_proprioception is None:
+            raise ConfigError("start_proprioception: expected the start posture (normalised) to hold joints at")
+        q_star = np.asarray(start_proprioception, float)[held]  # held at their start angles (paper III)
+        references["proprioception"] = builder.AddNamedSystem("proprioception_reference", ConstantVectorSource(q_star))
+    return references
+
+
+def _touch_source(builder, dataset, settings, modality_ports, start) -> tuple[OutputPort | None, object]:
+    """What the controller's touch input reads: the skin, nothing (dead skin), or the touch
+    inferred from proprioception (paper II-C)."""
+    if not settings.dead_skin:
+        return modality_ports.get("touch"), None
+    if not settings.infer_touch:
+        return builder.AddNamedSystem("dead_skin", ConstantVectorSource([0.0])).get_output_port(), None
+    if dataset is None or "proprioception" not in modality_ports:
+        raise ConfigError("infer_touch: expected a dataset and a proprioception port to infer touch from")
+    inference = builder.AddNamedSystem(
+        "touch_inference",
+        ModalityInference(
+            dataset, {"proprioception": None}, "touch", settings.inference, period=settings.period, start=start
+        ),
+    )
+    builder.Connect(modality_ports["proprioception"], inference.GetInputPort("proprioception"))
+    return inference.GetOutputPort("touch_inferred"), inference
+
+
+def _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch) -> None:
+    for k in range(controller.num_input_ports()):
+        port = controller.get_input_port(k)
+        name = port.get_name()
+        if name == "touch" and touch is not None:
+            source = touch
+        elif name in modality_ports:
+            source = modality_ports[name]
+        elif name.endswith("_reference") and name.removesuffix("_reference") in references:
+            source = references[name.removesuffix("_reference")].get_output_port()
+        elif name.endswith("_valid") and name.removesuffix("_valid") in validity_ports:
+            source = validity_ports[name.removesuffix("_valid")]
+        elif name in extra_inputs:
+            source = extra_inputs[name]
+        else:
+            raise ConfigError(f"controller input {name!r}: no port to connect it to (give it in extra_inputs)")
+        builder.Connect(source, port)
+
+
+def AddImitation(
+    *,
+    builder: DiagramBuilder,
+    dataset: SensorimotorDataset | None,
+    demonstration: Demonstration,
+    modality_ports: Mapping[str, OutputPort],
+    velocity_input: InputPort,
+    settings: ImitationConfig,
+    timestamp_input: InputPort | None = None,
+    validity_ports: Mapping[str, OutputPort] | None = None,
+    joint_names: Sequence[str] | None = None,
+    start_proprioception: Sequence[float] | None = None,
+    controller: LeafSystem | None = None,
+    extra_inputs: Mapping[str, OutputPort] | None = None,
+    log_ports: Mapping[str, OutputPort] | None = None,
+) -> Imitation:
+    """Adds the imitation of ``demonstration`` for any robot (see the module doc).
+
+    ``settings`` says what is imitated (``modalities``; ``constrained_joints`` among
+    ``joint_names``, default the dataset's, each held at its ``start_proprioception``), how
+    (``search``, ``period``, ``send_period``, ``start_s``) and the faults (``dead_skin``,
+    ``infer_touch``). ``controller``: a controller with the same slots in place of the range
+    search over ``dataset`` (which may then be None). Every sensed modality, its validity,
+    every reference, the controller's neighbours and the inferred touch are logged at the
+    control period, with ``log_ports`` beside them (:meth:`Imitation.read`).
+    """
+    validity_ports = dict(validity_ports or {})
+    extra_inputs = dict(extra_inputs or {})
+    if controller is None and dataset is None:
+        raise DatasetError("dataset: the range-search controller needs one (babble first)")
+    names = list(joint_names if joint_names is not None else dataset.joint_names if dataset is not None else [])
+    rows, held = imitated_rows(settings, names)
+    # A dead skin needs no touch port (the controller reads zero or the inferred touch).
+    missing = [m for m in rows if m not in modality_ports and not (m == "touch" and settings.dead_skin)]
+    if missing:
+        raise ConfigError(f"modality_ports: expected a port for each imitated modality, missing {missing}")
+    start, period = settings.start_s, settings.period
+    references = _references(builder, demonstration, rows, held, start, start_proprioception)
+    touch, inference = (
+        _touch_source(builder, dataset, settings, modality_ports, start) if "touch" in rows else (None, None)
+    )
+    if controller is None:
+        controller = RangeSearchImitationController(
+            dataset,
+            rows,
+            settings.search,
+            period=period,
+            send_period=settings.send_period,
+            start=start,
+            validity=[m for m in validity_ports if m in rows],
+        )
+    builder.AddNamedSystem("imitation_controller", controller)
+    _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch)
+    builder.Connect(controller.GetOutputPort("velocity"), velocity_input)
+    if timestamp_input is not None:
+        builder.Connect(controller.GetOutputPort("command_timestamp"), timestamp_input)
+
+    ports = {**dict(modality_ports), **{f"{m}_valid": p for m, p in validity_ports.items()}}
+    ports |= {f"{m}_reference": s.get_output_port() for m, s in references.items()}
+    if isinstance(controller, RangeSearchImitationController):
+        ports["neighbours"] = controller.GetOutputPort("num_neighbours")
+    if inference is not None:
+        ports["touch_inferred"] = inference.GetOutputPort("touch_inferred")
+    ports |= dict(log_ports or {})
+    log = PortLog(builder, "imitation_log", ports, period)
+    return Imitation(
+        controller=controller,
+        references=references,
+        rows=rows,
+        held=held,
+        start=start,
+        period=period,
+        duration=demonstration.duration,
+        log=log,
+        inference=inference,
+        touch_dead=settings.dead_skin and "touch" in rows,
+        logged_modalities=tuple(modality_ports),
+    )
