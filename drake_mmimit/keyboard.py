@@ -8,6 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import LeafSystem
 
 from drake_mmimit.errors import ConfigError
@@ -137,3 +138,116 @@ class KeyboardMonitor(LeafSystem):
 def notes_played(events: Sequence[NoteEvent]) -> list[str]:
     """The notes in the order they started (note-on events)."""
     return [e.note for e in events if e.on]
+
+
+class KeyPressForces(LeafSystem):
+    """Who presses each key, and how hard: every ``period`` s, the largest normal contact
+    force (N) on each keyboard body and the geometry that exerts it, from the plant's
+    contact results (point contact). Beside them, the largest force on any keyboard body
+    from a geometry other than the ``playing`` one (the non-playing fingers, the palm).
+
+    ``bodies`` maps a plant BodyIndex (as int) to its row (the keys in note order, then the
+    keybed); ``pressers`` maps each GeometryId that may touch the keyboard to its index in
+    ``presser_names``. The state, published by ``press_forces``, is
+    [force, presser] per row, then [force, presser] from any non-playing geometry; a presser
+    is -1 where nothing touches.
+
+    .. pydrake_system::
+
+        name: KeyPressForces
+        input_ports:
+        - contact_results
+        output_ports:
+        - press_forces
+    """
+
+    def __init__(
+        self,
+        bodies: dict[int, int],
+        pressers: dict,
+        presser_names: Sequence[str],
+        playing: int | None,
+        period: float = 0.01,
+    ):
+        super().__init__()
+        if period <= 0:
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
+        self.presser_names = tuple(presser_names)
+        self.rows = max(bodies.values()) + 1 if bodies else 0
+        self._bodies = dict(bodies)
+        self._pressers = dict(pressers)
+        self._playing = -2 if playing is None else int(playing)
+        self._input = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
+        self._state = self.DeclareDiscreteState(np.tile([0.0, -1.0], self.rows + 1))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareStateOutputPort("press_forces", self._state)
+
+    def _update(self, context, discrete_state) -> None:
+        x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
+        x[0::2] = 0.0
+        x[1::2] = -1.0
+        results = self._input.Eval(context)
+        other = 2 * self.rows
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            a, b = int(info.bodyA_index()), int(info.bodyB_index())
+            pair = info.point_pair()
+            if a in self._bodies:
+                row, presser = self._bodies[a], self._pressers.get(pair.id_B, -1)
+            elif b in self._bodies:
+                row, presser = self._bodies[b], self._pressers.get(pair.id_A, -1)
+            else:
+                continue
+            force = abs(float(np.dot(info.contact_force(), pair.nhat_BA_W)))
+            if force > x[2 * row]:
+                x[2 * row], x[2 * row + 1] = force, presser
+            if presser != self._playing and force > x[other]:
+                x[other], x[other + 1] = force, presser
+
+
+def press_attribution(
+    times: np.ndarray,
+    forces: np.ndarray,
+    presser_names: Sequence[str],
+    note_names: Sequence[str],
+    spans: Sequence,
+    playing: str | None = None,
+    lead_s: float = 0.05,
+) -> dict:
+    """Who pressed each note and how hard, from a log of :class:`KeyPressForces`' output
+    (``times`` (T,), ``forces`` (T, 2 rows + 2)) and the notes played (``spans``: objects
+    with ``key``, ``on``, ``off`` on the log's clock). Each note gets the geometry that
+    pushed its key hardest from ``lead_s`` before its onset until it stopped, and that peak
+    normal force (N). The run gets its peak press force (over the notes) and the largest
+    force on the keyboard from anything but the ``playing`` geometry, with its name."""
+    times = np.asarray(times, float)
+    forces = np.asarray(forces, float)
+    notes = []
+    for span in spans:
+        k = list(note_names).index(span.key)
+        inside = (times >= span.on - lead_s) & (times <= span.off + 1e-9)
+        if not inside.any():
+            notes.append({"key": span.key, "on_s": round(span.on, 3), "presser": None, "peak_force_n": 0.0})
+            continue
+        idx = np.flatnonzero(inside)
+        best = idx[int(np.argmax(forces[idx, 2 * k]))]
+        presser = int(forces[best, 2 * k + 1])
+        notes.append(
+            {
+                "key": span.key,
+                "on_s": round(span.on, 3),
+                "presser": presser_names[presser] if presser >= 0 else None,
+                "peak_force_n": round(float(forces[best, 2 * k]), 3),
+            }
+        )
+    other = forces.shape[1] - 2
+    k_other = int(np.argmax(forces[:, other])) if len(forces) else 0
+    worst = int(forces[k_other, other + 1]) if len(forces) else -1
+    return {
+        "notes": notes,
+        "playing_geometry": playing,
+        "peak_press_force_n": max((n["peak_force_n"] for n in notes), default=0.0),
+        "largest_other_force_n": round(float(forces[k_other, other]), 3) if len(forces) else 0.0,
+        "largest_other_presser": presser_names[worst] if worst >= 0 else None,
+        "largest_other_time_s": round(float(times[k_other]), 3) if len(forces) else None,
+    }

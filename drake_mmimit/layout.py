@@ -12,6 +12,11 @@ import numpy as np
 
 from drake_mmimit import icub_constants as K
 
+#: The finger that plays (our posture: the others are held higher, see finger_segments), and the
+#: name model_writer gives its fingertip's collision geometry.
+PLAYING_FINGER = "middle"
+PLAYING_TIP_GEOMETRY = f"{PLAYING_FINGER}_tip_collision"
+
 
 def finger_segments(finger: str) -> list[tuple[np.ndarray, np.ndarray]]:
     """Centre-line segments (hand frame) of one rigid finger in the piano posture.

@@ -18,10 +18,8 @@ from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.geometry import X_WKeyboard
 from drake_mmimit.kinematics import palm_pose
-from drake_mmimit.layout import finger_segments, key_layout
+from drake_mmimit.layout import PLAYING_FINGER, finger_segments, key_layout
 from drake_mmimit.scenario import Scenario
-
-PLAYING_FINGER = "middle"
 
 
 def pad_point_in_hand() -> np.ndarray:

@@ -30,9 +30,9 @@ from pydrake.systems.sensors import RgbdSensor
 from drake_mmimit import icub_constants as K
 from drake_mmimit.arm import JointVelocityInterface
 from drake_mmimit.geometry import X_WEye, X_WKeyboard
-from drake_mmimit.keyboard import KeyboardMonitor
+from drake_mmimit.keyboard import KeyboardMonitor, KeyPressForces
 from drake_mmimit.kinematics import palm_pose
-from drake_mmimit.layout import NOTE_NAMES
+from drake_mmimit.layout import NOTE_NAMES, PLAYING_TIP_GEOMETRY
 from drake_mmimit.model_writer import TEACHER_SLIDE_NAMES, teacher_hand_sdf
 from drake_mmimit.plumbing import (
     ARM_INSTANCE,
@@ -122,6 +122,37 @@ def _add_arm_interface(builder, plant, arm, scenario: Scenario) -> None:
     builder.ExportOutput(demux.get_output_port(0), f"{ARM_INSTANCE}.position_measured")
 
 
+def _add_press_forces(builder, plant, scene_graph, keyboard, scenario: Scenario) -> None:
+    """KeyPressForces over the keyboard's bodies (the keys in note order, then the keybed),
+    every geometry that is not the keyboard's a possible presser, named
+    ``<instance>::<geometry>``; the playing one is the robot's middle fingertip."""
+    inspector = scene_graph.model_inspector()
+    rows = {name: k for k, name in enumerate(NOTE_NAMES)}
+    bodies = {}
+    for index in plant.GetBodyIndices(keyboard):
+        name = plant.get_body(index).name()
+        bodies[int(index)] = rows.get(name, len(NOTE_NAMES))  # the keybed (and its rails): the last row
+    names, pressers = [], {}
+    for gid in inspector.GetAllGeometryIds(Role.kProximity):
+        if plant.GetBodyFromFrameId(inspector.GetFrameId(gid)).model_instance() == keyboard:
+            continue
+        pressers[gid] = len(names)
+        names.append(inspector.GetName(gid))
+    playing = f"{ARM_INSTANCE}::{PLAYING_TIP_GEOMETRY}"
+    forces = builder.AddNamedSystem(
+        f"{KEYBOARD_INSTANCE}.press_forces",
+        KeyPressForces(
+            bodies,
+            pressers,
+            names,
+            names.index(playing) if playing in names else None,
+            scenario.keyboard.monitor_period,
+        ),
+    )
+    builder.Connect(plant.get_contact_results_output_port(), forces.GetInputPort("contact_results"))
+    builder.ExportOutput(forces.GetOutputPort("press_forces"), f"{KEYBOARD_INSTANCE}.press_forces")
+
+
 def _add_keyboard_monitor(builder, plant, keyboard, scenario: Scenario) -> None:
     """The keyboard's monitor (key travel -> notes) and the keyboard's exported ports."""
     kb = scenario.keyboard
@@ -156,6 +187,7 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, *, teacher: 
         - camera.rgb_image
         - camera.depth_image
         - contact_results
+        - keyboard.press_forces
         - body_poses
         - query_object
 
@@ -187,6 +219,9 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, *, teacher: 
         builder.ExportOutput(plant.get_state_output_port(teacher_hand), f"{TEACHER_INSTANCE}.state")
     _add_eye_camera(builder, plant, scene_graph, scenario)
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+    # Added after the eye: added before it, this system (even with no event) changed the
+    # runs' trajectories at the last bits, which contact amplified (measured; see #14's note).
+    _add_press_forces(builder, plant, scene_graph, keyboard, scenario)
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
     if meshcat is not None:

@@ -29,8 +29,10 @@ from drake_mmimit.io import write_atomic
 from drake_mmimit.layout import NOTE_NAMES, key_layout
 from drake_mmimit.npz import NpzFields, flags, json_mapping, number, numbers, strings, text, whole_number
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig, track_video
+from drake_mmimit.score import NoteSpan
 
-SCHEMA_VERSION = 1
+#: 2: the teacher's key events (key_names, key_on_s, key_off_s); version 1 files had none.
+SCHEMA_VERSION = 2
 
 
 @dataclass
@@ -42,6 +44,9 @@ class Demonstration:
     (``normalisation["vision"]``); ``vision_valid`` (T,); ``touch`` (T,) in {0, 1};
     ``notes`` the notes the teacher played, in order; ``orientation`` (T,) the hand region's
     principal axis in the image, normalised to [0, 1] (optional: our second visual row).
+    ``key_events``: the teacher's presses as :class:`~drake_mmimit.score.NoteSpan` (key,
+    on, off), on the samples' clock (s from the first sample), as the keyboard heard them;
+    when not given, one press per run of ``touch`` = 1, for each note in turn.
     """
 
     times: np.ndarray
@@ -53,6 +58,7 @@ class Demonstration:
     normalisation: dict[str, dict] = field(default_factory=dict)
     provenance: dict = field(default_factory=dict)
     orientation: np.ndarray | None = None
+    key_events: list[NoteSpan] | None = None
 
     def __post_init__(self):
         self.times = np.asarray(self.times, float)
@@ -66,6 +72,10 @@ class Demonstration:
             self.vision_valid = np.ones(max(T, 0), bool)
         self.vision_valid = np.asarray(self.vision_valid, bool)
         self.validate()
+        if self.key_events is None:
+            self.key_events = self._presses_from_touch()
+        self.key_events = [NoteSpan(str(k), float(on), float(off)) for k, on, off in self.key_events]
+        self._validate_key_events()
 
     @property
     def T(self) -> int:
@@ -101,6 +111,34 @@ class Demonstration:
             raise DatasetError(f"notes: {unknown} are not keys of the keyboard ({', '.join(NOTE_NAMES)})")
         if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
             raise DatasetError(f"rate_hz: expected > 0, got {self.rate_hz!r}")
+
+    def _presses_from_touch(self) -> list[NoteSpan]:
+        """One press per run of touch = 1 (from its first sample to the sample after its
+        last), for each demonstrated note in turn; none when they do not pair up."""
+        on = np.r_[0.0, self.touch, 0.0] if self.T else np.zeros(2)
+        starts = np.flatnonzero(np.diff(on) > 0.5)
+        ends = np.flatnonzero(np.diff(on) < -0.5)
+        if len(starts) != len(self.notes):
+            return []
+        step = 1.0 / self.rate_hz
+        t = self.times
+        return [
+            NoteSpan(note, float(t[a]), float(t[b] if b < self.T else t[-1] + step))
+            for note, a, b in zip(self.notes, starts, ends, strict=True)
+        ]
+
+    def _validate_key_events(self) -> None:
+        for e in self.key_events:
+            if e.key not in NOTE_NAMES:
+                raise DatasetError(f"key_events: {e.key!r} is not a key of the keyboard ({', '.join(NOTE_NAMES)})")
+            if not (np.isfinite(e.on) and np.isfinite(e.off) and e.off > e.on):
+                raise DatasetError(f"key_events: expected each press to end after it starts, got {tuple(e)}")
+
+    def presses(self) -> list[NoteSpan]:
+        """The teacher's presses on the imitation's clock: 0 at the first valid sample, as
+        the references (:meth:`reference`) and the imitation's result count time."""
+        t0 = float(self.times[self.first_valid()])
+        return [NoteSpan(e.key, e.on - t0, e.off - t0) for e in self.key_events]
 
     def check_against(self, modalities: dict[str, int], normalisation: dict[str, dict]) -> None:
         """Refuses (one line) a dataset whose modalities or normalisation differ from this
@@ -163,6 +201,9 @@ class Demonstration:
         }
         if self.orientation is not None:
             arrays["orientation"] = self.orientation
+        arrays["key_names"] = np.array([e.key for e in self.key_events], dtype=str).reshape(-1)
+        arrays["key_on_s"] = np.array([e.on for e in self.key_events], float).reshape(-1)
+        arrays["key_off_s"] = np.array([e.off for e in self.key_events], float).reshape(-1)
         return write_atomic(path, lambda f: np.savez(f, **arrays), mode="wb")
 
     @staticmethod
@@ -174,7 +215,12 @@ class Demonstration:
             raise DatasetError(f.where + "kind missing (not a drake_mmimit demonstration)")
         version = f.read("schema_version", whole_number)
         if version != SCHEMA_VERSION:
-            raise DatasetError(f.where + f"schema_version: expected {SCHEMA_VERSION}, got {version}")
+            why = " (written before key events were recorded: record it again)" if version == 1 else ""
+            raise DatasetError(f.where + f"schema_version: expected {SCHEMA_VERSION}, got {version}{why}")
+        names = f.read("key_names", strings)
+        on, off = f.read("key_on_s", numbers), f.read("key_off_s", numbers)
+        if not len(names) == len(on) == len(off):
+            raise DatasetError(f.where + "key_names/key_on_s/key_off_s: expected one of each per press")
         try:
             return Demonstration(
                 times=f.read("times", numbers),
@@ -186,6 +232,7 @@ class Demonstration:
                 normalisation=f.read("normalisation_json", json_mapping),
                 provenance=f.read("provenance_json", json_mapping),
                 orientation=f.read("orientation", numbers) if "orientation" in f else None,
+                key_events=[NoteSpan(k, float(a), float(b)) for k, a, b in zip(names, on, off, strict=True)],
             )
         except DatasetError as e:
             raise f.error(e) from None

@@ -22,6 +22,7 @@ from drake_mmimit.logs import PortLog
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import TEACHER_INSTANCE
 from drake_mmimit.scenario import DumpScenario, Scenario
+from drake_mmimit.score import spans_from_events
 from drake_mmimit.scripted import pad_position
 from drake_mmimit.senses import ModalityNormalisation
 from drake_mmimit.station import X_WTeacherBase
@@ -117,6 +118,8 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
         rate_hz=demo.rate_hz,
         normalisation={m: ModalityNormalisation(scenario)[m] for m in ("vision", "orientation")},
         orientation=logged["orientation"][keep][: demo.points, 0],
+        # The teacher's presses as the keyboard heard them, on the samples' clock.
+        key_events=spans_from_events(events, t_end=float(times[-1]), t0=float(times[0])),
         provenance={
             "source": "simulation",
             "seed": scenario.random_seed,
@@ -178,6 +181,7 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
         "rate_hz": d.rate_hz,
         "seconds": float(d.times[-1]),
         "notes": d.notes,
+        "key_events": [{"key": e.key, "on_s": round(e.on, 3), "off_s": round(e.off, 3)} for e in d.key_events],
         "touch_samples_on": int(d.touch.sum()),
         "vision_valid_fraction": float(d.vision_valid.mean()),
         "image_travel_px": (px.max(axis=0) - px.min(axis=0)).round(1).tolist() if len(px) else None,

@@ -7,9 +7,11 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_mmimit.keyboard import KeyboardMonitor, notes_played
+from drake_mmimit.keyboard import KeyboardMonitor, notes_played, press_attribution
 from drake_mmimit.layout import NOTE_NAMES
+from drake_mmimit.logs import PortLog
 from drake_mmimit.scenario import Scenario
+from drake_mmimit.score import spans_from_events
 from drake_mmimit.scripted import press_plan
 from helpers import add_station, set_arm_start
 
@@ -69,3 +71,33 @@ def test_pressing_a_key_with_a_fingertip_sounds_that_note_only(note):
     events = station.GetOutputPort("keyboard.note_events").Eval(context)
     assert [(e.note, e.on) for e in events] == [(note, True), (note, False)]
     assert notes_played(events) == [note]
+
+
+def test_the_station_says_which_geometry_pressed_a_key_and_how_hard():
+    """Issue "Play the piece", item 2: the fingertip pressing E4 is named, with its peak force."""
+    scenario = Scenario()
+    q0, command = press_plan(scenario, "E4")
+    builder = DiagramBuilder()
+    station = add_station(builder, scenario)
+    builder.AddSystem(command)
+    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity"))
+    log = PortLog(builder, "forces", {"forces": station.GetOutputPort("keyboard.press_forces")}, 0.01)
+    simulator = Simulator(builder.Build())
+    context = station.GetMyContextFromRoot(simulator.get_mutable_context())
+    set_arm_start(simulator, station, q0)
+    simulator.Initialize()
+    simulator.AdvanceTo(1.6)
+    dut = station.GetSubsystemByName("keyboard.press_forces")
+    logged = log.read(simulator.get_context())
+    spans = spans_from_events(station.GetOutputPort("keyboard.note_events").Eval(context), t_end=1.6)
+    who = press_attribution(
+        logged["time"], logged["forces"], dut.presser_names, NOTE_NAMES, spans, playing="icub::middle_tip_collision"
+    )
+    assert [n["key"] for n in who["notes"]] == ["E4"]
+    assert who["notes"][0]["presser"] == "icub::middle_tip_collision"
+    assert 0.7 < who["notes"][0]["peak_force_n"] < 100.0  # at least what a key needs to sound
+    assert who["peak_press_force_n"] == who["notes"][0]["peak_force_n"]
+    # Nothing but the playing fingertip touched the keyboard in this press.
+    assert who["largest_other_force_n"] < 0.05, who
+    forces = logged["forces"]
+    assert forces.shape[1] == 2 * (len(NOTE_NAMES) + 1) + 2 and forces[:, 2 * NOTE_NAMES.index("E4")].max() > 0.7

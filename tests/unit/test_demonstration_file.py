@@ -6,6 +6,7 @@ import pytest
 from drake_mmimit.errors import DatasetError, InputFileError
 from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path
 from drake_mmimit.scenario import DemonstrationConfig
+from drake_mmimit.score import NoteSpan
 
 
 def _demo(T=10):
@@ -98,3 +99,44 @@ def test_the_teachers_path_visits_both_keys_and_clears_the_black_keys():
     lowest_move = min(pads[2, 2], pads[5, 2], pads[6, 2])  # above A, after lifting, above B
     assert lowest_move >= -0.02 + 0.0064 + config.clearance_m - 1e-9
     assert pads[3, 2] == pytest.approx(-0.02 - config.press_depth_m)
+
+
+def test_the_teachers_key_events_save_and_load_and_shift_to_the_imitation_clock(tmp_path):
+    d = _demo()
+    # Without recorded events: one press per run of touch = 1, for each note in turn (touch
+    # is on from sample 5 to the end, at 5 Hz); none when runs and notes do not pair up.
+    one = Demonstration(times=d.times, vision=d.vision, touch=d.touch, notes=["F4"], rate_hz=5.0)
+    assert [tuple(e) for e in one.key_events] == [("F4", 1.0, pytest.approx(2.0))]
+    assert d.key_events == []  # two notes, one run of touch
+    d = Demonstration(
+        times=d.times,
+        vision=d.vision,
+        touch=d.touch,
+        notes=["F4", "G4"],
+        rate_hz=5.0,
+        vision_valid=d.vision_valid,
+        key_events=[NoteSpan("F4", 0.9, 1.3), NoteSpan("G4", 1.5, 1.9)],
+    )
+    loaded = Demonstration.load(d.save(tmp_path / "d.npz"))
+    assert loaded.key_events == d.key_events
+    # The first sample is not valid: the imitation's clock starts at the second (0.2 s).
+    assert [e.on for e in loaded.presses()] == pytest.approx([0.7, 1.3])
+
+
+def test_a_demonstration_file_of_schema_1_is_refused_in_one_line(tmp_path):
+    path = _demo().save(tmp_path / "d.npz")
+    with np.load(path) as npz:
+        arrays = {k: npz[k] for k in npz.files if not k.startswith("key_")}
+    arrays["schema_version"] = np.array(1)
+    np.savez(path, **arrays)
+    with pytest.raises(DatasetError, match="schema_version: expected 2, got 1 .written before key events"):
+        Demonstration.load(path)
+
+
+def test_bad_key_events_are_refused_naming_the_field():
+    d = _demo()
+    kwargs = dict(times=d.times, vision=d.vision, touch=d.touch, notes=d.notes, rate_hz=5.0)
+    with pytest.raises(DatasetError, match="key_events: 'H9' is not a key"):
+        Demonstration(**kwargs, key_events=[NoteSpan("H9", 0.0, 1.0)])
+    with pytest.raises(DatasetError, match="key_events: expected each press to end after it starts"):
+        Demonstration(**kwargs, key_events=[NoteSpan("F4", 1.0, 1.0)])
