@@ -3,7 +3,10 @@
 For each seed, a dataset explored with that seed (N primitives) is made once (or read from
 ``--datasets``), and the one demonstration is played back by every variant; each result
 goes to ``OUT/<variant>/seed<k>.json`` as it finishes, so an interrupted sweep resumes.
-Writes ``OUT/variants.json`` and ``OUT/variants.md`` (successes, clean successes, errors).
+Writes ``OUT/variants.json`` and ``OUT/variants.md``: the strict score first (note-accurate
+runs, windows right, pooled per-tick key F1), the paper's lenient success and the clean one
+beside it, the peak press force, the largest force from anything but the playing fingertip,
+notes per run and the errors. ``diffik`` is the model-based baseline in the same table.
 
     python benchmarks/imitation_variants.py --seeds 0-9 --variants paper return knn20 --out out/variants
 """
@@ -54,9 +57,12 @@ def _one(
     variant: str, seed: int, dataset: str, demonstration: str, out: str, lock: bool, dead_skin: bool, scenario_file
 ) -> dict:
     scenario = _scenario(seed, scenario_file)
-    preset = Variant(variant)
-    scenario.imitation.search = preset.search
-    scenario.imitation.modalities = preset.modalities
+    if variant == BASELINE:
+        scenario.imitation.controller = "diffik"
+    else:
+        preset = Variant(variant)
+        scenario.imitation.search = preset.search
+        scenario.imitation.modalities = preset.modalities
     scenario.imitation.lock_constrained_joints = lock
     scenario.imitation.dead_skin = dead_skin
     scenario.imitation.infer_touch = dead_skin
@@ -68,42 +74,65 @@ def _one(
     return summary
 
 
+BASELINE = "diffik"  # the model-based baseline, measured beside the variants
+
+
+def _pooled_f1(runs: list[dict]) -> float:
+    tp, fp, fn = (sum(r["strict"]["tick_counts"][k] for r in runs) for k in ("tp", "fp", "fn"))
+    return 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else 1.0
+
+
 def table(results: dict[str, list[dict]]) -> tuple[list[dict], str]:
     rows = []
     for variant, runs in results.items():
         runs = sorted(runs, key=lambda r: r["seed"])
         px = [r["vision_error_px"]["median"] for r in runs]
+        forces = [r["press_forces"] for r in runs]
         rows.append(
             {
                 "variant": variant,
                 "runs": len(runs),
+                "note_accurate": sum(r["strict"]["note_accurate"] for r in runs),
+                "windows_right": sum(r["strict"]["windows_right"] for r in runs),
+                "windows": sum(len(r["strict"]["windows"]) for r in runs),
+                "pooled_tick_f1": _pooled_f1(runs),
+                "median_notes_per_run": float(np.median([len(r["notes_played"]) for r in runs])),
+                "median_peak_press_force_n": float(np.median([f["peak_press_force_n"] for f in forces])),
+                "median_largest_other_force_n": float(np.median([f["largest_other_force_n"] for f in forces])),
                 "success": sum(r["success"] for r in runs),
                 "clean_success": sum(r["clean_success"] for r in runs),
                 "median_vision_error_px": float(np.median(px)) if px else None,
                 "median_yaw_deviation_deg": float(np.median([max(r["constrained_max_deviation_deg"]) for r in runs])),
                 "void_searches": int(sum(r["void_searches"] for r in runs)),
+                "seeds_note_accurate": [r["seed"] for r in runs if r["strict"]["note_accurate"]],
                 "seeds_failed": [r["seed"] for r in runs if not r["success"]],
-                "seeds_not_clean": [r["seed"] for r in runs if not r["clean_success"]],
             }
         )
     md = [
-        "| variant | runs | success | clean success | median vision error (px) | median held-joint deviation (deg) "
-        "| void searches | seeds failed | seeds not clean |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| variant | runs | note-accurate | windows right | pooled key F1 | lenient success | clean | notes/run "
+        "| peak press (N) | largest other force (N) | vision error (px) | held-joint dev (deg) | void searches |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         md.append(
-            f"| {r['variant']} | {r['runs']} | {r['success']}/{r['runs']} | {r['clean_success']}/{r['runs']} | "
-            f"{r['median_vision_error_px']:.2f} | {r['median_yaw_deviation_deg']:.2f} | {r['void_searches']} | "
-            f"{r['seeds_failed']} | {r['seeds_not_clean']} |"
+            f"| {r['variant']} | {r['runs']} | {r['note_accurate']}/{r['runs']} | "
+            f"{r['windows_right']}/{r['windows']} | "
+            f"{r['pooled_tick_f1']:.2f} | {r['success']}/{r['runs']} | {r['clean_success']}/{r['runs']} | "
+            f"{r['median_notes_per_run']:g} | {r['median_peak_press_force_n']:.1f} | "
+            f"{r['median_largest_other_force_n']:.1f} | {r['median_vision_error_px']:.2f} | "
+            f"{r['median_yaw_deviation_deg']:.2f} | {r['void_searches']} |"
         )
+    md.append("")
+    md.append(
+        "Medians over runs. note-accurate: each teacher press's window (+-1 s) sounds its key once, nothing else."
+    )
     return rows, "\n".join(md) + "\n"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", default="0-9", help="seeds, e.g. 0-9 or 0,3,5")
-    parser.add_argument("--variants", nargs="+", default=list(VARIANT_NAMES), choices=VARIANT_NAMES)
+    parser.add_argument("--variants", nargs="+", default=[*VARIANT_NAMES, BASELINE], choices=[*VARIANT_NAMES, BASELINE])
     parser.add_argument("--primitives", type=int, default=50)
     parser.add_argument("--datasets", default=None, help="folder of seed<k>/dataset.npz (default: OUT/datasets)")
     parser.add_argument("--demonstration", default=None, help="demonstration.npz (default: made in OUT)")

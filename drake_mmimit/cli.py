@@ -129,12 +129,30 @@ def _apply_imitation_options(scenario: Scenario, args) -> None:
         scenario.imitation.infer_touch = True
 
 
+def _print_presses(summary: dict) -> None:
+    forces = summary["press_forces"]
+    pressed = ", ".join(
+        f"{n['key']}@{n['on_s']:.1f}s by {(n['presser'] or '?').split('::')[-1]} {n['peak_force_n']:.1f} N"
+        for n in forces["notes"]
+    )
+    other = forces["largest_other_presser"]
+    print(
+        f"who pressed what: {pressed or '(nothing)'}; peak press {forces['peak_press_force_n']:.1f} N; "
+        f"largest force on the keyboard from anything but the playing fingertip: "
+        f"{forces['largest_other_force_n']:.1f} N" + (f" ({other.split('::')[-1]})" if other else "")
+    )
+
+
 def _print_imitation(summary: dict) -> None:
+    # The strict verdict first: the right key at the right moment, nothing else (issue #14).
+    print(summary["verdict"])
+    _print_presses(summary)
     print(f"notes demonstrated: {' '.join(summary['notes_demonstrated'])}")
     print(f"notes played:       {' '.join(summary['notes_played']) or '(none)'}")
     print(
-        f"success (demonstrated notes in order): {summary['success']}; clean success (nothing else): "
-        f"{summary['clean_success']}; wrong notes: {' '.join(summary['wrong_notes']) or '(none)'}"
+        f"lenient, beside it: the paper's success (demonstrated notes in order, others allowed) "
+        f"{summary['success']}; clean success (nothing else, repeats merged) {summary['clean_success']}; "
+        f"wrong notes: {' '.join(summary['wrong_notes']) or '(none)'}"
     )
     errors = ", ".join(f"{m} {v:.3f}" for m, v in summary["errors_normalised"].items())
     px = summary["vision_error_px"]

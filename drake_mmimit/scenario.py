@@ -31,6 +31,7 @@ from drake_mmimit.kinematics import project
 from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
+from drake_mmimit.score import DEFAULT_TOLERANCE_S
 from drake_mmimit.settings import DEFAULT_VARIANT, SearchSettings, Variant
 
 __all__ = [
@@ -373,6 +374,8 @@ class ImitationConfig:
     brake); ``dead_skin`` gives the controller an all-zero touch (the true touch is still
     measured, hidden, for the errors), and ``infer_touch`` then feeds it the touch inferred
     from proprioception instead (section II-C), found by the range search ``inference``.
+    ``score_tolerance_s``: the strict score widens each teacher press by this on each side
+    (the robot may lag; :mod:`drake_mmimit.score`).
     """
 
     modalities: list[str] = field(default_factory=lambda: ["proprioception", "vision", "touch"])
@@ -386,6 +389,7 @@ class ImitationConfig:
     dead_skin: bool = False
     infer_touch: bool = False
     inference: SearchSettings = field(default_factory=lambda: SearchSettings(k_nearest=10, include_return=True))
+    score_tolerance_s: float = DEFAULT_TOLERANCE_S
 
     def validate(self, prefix: str = "imitation.") -> None:
         allowed = ("proprioception", "vision", "touch", "orientation")
@@ -408,6 +412,8 @@ class ImitationConfig:
             _fail(prefix, "send_period", f"in (0, period = {self.period}] s", self.send_period)
         if not self.start_s >= 0:
             _fail(prefix, "start_s", ">= 0 s", self.start_s)
+        if not (np.isfinite(self.score_tolerance_s) and self.score_tolerance_s >= 0):
+            _fail(prefix, "score_tolerance_s", ">= 0 s", self.score_tolerance_s)
         if self.infer_touch and not self.dead_skin:
             _fail(prefix, "infer_touch", "only with dead_skin (inference stands in for a missing sense)", True)
 

@@ -126,6 +126,7 @@ class StrictScore:
             "stray_onsets_s": [round(s.on, 3) for s in self.stray],
             "tolerance_s": self.tolerance_s,
             "tick_s": self.tick_s,
+            "tick_counts": {"tp": self.tp, "fp": self.fp, "fn": self.fn},
             "tick_precision": self.precision,
             "tick_recall": self.recall,
             "tick_f1": self.f1,

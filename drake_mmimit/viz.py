@@ -18,6 +18,7 @@ from pydrake.systems.sensors import ImageRgba8U
 from drake_mmimit.io import write_text_atomic
 
 VISUALIZER_NAME = "meshcat_visualizer"
+CONTACT_NEWTONS_PER_METRE = 100.0  # the replay's contact arrows: 1 cm per newton
 
 
 def OfflineMeshcat() -> Meshcat:
@@ -44,7 +45,12 @@ def AddMeshcat(builder, plant, scene_graph, meshcat: Meshcat, publish_period: fl
     params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=publish_period)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
     visualizer.set_name(VISUALIZER_NAME)
-    contact = ContactVisualizerParams(publish_period=publish_period, newtons_per_meter=40.0, radius=0.002)
+    # Contact forces drawn at 1 cm per newton from 0.1 N up: a key's 0.7 N sounding press is a
+    # 7 mm arrow at the fingertip (Drake's default, 1 m per 40 N from 1 N, hid it and drew a
+    # 40 N press as a metre of line).
+    contact = ContactVisualizerParams(
+        publish_period=publish_period, newtons_per_meter=CONTACT_NEWTONS_PER_METRE, force_threshold=0.1, radius=0.001
+    )
     ContactVisualizer.AddToBuilder(builder, plant, meshcat, contact)
     return visualizer
 

@@ -33,11 +33,16 @@ def learning_curve_rows(results: dict[str, dict], Ns: Sequence[int], seeds: Sequ
         runs = [results[f"N{n}_seed{s}"] for s in seeds]
         wins = sum(r["success"] for r in runs)
         clean = sum(r["clean_success"] for r in runs)
+        strict = sum(r["strict"]["note_accurate"] for r in runs)
         lo, hi = wilson_interval(wins, len(runs))
+        slo, shi = wilson_interval(strict, len(runs))
         rows.append(
             {
                 "primitives": n,
                 "repetitions": len(runs),
+                "note_accurate": strict,
+                "note_accurate_wilson95_low": slo,
+                "note_accurate_wilson95_high": shi,
                 "successes": wins,
                 "rate": wins / len(runs),
                 "wilson95_low": lo,
@@ -93,10 +98,15 @@ def run_learning_curve(
 
 
 def learning_curve_table(rows: list[dict]) -> str:
-    lines = ["| N | success | 95% Wilson | clean | median vision error (px) |", "|---|---|---|---|---|"]
+    lines = [
+        "| N | note-accurate | 95% Wilson | lenient success | 95% Wilson | clean | median vision error (px) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         lines.append(
-            f"| {r['primitives']} | {r['successes']}/{r['repetitions']} | {100 * r['wilson95_low']:.0f}-"
+            f"| {r['primitives']} | {r['note_accurate']}/{r['repetitions']} | "
+            f"{100 * r['note_accurate_wilson95_low']:.0f}-{100 * r['note_accurate_wilson95_high']:.0f}% | "
+            f"{r['successes']}/{r['repetitions']} | {100 * r['wilson95_low']:.0f}-"
             f"{100 * r['wilson95_high']:.0f}% | {r['clean_successes']}/{r['repetitions']} | "
             f"{r['median_vision_error_px']:.1f} |"
         )

@@ -34,66 +34,97 @@ def collect(folder: str | Path) -> dict:
     return found
 
 
+def _strict(s: dict) -> str:
+    """The strict count with its interval, from a summary that has it ("-" for older runs)."""
+    if "note_accurate" not in s:
+        return "-"
+    w = s.get("note_accurate_wilson95") or [s.get("note_accurate_wilson95_low"), s.get("note_accurate_wilson95_high")]
+    return f"{s['note_accurate']}/{s['repetitions']} ({100 * w[0]:.0f}-{100 * w[1]:.0f}%)"
+
+
+def _success_section(runs: list[dict]) -> list[str]:
+    lo, hi = wilson_interval(45, 50)
+    lines = [
+        "## The two-key task (III-A)",
+        "",
+        "note-accurate: each teacher press's window sounds its key once and nothing else sounds (the headline); "
+        "success: the paper's lenient criterion, the demonstrated notes in order among those played.",
+        "",
+        "| run (folder) | controller | N | note-accurate (95% Wilson) | pooled key F1 | success | 95% Wilson "
+        "| clean | paper (lenient) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for s in runs:
+        w = s["wilson95"]
+        f1 = f"{s['pooled_tick_f1']:.2f}" if "pooled_tick_f1" in s else "-"
+        lines.append(
+            f"| {s['folder']} | {s['controller']} | {s['primitives'] or '-'} | {_strict(s)} | {f1} | "
+            f"{s['successes']}/{s['repetitions']} ({100 * s['rate']:.0f}%) | {100 * w[0]:.0f}-{100 * w[1]:.0f}% | "
+            f"{s['clean_successes']}/{s['repetitions']} | 45/50 (90%, Wilson {100 * lo:.0f}-{100 * hi:.0f}%) |"
+        )
+    return [*lines, ""]
+
+
+def _table1_section(t: dict) -> list[str]:
+    lines = [
+        f"## Table I (III-B, {t['rows'][0]['repetitions']} repetitions per row, variant {t['variant']!r})",
+        "",
+        "median[25th; 75th]; ours relative (each column over its largest value in the table) | paper",
+        "",
+        "| row | proprioception | vision | touch | note-accurate | successes | neighbours/tick "
+        "| paper: proprio. | vision | touch |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in t["rows"]:
+        ours = [format_median_iqr(row[f"{m}_relative"]) for m in ("proprioception", "vision", "touch")]
+        paper = row.get("paper")
+        theirs = [format_median_iqr(paper[m]) if paper else "-" for m in ("proprioception", "vision", "touch")]
+        strict = f"{row['note_accurate']}/{row['repetitions']}" if "note_accurate" in row else "-"
+        lines.append(
+            f"| {row['row']} | {' | '.join(ours)} | {strict} | {row['successes']}/{row['repetitions']} | "
+            f"{row['neighbours_median']:g} | {' | '.join(theirs)} |"
+        )
+    return [*lines, ""]
+
+
+def _inference_section(i: dict) -> list[str]:
+    return [
+        "## Inference on a missing modality (III-C)",
+        "",
+        f"| ticks with touch error != 0 | ours (mean of {i['repetitions']}) | paper |",
+        "|---|---|---|",
+        f"| executed touch | {i['executed_percent_mean']:.1f}% | {i['paper']['executed_percent']}% |",
+        f"| inferred touch | {i['inferred_percent_mean']:.1f}% | {i['paper']['inferred_percent']}% |",
+        "",
+    ]
+
+
+def _curve_section(c: dict) -> list[str]:
+    lines = [
+        "## Learning curve (beyond the paper)",
+        "",
+        "| N | note-accurate (95% Wilson) | successes | 95% Wilson | clean |",
+        "|---|---|---|---|---|",
+    ]
+    for r in c["rows"]:
+        lines.append(
+            f"| {r['primitives']} | {_strict(r)} | {r['successes']}/{r['repetitions']} | "
+            f"{100 * r['wilson95_low']:.0f}-{100 * r['wilson95_high']:.0f}% | "
+            f"{r['clean_successes']}/{r['repetitions']} |"
+        )
+    return [*lines, ""]
+
+
 def report_markdown(found: dict) -> str:
     lines = ["# Results", ""]
     if found["success"]:
-        lo, hi = wilson_interval(45, 50)
-        lines += [
-            "## The two-key task (III-A)",
-            "",
-            "| run (folder) | controller | N | successes | 95% Wilson | clean | paper |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for s in found["success"]:
-            w = s["wilson95"]
-            lines.append(
-                f"| {s['folder']} | {s['controller']} | {s['primitives'] or '-'} | {s['successes']}/{s['repetitions']} "
-                f"({100 * s['rate']:.0f}%) | {100 * w[0]:.0f}-{100 * w[1]:.0f}% | {s['clean_successes']}/"
-                f"{s['repetitions']} | 45/50 (90%, Wilson {100 * lo:.0f}-{100 * hi:.0f}%) |"
-            )
-        lines.append("")
+        lines += _success_section(found["success"])
     for t in found["table1"]:
-        lines += [
-            f"## Table I (III-B, {t['rows'][0]['repetitions']} repetitions per row, variant {t['variant']!r})",
-            "",
-            "median[25th; 75th]; ours relative (each column over its largest value in the table) | paper",
-            "",
-            "| row | proprioception | vision | touch | successes | neighbours/tick "
-            "| paper: proprio. | vision | touch |",
-            "|---|---|---|---|---|---|---|---|---|",
-        ]
-        for row in t["rows"]:
-            ours = [format_median_iqr(row[f"{m}_relative"]) for m in ("proprioception", "vision", "touch")]
-            paper = row.get("paper")
-            theirs = [format_median_iqr(paper[m]) if paper else "-" for m in ("proprioception", "vision", "touch")]
-            lines.append(
-                f"| {row['row']} | {' | '.join(ours)} | {row['successes']}/{row['repetitions']} | "
-                f"{row['neighbours_median']:g} | {' | '.join(theirs)} |"
-            )
-        lines.append("")
+        lines += _table1_section(t)
     for i in found["inference"]:
-        lines += [
-            "## Inference on a missing modality (III-C)",
-            "",
-            f"| ticks with touch error != 0 | ours (mean of {i['repetitions']}) | paper |",
-            "|---|---|---|",
-            f"| executed touch | {i['executed_percent_mean']:.1f}% | {i['paper']['executed_percent']}% |",
-            f"| inferred touch | {i['inferred_percent_mean']:.1f}% | {i['paper']['inferred_percent']}% |",
-            "",
-        ]
+        lines += _inference_section(i)
     for c in found["learning_curve"]:
-        lines += [
-            "## Learning curve (beyond the paper)",
-            "",
-            "| N | successes | 95% Wilson | clean |",
-            "|---|---|---|---|",
-        ]
-        for r in c["rows"]:
-            lines.append(
-                f"| {r['primitives']} | {r['successes']}/{r['repetitions']} | {100 * r['wilson95_low']:.0f}-"
-                f"{100 * r['wilson95_high']:.0f}% | {r['clean_successes']}/{r['repetitions']} |"
-            )
-        lines.append("")
+        lines += _curve_section(c)
     return "\n".join(lines)
 
 

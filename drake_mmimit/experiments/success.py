@@ -6,7 +6,10 @@ Each repetition k has its own seed (the scenario's ``random_seed`` + k): a new e
 of N primitives and new sensor noise where the scenario has some (the default has none:
 ``senses.skin.blink_probability`` = 0); all imitate the one demonstration. A repetition
 succeeds when the demonstrated notes sound in order (other notes allowed, the paper's
-criterion); "clean" when nothing else sounds. The rate comes with its 95% Wilson interval.
+criterion, lenient); "clean" when nothing else sounds; "note-accurate" (the headline, the
+strict score of :mod:`drake_mmimit.score`) when every teacher press's window sounds its
+key once and nothing sounds outside them. Each rate comes with its 95% Wilson interval, and
+the per-tick key F1 is pooled over the repetitions.
 Writes ``success.json``, ``success.csv`` (one row per repetition), ``success.md`` and
 ``fig5_repetitions.png`` (executed against reference over the repetitions).
 """
@@ -31,9 +34,17 @@ def per_repetition_row(result: dict) -> dict:
     """The CSV row of one repetition (what it measured; its wall time stays in its trial
     file, so that a resumed sweep's table is the uninterrupted one's)."""
     errors = result["errors_normalised"]
+    strict = result["strict"]
     return {
         "seed": result["seed"],
         "primitives": result.get("n") or 0,
+        "note_accurate": int(strict["note_accurate"]),
+        "windows_right": strict["windows_right"],
+        "windows": " | ".join(" ".join(w["sounded"]) or "-" for w in strict["windows"]),
+        "stray_notes": len(strict["stray_notes"]),
+        "tick_f1": strict["tick_f1"],
+        "peak_press_force_n": result["press_forces"]["peak_press_force_n"],
+        "largest_other_force_n": result["press_forces"]["largest_other_force_n"],
         "success": int(result["success"]),
         "clean_success": int(result["clean_success"]),
         "notes_played": " ".join(result["notes_played"]),
@@ -61,7 +72,15 @@ def success_summary(results: list[dict]) -> dict:
     n = len(results)
     wins = sum(r["success"] for r in results)
     clean = sum(r["clean_success"] for r in results)
+    strict = sum(r["strict"]["note_accurate"] for r in results)
+    tp, fp, fn = (sum(r["strict"]["tick_counts"][k] for r in results) for k in ("tp", "fp", "fn"))
+    forces = sorted(r["press_forces"]["peak_press_force_n"] for r in results)
     return {
+        "note_accurate": strict,
+        "note_accurate_rate": strict / n,
+        "note_accurate_wilson95": list(wilson_interval(strict, n)),
+        "pooled_tick_f1": 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else 1.0,
+        "median_peak_press_force_n": forces[len(forces) // 2] if forces else 0.0,
         "repetitions": n,
         "successes": wins,
         "rate": wins / n,
@@ -108,7 +127,10 @@ def run_success(
         "notes_demonstrated": demo.notes,
         **success_summary(results),
         "paper": PAPER,
-        "criterion": "the demonstrated notes sound in order, other notes allowed (clean: nothing else)",
+        "criterion": "note-accurate: each teacher press's window (widened by tolerance_s) sounds its key once and "
+        "nothing sounds outside them; lenient (the paper's): the demonstrated notes sound in order, other notes "
+        "allowed; clean: nothing else",
+        "tolerance_s": scenario.imitation.score_tolerance_s,
     }
     rows = [per_repetition_row(r) for r in results]
     files = {
@@ -137,8 +159,14 @@ def run_success(
 def success_line(summary: dict) -> str:
     lo, hi = summary["wilson95"]
     paper = summary["paper"]
+    slo, shi = summary["note_accurate_wilson95"]
     return (
-        f"success {summary['successes']}/{summary['repetitions']} = {100 * summary['rate']:.0f}% "
+        f"note-accurate {summary['note_accurate']}/{summary['repetitions']} = "
+        f"{100 * summary['note_accurate_rate']:.0f}% (95% Wilson interval {100 * slo:.0f}-{100 * shi:.0f}%; "
+        f"pooled key F1 {summary['pooled_tick_f1']:.2f}, "
+        f"median peak press {summary['median_peak_press_force_n']:.1f} N)"
+        f"; lenient, beside it: the paper's success {summary['successes']}/{summary['repetitions']} = "
+        f"{100 * summary['rate']:.0f}% "
         f"(95% Wilson interval {100 * lo:.0f}-{100 * hi:.0f}%); clean {summary['clean_successes']}/"
         f"{summary['repetitions']}; the paper: {paper['successes']}/{paper['repetitions']} = {100 * paper['rate']:.0f}%"
     )
@@ -153,6 +181,10 @@ def success_markdown(summary: dict, rows: list[dict]) -> str:
         "",
         "| | successes | rate | 95% Wilson interval |",
         "|---|---|---|---|",
+        f"| ours: note-accurate (each press's window sounds its key once, nothing else; +-"
+        f"{summary.get('tolerance_s', 1.0):g} s) | {summary['note_accurate']}/{summary['repetitions']} | "
+        f"{100 * summary['note_accurate_rate']:.0f}% | {100 * summary['note_accurate_wilson95'][0]:.0f}-"
+        f"{100 * summary['note_accurate_wilson95'][1]:.0f}% |",
         f"| ours: demonstrated notes in order | {summary['successes']}/{summary['repetitions']} | "
         f"{100 * summary['rate']:.0f}% | {100 * lo:.0f}-{100 * hi:.0f}% |",
         f"| ours: clean (nothing else sounds) | {summary['clean_successes']}/{summary['repetitions']} | "
@@ -160,12 +192,17 @@ def success_markdown(summary: dict, rows: list[dict]) -> str:
         f"| paper (III-A) | 45/50 | 90% | {100 * wilson_interval(45, 50)[0]:.0f}-"
         f"{100 * wilson_interval(45, 50)[1]:.0f}% |",
         "",
-        "| seed | success | clean | notes played | vision error median (px) | held joint max dev (deg) |",
-        "|---|---|---|---|---|---|",
+        f"Pooled per-tick key F1 {summary['pooled_tick_f1']:.2f}; median peak press force "
+        f"{summary['median_peak_press_force_n']:.1f} N.",
+        "",
+        "| seed | note-accurate | in the windows | stray | success | clean | notes played | vision error median (px) "
+        "| held joint max dev (deg) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['seed']} | {'yes' if r['success'] else 'no'} | {'yes' if r['clean_success'] else 'no'} | "
+            f"| {r['seed']} | {'yes' if r['note_accurate'] else 'no'} | {r['windows']} | {r['stray_notes']} | "
+            f"{'yes' if r['success'] else 'no'} | {'yes' if r['clean_success'] else 'no'} | "
             f"{r['notes_played'] or '(none)'} | {r['vision_error_median_px']:.1f} | "
             f"{r['held_joint_max_deviation_deg']:.1f} |"
         )

@@ -77,6 +77,7 @@ def table_rows(results: dict[str, dict], seeds: list[int], rows_spec=ROWS) -> li
             values = [run["errors_normalised"][m] for run in runs]
             row[m] = median_iqr(values)
             row[f"{m}_relative"] = median_iqr(np.asarray(values) / column_max[m])
+        row["note_accurate"] = sum(run["strict"]["note_accurate"] for run in runs)
         row["successes"] = sum(run["success"] for run in runs)
         row["clean_successes"] = sum(run["clean_success"] for run in runs)
         row["neighbours_median"] = float(np.median([run["neighbours_per_tick"]["median"] for run in runs]))
@@ -101,6 +102,7 @@ def table_csv(rows: list[dict]) -> str:
             out[f"paper_{m}_p75"] = paper[2] if paper else ""
         out.update(
             {
+                "note_accurate": row["note_accurate"],
                 "successes": row["successes"],
                 "clean_successes": row["clean_successes"],
                 "neighbours_median": row["neighbours_median"],
@@ -120,14 +122,17 @@ def table_markdown(rows: list[dict], variant: str) -> str:
         "touch in {0, 1}). Paper: its Table I (its normalisation is not stated).",
         "",
         "| row | proprioception (ours, relative) | vision (ours, relative) | touch (ours, relative) "
-        "| proprioception (paper) | vision (paper) | touch (paper) | successes | neighbours per tick | void ticks |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| proprioception (paper) | vision (paper) | touch (paper) | note-accurate | lenient successes "
+        "| neighbours per tick | void ticks |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
         ours = [format_median_iqr(row[f"{m}_relative"]) for m in MODALITIES]
         paper = [format_median_iqr(row["paper"][m]) if row["paper"] else "(not in the paper)" for m in MODALITIES]
         lines.append(
-            f"| {row['row']} | {' | '.join(ours)} | {' | '.join(paper)} | {row['successes']}/{row['repetitions']} | "
+            f"| {row['row']} | {' | '.join(ours)} | {' | '.join(paper)} | "
+            f"{row['note_accurate']}/{row['repetitions']} | "
+            f"{row['successes']}/{row['repetitions']} | "
             f"{row['neighbours_median']:g} | {100 * row['void_searches_fraction']:.0f}% |"
         )
     lines += [

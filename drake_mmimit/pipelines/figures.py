@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 
 import matplotlib
+import matplotlib.patches
 import numpy as np
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
@@ -298,4 +299,47 @@ def figure_table1(rows: list[dict], modalities) -> bytes:
     axes[0].legend(fontsize=8)
     fig.suptitle(f"Table I: effect of r and N ({rows[0]['repetitions']} repetitions per row)")
     fig.tight_layout()
+    return png(fig)
+
+
+def figure_piano_roll(score, played, note_names, t_end: float | None = None, title: str = "") -> bytes:
+    """The piano roll of one run (issue "Play the piece"): key against time on one axis.
+    Each demonstrated press is a grey bar on its key (its window, widened by the score's
+    tolerance, a lighter band around it); each note the robot played is a bar on its key,
+    green when it is its window's one right note, red otherwise (a wrong key, a re-strike,
+    a stray note). ``score`` is a :class:`~drake_mmimit.score.StrictScore`, ``played`` the
+    robot's :class:`~drake_mmimit.score.NoteSpan` list, on the same clock."""
+    names = list(note_names)
+    right = [w.sounded[0] for w in score.windows if w.right]
+    ends = [w.end for w in score.windows] + [s.on for s in played]
+    t_end = t_end if t_end is not None else (max(ends) + 1.0 if ends else 1.0)
+    fig, ax = _subplots(figsize=(9, 3.8))
+    tol = score.tolerance_s
+    for w in score.windows:
+        k = names.index(w.key)
+        ax.barh(k, w.end - w.start, left=w.start, height=0.9, color="0.88", zorder=1)
+        ax.barh(k, w.end - w.start - 2 * tol, left=w.start + tol, height=0.9, color="0.55", zorder=2)
+    for s in played:
+        off = min(s.off, t_end)
+        colour = "tab:green" if any(s is r for r in right) else "tab:red"
+        ax.barh(names.index(s.key), max(off - s.on, 0.05), left=s.on, height=0.5, color=colour, zorder=3)
+    handles = [
+        matplotlib.patches.Patch(color="0.55", label="teacher's press"),
+        matplotlib.patches.Patch(color="0.88", label=f"its window (+-{tol:g} s)"),
+        matplotlib.patches.Patch(color="tab:green", label="robot: the window's right note"),
+        matplotlib.patches.Patch(color="tab:red", label="robot: wrong, extra or stray"),
+    ]
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=4, fontsize=8, frameon=False)
+    ax.set_yticks(range(len(names)), names)
+    ax.set_ylim(-0.7, len(names) - 0.3)
+    ax.set_xlim(0.0, t_end)
+    ax.set_xlabel("time (s, imitation clock)")
+    ax.grid(axis="x", alpha=0.3)
+    verdict = "note-accurate" if score.note_accurate else "NOT note-accurate"
+    head = f"{title}: " if title else ""
+    ax.set_title(
+        f"{head}{verdict}, {score.windows_right}/{len(score.windows)} windows right, "
+        f"{len(score.stray)} stray, key F1 {score.f1:.2f}",
+        fontsize=10,
+    )
     return png(fig)

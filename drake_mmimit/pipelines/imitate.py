@@ -25,16 +25,17 @@ from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.diffik import DiffIKImitationController
 from drake_mmimit.imitation.wiring import AddImitation, Imitation
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
-from drake_mmimit.keyboard import notes_played
+from drake_mmimit.keyboard import notes_played, press_attribution
 from drake_mmimit.kinematics import palm_pose
-from drake_mmimit.layout import hand_centre
+from drake_mmimit.layout import NOTE_NAMES, PLAYING_TIP_GEOMETRY, hand_centre
 from drake_mmimit.logs import PortLog
 from drake_mmimit.perception.proprioception import normalise_joints
 from drake_mmimit.pipelines.demonstrate import annotate
-from drake_mmimit.pipelines.figures import figure_5
+from drake_mmimit.pipelines.figures import figure_5, figure_piano_roll
 from drake_mmimit.pipelines.harness import BuildRun, LookAtKeyboard, Run, StartRig
-from drake_mmimit.plumbing import ARM_INSTANCE
+from drake_mmimit.plumbing import ARM_INSTANCE, KEYBOARD_INSTANCE
 from drake_mmimit.scenario import DumpScenario, ImitationConfig, Scenario
+from drake_mmimit.score import DEFAULT_TOLERANCE_S, NoteSpan, StrictScore, spans_from_events, strict_score
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
 
@@ -85,6 +86,22 @@ class ImitationResult:
     reference_breaks: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     reference_values: np.ndarray = field(default_factory=lambda: np.zeros((2, 0)), repr=False)
     replay: Run | None = field(default=None, repr=False)  # the run, to write its Meshcat replay
+    # The strict score's inputs (issue "Play the piece"): the teacher's presses and the robot's
+    # notes on the imitation's clock, the window tolerance, and who pressed each note how hard.
+    presses: list[NoteSpan] = field(default_factory=list)
+    played: list[NoteSpan] = field(default_factory=list)
+    tolerance_s: float = DEFAULT_TOLERANCE_S
+    press_forces: dict = field(default_factory=dict)
+
+    @property
+    def score(self) -> StrictScore:
+        """The strict score: each teacher press's window sounds its key once, nothing else."""
+        t_end = float(self.times[-1]) if len(self.times) else None
+        return strict_score(self.presses, self.played, tolerance_s=self.tolerance_s, t_end=t_end)
+
+    @property
+    def note_accurate(self) -> bool:
+        return self.score.note_accurate
 
     @property
     def success(self) -> bool:
@@ -126,7 +143,12 @@ class ImitationResult:
 
     def summary(self) -> dict:
         px = self.vision_error_px()
+        score = self.score
         return {
+            "note_accurate": score.note_accurate,
+            "strict": score.to_dict(),
+            "verdict": score.verdict(),
+            "press_forces": self.press_forces,
             "notes_demonstrated": self.notes_demonstrated,
             "notes_played": self.notes_played,
             "note_on_times_s": [round(t, 3) for t in self.note_on_times],
@@ -261,11 +283,18 @@ def imitate(
         extra_inputs=extra,
         log_ports={"joint_positions": joints},
     )
+    press_log = PortLog(
+        rig.builder,
+        "press_log",
+        {"forces": station.GetOutputPort("keyboard.press_forces")},
+        scenario.keyboard.monitor_period,
+    )
     frames = _add_frame_recorder(rig, scenario) if record else None
     run = BuildRun(rig, scenario, record=record)
     run.advance(imitation.end_time, step=settings.period, desc="imitation", unit="tick", progress=progress)
     events = station.GetOutputPort("keyboard.note_events").Eval(run.station_context())
     result = _result(imitation, run, scenario, dataset, demonstration, events)
+    _attach_presses(result, demonstration, events, press_log.read(run.context), station, imitation.start)
     if frames is not None:
         _attach_frames(result, frames, run, demonstration.reference("vision", start=imitation.start))
     if meshcat is not None and record:
@@ -307,11 +336,29 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
         inferred_touch=logged["touch_inferred"][:, 0] if inferred else None,
         true_touch=logged["touch"][:, 0] if imitation.touch_dead else None,
         wall_seconds=run.wall_seconds,
+        tolerance_s=scenario.imitation.score_tolerance_s,
         provenance={
             "dataset_provenance": dataset.provenance if dataset is not None else None,
             "demonstration_provenance": {k: v for k, v in demonstration.provenance.items() if k != "scenario_yaml"},
             "scenario_yaml": DumpScenario(scenario),
         },
+    )
+
+
+def _attach_presses(result: ImitationResult, demonstration: Demonstration, events, forces, station, start) -> None:
+    """The teacher's presses and the robot's notes on the imitation's clock, and who pressed
+    each note how hard (the station's ``keyboard.press_forces``, logged every monitor tick)."""
+    t_end = float(result.times[-1]) if len(result.times) else 0.0
+    result.presses = demonstration.presses()
+    result.played = spans_from_events(events, t_end=t_end, t0=start)
+    names = station.GetSubsystemByName(f"{KEYBOARD_INSTANCE}.press_forces").presser_names
+    result.press_forces = press_attribution(
+        forces["time"] - start,
+        forces["forces"],
+        names,
+        NOTE_NAMES,
+        result.played,
+        playing=f"{ARM_INSTANCE}::{PLAYING_TIP_GEOMETRY}",
     )
 
 
@@ -370,7 +417,15 @@ def write_imitation(result: ImitationResult, out: str | Path) -> dict:
     """Writes result.json, fig5_imitation.png, eye.mp4 (the robot's eye with the reference
     point and the tracked centre) and piano.html (the Meshcat replay) into ``out``."""
     out = ensure_output_dir(out)
-    files = {"figure_5": str(write_bytes_atomic(out / "fig5_imitation.png", figure_5(result)))}
+    files = {
+        "figure_5": str(write_bytes_atomic(out / "fig5_imitation.png", figure_5(result))),
+        "piano_roll": str(
+            write_bytes_atomic(
+                out / "piano_roll.png",
+                figure_piano_roll(result.score, result.played, NOTE_NAMES, t_end=float(result.times[-1]) + 0.5),
+            )
+        ),
+    }
     if result.frames:
         breaks, values = result.reference_breaks, result.reference_values
         size = np.asarray(result.image_size, float)
@@ -392,6 +447,8 @@ def write_imitation(result: ImitationResult, out: str | Path) -> dict:
         "executed": {m: v.tolist() for m, v in result.executed.items()},
         "reference": {m: v.tolist() for m, v in result.reference.items()},
         "neighbours": result.neighbours.tolist(),
+        "teacher_presses": [list(p) for p in result.presses],
+        "robot_notes": [[n.key, n.on, n.off] for n in result.played],
     }
     if result.inferred_touch is not None:
         series["inferred_touch"] = result.inferred_touch.tolist()

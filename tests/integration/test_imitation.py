@@ -76,8 +76,21 @@ def test_cli_piano_with_saved_files_prints_the_notes_and_writes_the_results(file
     assert main(["piano", "--dataset", str(dataset), "--demonstration", str(demonstration), "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "notes demonstrated: F4 G4" in printed and "notes played:" in printed and "clean success" in printed
-    # Issue #8, must-show 3 (its first half): with the defaults, seed 0 plays F4 then G4.
-    assert "success (demonstrated notes in order): True" in printed
+    # Issue #14, must-show 2: the strict verdict is printed first, with each window's notes;
+    # the paper's lenient success (seed 0 plays F4 then G4 in order, issue #8) beside it.
+    lines = printed.splitlines()
+    verdict = next(i for i, line in enumerate(lines) if "note-accurate (" in line)
+    lenient = next(i for i, line in enumerate(lines) if "the paper's success" in line)
+    assert verdict < lenient and "F4 at 7.0-" in lines[verdict] and "G4 at 18.0-" in lines[verdict]
+    assert "(demonstrated notes in order, others allowed) True" in lines[lenient]
+    assert lines[verdict + 1].startswith("who pressed what:") and " N" in lines[verdict + 1]
+    result = json.loads((out / "result.json").read_text())
+    assert result["strict"]["windows"][0]["key"] == "F4" and "sounded" in result["strict"]["windows"][0]
+    strict = result["strict"]
+    assert result["note_accurate"] == (all(w["right"] for w in strict["windows"]) and not strict["stray_notes"])
+    assert result["verdict"] == lines[verdict]
+    assert all(n["presser"] and n["peak_force_n"] > 0 for n in result["press_forces"]["notes"])
+    assert result["files"]["piano_roll"].endswith("piano_roll.png") and (out / "piano_roll.png").stat().st_size
     assert (out / "result.json").is_file() and (out / "eye.mp4").is_file()
 
 

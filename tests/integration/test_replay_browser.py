@@ -37,7 +37,7 @@ FLAGS = [
     "--disable-default-apps",
     "--host-resolver-rules=MAP * ~NOTFOUND",
     "--window-size=800,600",
-    "--virtual-time-budget=10000",
+    "--timeout=8000",  # screenshot once loaded, at most 8 s (a virtual time budget hung 1 run in 3)
 ]
 
 
