@@ -57,8 +57,10 @@ def _one(
     variant: str, seed: int, dataset: str, demonstration: str, out: str, lock: bool, dead_skin: bool, scenario_file
 ) -> dict:
     scenario = _scenario(seed, scenario_file)
-    if variant == BASELINE:
+    if variant in BASELINES:
         scenario.imitation.controller = "diffik"
+        if variant == "diffik_fingertip":
+            scenario.imitation.modalities = ["proprioception", "fingertip", "touch"]
     else:
         preset = Variant(variant)
         scenario.imitation.search = preset.search
@@ -74,7 +76,9 @@ def _one(
     return summary
 
 
-BASELINE = "diffik"  # the model-based baseline, measured beside the variants
+# The model-based baseline, aimed with the hand's centre or the fingertip's marker, measured
+# beside the variants.
+BASELINES = ("diffik", "diffik_fingertip")
 
 
 def _pooled_f1(runs: list[dict]) -> float:
@@ -132,7 +136,9 @@ def table(results: dict[str, list[dict]]) -> tuple[list[dict], str]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", default="0-9", help="seeds, e.g. 0-9 or 0,3,5")
-    parser.add_argument("--variants", nargs="+", default=[*VARIANT_NAMES, BASELINE], choices=[*VARIANT_NAMES, BASELINE])
+    parser.add_argument(
+        "--variants", nargs="+", default=[*VARIANT_NAMES, *BASELINES], choices=[*VARIANT_NAMES, *BASELINES]
+    )
     parser.add_argument("--primitives", type=int, default=50)
     parser.add_argument("--datasets", default=None, help="folder of seed<k>/dataset.npz (default: OUT/datasets)")
     parser.add_argument("--demonstration", default=None, help="demonstration.npz (default: made in OUT)")

@@ -46,6 +46,27 @@ def finger_segments(finger: str) -> list[tuple[np.ndarray, np.ndarray]]:
     return segments
 
 
+#: The visual marker on the playing fingertip (issue "Play the piece"): a saturated blue bead on
+#: the fingertip's back, half out of the finger, which the eye can find by colour on both the
+#: robot's and the teacher's hand (the skin, the keys, the arm and the background are not
+#: blue). Our choice: 6 mm radius, 2 mm short of the tip's end, on the fingertip's back and the
+#: index finger's side: the side the eye sees past the other fingers (on the tip's back alone
+#: the eye saw 4 of its pixels at the home pose, here about 20).
+MARKER_RADIUS = 0.006
+MARKER_RGBA = (0.05, 0.25, 1.0, 1.0)
+
+
+def fingertip_marker_point() -> np.ndarray:
+    """The marker's centre on the playing fingertip (hand frame, m): on the tip phalanx's
+    surface, 2 mm short of its end, between its back (away from the pad) and the index
+    finger's side (-y)."""
+    p0, p1 = finger_segments(PLAYING_FINGER)[-1]
+    d = (p1 - p0) / np.linalg.norm(p1 - p0)
+    back = np.array([-d[2], 0.0, d[0]])  # d turned 90 deg up in the finger's (x, z) plane
+    side = np.array([0.0, -1.0, 0.0])
+    return p1 - 0.002 * d + K.FINGER_RADIUS * (np.sqrt(0.5) * back + np.sqrt(0.5) * side)
+
+
 def hand_centre() -> np.ndarray:
     """The centre of the hand (palm and fingers) in the hand frame: the area-weighted
     centroid of the palm's skin patch and the five fingers' centre lines."""

@@ -24,10 +24,13 @@ from drake_mmimit.io import write_bytes_atomic, write_text_atomic
 from drake_mmimit.kinematics import arm_base_frame, arm_frames
 from drake_mmimit.layout import (
     BLACK_NOTES,
+    MARKER_RADIUS,
+    MARKER_RGBA,
     TAXEL_RADIUS_FINGERTIP,
     TAXEL_RADIUS_PALM,
     WHITE_NOTES,
     finger_segments,
+    fingertip_marker_point,
     fingertip_taxels,
     key_layout,
     palm_taxels,
@@ -207,6 +210,9 @@ def add_hand_geometry(hand: _Link, color: str, texture: str) -> None:
             part = ("proximal", "middle", "tip")[k]
             X_HG, length = segment_pose(p0, p1)
             hand.add(f"{finger}_{part}", X_HG, capsule(K.FINGER_RADIUS, length), color, texture=texture)
+    # The playing fingertip's marker: seen, never touched (no collision).
+    rgba = " ".join(f"{c:g}" for c in MARKER_RGBA)
+    hand.add("fingertip_marker", translation(fingertip_marker_point()), sphere(MARKER_RADIUS), rgba, collide=False)
 
 
 TEACHER_SLIDE_NAMES = ("teacher_x", "teacher_y", "teacher_z")

@@ -29,6 +29,7 @@ from drake_mmimit.errors import ConfigError, ScenarioError
 from drake_mmimit.geometry import X_WEye, intrinsics, keyboard_centre
 from drake_mmimit.kinematics import project
 from drake_mmimit.layout import NOTE_NAMES
+from drake_mmimit.perception.marker import MarkerConfig
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
 from drake_mmimit.score import DEFAULT_TOLERANCE_S
@@ -183,15 +184,18 @@ class EyeConfig:
 
 @dataclass
 class TrackerConfig:
-    """HandTracker: its rate (the camera renders only on these ticks) and the flow core."""
+    """HandTracker: its rate (the camera renders only on these ticks) and the flow core;
+    ``marker``: the FingertipTracker's colour range for the playing fingertip's marker."""
 
     period: float = 1.0 / 15.0
     flow: FlowTrackerConfig = field(default_factory=FlowTrackerConfig)
+    marker: MarkerConfig = field(default_factory=MarkerConfig)
 
     def validate(self, prefix: str = "senses.tracker.") -> None:
         if not self.period > 0:
             _fail(prefix, "period", "> 0 s", self.period)
         self.flow.validate(f"{prefix}flow.")
+        self.marker.validate(f"{prefix}marker.")
 
 
 @dataclass
@@ -277,7 +281,8 @@ class DemonstrationConfig:
 
     The teacher's hand starts where the robot's hand rests (its playing pad at the home
     pose), waits ``lead_in_s``, moves in ``move_s`` to ``clearance_m`` above key A, presses
-    in ``press_s`` down to ``press_depth_m`` below its top (the key stops at its 10 mm dip),
+    in ``press_s`` down to ``press_depth_m`` below its top (the key sounds at 7 mm and stops at
+    its 10 mm dip: 8.5 mm presses it without winding up against the stop),
     holds ``hold_s``, lifts in ``press_s``, moves across to key B the same way, presses,
     holds, lifts, and rests. With one key (section III-C's task: one note, held in
     constant contact) it stops after the first lift. The robot's eye records ``points`` samples at ``rate_hz``
@@ -294,7 +299,7 @@ class DemonstrationConfig:
     press_s: float = 1.5
     hold_s: float = 3.0
     clearance_m: float = 0.025
-    press_depth_m: float = 0.012
+    press_depth_m: float = 0.0085
     points: int = 135
     rate_hz: float = 5.0
     record_start_s: float = 0.4
@@ -360,7 +365,9 @@ class ImitationConfig:
 
     ``modalities``: the senses imitated (rows: all of vision, touch and orientation; for
     proprioception, only the ``constrained_joints``, each held at its start angle, the
-    paper's n = 3 shoulder yaw). "orientation" (the hand's axis in the image) is ours.
+    paper's n = 3 shoulder yaw). "orientation" (the hand's axis in the image) is ours, and
+    so is "fingertip" (the playing fingertip's marker in the image), which stands in for
+    vision (the hand's centre, the paper's) as the imitated visual quantity.
     ``controller``: "range_search" (the paper's method, over what babbling learned) or
     "diffik" (the model-based baseline: Drake's DifferentialInverseKinematics with the
     plant's Jacobian and the camera model, :mod:`drake_mmimit.imitation.diffik`).
@@ -378,7 +385,7 @@ class ImitationConfig:
     (the robot may lag; :mod:`drake_mmimit.score`).
     """
 
-    modalities: list[str] = field(default_factory=lambda: ["proprioception", "vision", "touch"])
+    modalities: list[str] = field(default_factory=lambda: list(Variant(DEFAULT_VARIANT).modalities))
     constrained_joints: list[str] = field(default_factory=lambda: ["shoulder_yaw"])
     controller: str = "range_search"
     search: SearchSettings = field(default_factory=lambda: Variant(DEFAULT_VARIANT).search)
@@ -392,11 +399,16 @@ class ImitationConfig:
     score_tolerance_s: float = DEFAULT_TOLERANCE_S
 
     def validate(self, prefix: str = "imitation.") -> None:
-        allowed = ("proprioception", "vision", "touch", "orientation")
+        allowed = ("proprioception", "vision", "touch", "orientation", "fingertip")
         if not self.modalities or any(m not in allowed for m in self.modalities):
             _fail(prefix, "modalities", f"some of {list(allowed)}", self.modalities)
-        if "vision" not in self.modalities:
-            _fail(prefix, "modalities", "vision among them (the demonstration is visual)", self.modalities)
+        if ("vision" in self.modalities) == ("fingertip" in self.modalities):
+            _fail(
+                prefix,
+                "modalities",
+                "one visual modality among them, vision (the hand's centre) or fingertip (its marker)",
+                self.modalities,
+            )
         for name in self.constrained_joints:
             if name not in K.ARM_JOINT_NAMES:
                 _fail(prefix, "constrained_joints", f"names from {list(K.ARM_JOINT_NAMES)}", name)

@@ -20,7 +20,7 @@ from pydrake.geometry import GeometryId, Meshcat
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 
 from drake_mmimit import icub_constants as K
-from drake_mmimit.perception.hand_tracking import HandTracker
+from drake_mmimit.perception.hand_tracking import FingertipTracker, HandTracker
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.tactile import TactileBinarizer, TactileSkin
 from drake_mmimit.perception.touch import TaxelTable
@@ -36,6 +36,7 @@ ICUB_MODALITIES: dict[str, int] = {
     "vision": 2,
     "touch": 1,
     "orientation": 1,
+    "fingertip": 2,
 }
 
 #: How the iCub's fingertip collision geometries are named in our model: ``<part>_tip_collision``.
@@ -75,6 +76,12 @@ def ModalityNormalisation(scenario: Scenario) -> dict[str, dict]:
             "width": int(cam.width),
             "height": int(cam.height),
         },
+        "fingertip": {
+            "kind": "image",
+            "formula": "the playing fingertip marker's centroid in pixels / (width, height)",
+            "width": int(cam.width),
+            "height": int(cam.height),
+        },
         "touch": {
             "kind": "binary",
             "formula": "mean of the taxels, filtered over window samples, > threshold",
@@ -94,6 +101,7 @@ class Senses:
     tactile_skin: TactileSkin
     tactile_binarizer: TactileBinarizer
     proprioception: Proprioception
+    fingertip_tracker: FingertipTracker
 
     def modality_ports(self) -> dict[str, OutputPort]:
         """Each modality of :data:`ICUB_MODALITIES` -> the output port that senses it."""
@@ -102,12 +110,17 @@ class Senses:
             "vision": self.hand_tracker.GetOutputPort("hand_position"),
             "touch": self.tactile_binarizer.GetOutputPort("touch"),
             "orientation": self.hand_tracker.GetOutputPort("hand_orientation"),
+            "fingertip": self.fingertip_tracker.GetOutputPort("fingertip_position"),
         }
 
     def validity_ports(self) -> dict[str, OutputPort]:
         """The modalities whose sample can be invalid -> the port that says so (1 = valid)."""
         valid = self.hand_tracker.GetOutputPort("valid")
-        return {"vision": valid, "orientation": valid}
+        return {
+            "vision": valid,
+            "orientation": valid,
+            "fingertip": self.fingertip_tracker.GetOutputPort("fingertip_valid"),
+        }
 
 
 def FingertipGeometries(plant, scene_graph, hand_body, parts) -> dict[GeometryId, str]:
@@ -146,6 +159,12 @@ def AddSenses(
         "hand_tracker", HandTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.flow)
     )
     builder.Connect(station.GetOutputPort("camera.rgb_image"), tracker.GetInputPort("color_image"))
+    fingertip = builder.AddNamedSystem(
+        "fingertip_tracker", FingertipTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.marker)
+    )
+    builder.Connect(station.GetOutputPort("camera.rgb_image"), fingertip.GetInputPort("color_image"))
+    builder.Connect(tracker.GetOutputPort("hand_position"), fingertip.GetInputPort("hand_position"))
+    builder.Connect(tracker.GetOutputPort("valid"), fingertip.GetInputPort("hand_valid"))
 
     plant = station.GetSubsystemByName("plant")
     scene_graph = station.GetSubsystemByName("scene_graph")
@@ -187,4 +206,6 @@ def AddSenses(
         builder.ExportOutput(skin.GetOutputPort("taxels"), "taxels")
         builder.ExportOutput(skin.GetOutputPort("pressure"), "pressure")
         builder.ExportOutput(proprioception.get_output_port(), "proprioception")
-    return Senses(tracker, skin, binarizer, proprioception)
+        builder.ExportOutput(fingertip.GetOutputPort("fingertip_position"), "fingertip_position")
+        builder.ExportOutput(fingertip.GetOutputPort("fingertip_valid"), "fingertip_valid")
+    return Senses(tracker, skin, binarizer, proprioception, fingertip)

@@ -69,6 +69,8 @@ class SearchSettings:
 
 PAPER_MODALITIES = ["proprioception", "vision", "touch"]
 WITH_ORIENTATION = [*PAPER_MODALITIES, "orientation"]
+#: The playing fingertip's marker in place of the hand's centre as the imitated visual quantity.
+FINGERTIP_MODALITIES = ["proprioception", "fingertip", "touch"]
 
 
 @dataclass
@@ -97,14 +99,27 @@ def _presets() -> dict[str, ImitationPreset]:
         "jacobian_orientation": ImitationPreset(_jacobian(), list(WITH_ORIENTATION)),
         "jacobian_posture_orientation": ImitationPreset(_jacobian(posture_gain=1.0), list(WITH_ORIENTATION)),
         "jacobian_hold": ImitationPreset(_jacobian(hold_in_contact=True)),
+        "fingertip": ImitationPreset(_jacobian(), list(FINGERTIP_MODALITIES)),
+        "fingertip_hold": ImitationPreset(_jacobian(hold_in_contact=True), list(FINGERTIP_MODALITIES)),
+        "knn20_fingertip": ImitationPreset(
+            SearchSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25}), list(FINGERTIP_MODALITIES)
+        ),
+        "knn20_fingertip_hold": ImitationPreset(
+            SearchSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25}, hold_in_contact=True),
+            list(FINGERTIP_MODALITIES),
+        ),
     }
 
 
 VARIANT_NAMES = tuple(_presets())
 
-#: The default of ImitationConfig: the variant that measured best on the two-key task over
-#: exploration seeds 0-9 at N = 50 (most successes without leaving the held joint's 5 deg).
-DEFAULT_VARIANT = "jacobian"
+#: The default of ImitationConfig: the variant with the best strict score on the two-key task
+#: over exploration seeds 0-9 at N = 50 (benchmarks/imitation_variants.py, issue #14): the 20
+#: nearest columns (return strokes, touch weighted 0.25), w = pinv(S~) e, imitating the
+#: fingertip's marker in place of the hand's centre. It measured 1/10 note-accurate, 6/20
+#: windows right, pooled key F1 0.50; the former default, "jacobian" on the hand's centre,
+#: 0/10, 0/20, 0.21; "paper" 0/10, 1/20, 0.15.
+DEFAULT_VARIANT = "knn20_fingertip"
 
 
 def Variant(name: str) -> ImitationPreset:

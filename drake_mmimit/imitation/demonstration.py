@@ -47,6 +47,8 @@ class Demonstration:
     ``key_events``: the teacher's presses as :class:`~drake_mmimit.score.NoteSpan` (key,
     on, off), on the samples' clock (s from the first sample), as the keyboard heard them;
     when not given, one press per run of ``touch`` = 1, for each note in turn.
+    ``fingertip`` (T, 2) the teacher's playing fingertip (its marker) in the image,
+    normalised like ``vision``, with ``fingertip_valid`` (T,) (optional).
     """
 
     times: np.ndarray
@@ -59,11 +61,17 @@ class Demonstration:
     provenance: dict = field(default_factory=dict)
     orientation: np.ndarray | None = None
     key_events: list[NoteSpan] | None = None
+    fingertip: np.ndarray | None = None
+    fingertip_valid: np.ndarray | None = None
 
     def __post_init__(self):
         self.times = np.asarray(self.times, float)
         if self.orientation is not None:
             self.orientation = np.asarray(self.orientation, float)
+        if self.fingertip is not None:
+            self.fingertip = np.asarray(self.fingertip, float)
+            valid = np.ones(len(self.fingertip), bool) if self.fingertip_valid is None else self.fingertip_valid
+            self.fingertip_valid = np.asarray(valid, bool)
         self.vision = np.asarray(self.vision, float)
         self.touch = np.asarray(self.touch, float)
         self.notes = [str(n) for n in self.notes]
@@ -94,6 +102,10 @@ class Demonstration:
             raise DatasetError("times: expected increasing sample times")
         if self.vision.shape != (T, 2):
             raise DatasetError(f"vision: expected shape ({T}, 2), got {self.vision.shape}")
+        if self.fingertip is not None and (self.fingertip.shape != (T, 2) or self.fingertip_valid.shape != (T,)):
+            raise DatasetError(
+                f"fingertip: expected shape ({T}, 2) with fingertip_valid ({T},), got {self.fingertip.shape}"
+            )
         if self.touch.shape != (T,):
             raise DatasetError(f"touch: expected shape ({T},), got {self.touch.shape}")
         if self.vision_valid.shape != (T,):
@@ -175,10 +187,24 @@ class Demonstration:
             values = self.touch[k0:][None, :]
         elif name == "orientation" and self.orientation is not None:
             values = self.orientation[k0:][None, :]
+        elif name == "fingertip" and self.fingertip is not None:
+            values = self._held_before_first_valid(self.fingertip, self.fingertip_valid)[k0:].T
         else:
-            raise DatasetError(f"reference: expected 'vision', 'touch' or 'orientation' (if recorded), got {name!r}")
+            raise DatasetError(
+                f"reference: expected 'vision', 'touch', or 'orientation' or 'fingertip' (if recorded), got {name!r}"
+            )
         breaks = np.r_[t, t[-1] + 1.0 / self.rate_hz]
         return breaks, np.hstack([values, values[:, -1:]])
+
+    @staticmethod
+    def _held_before_first_valid(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        """``values`` with the samples before the first valid one set to it (a reference
+        must not aim at where a tracker sat before it first saw its target)."""
+        out = values.copy()
+        first = np.flatnonzero(valid)
+        if len(first):
+            out[: first[0]] = values[first[0]]
+        return out
 
     @property
     def duration(self) -> float:
@@ -201,6 +227,9 @@ class Demonstration:
         }
         if self.orientation is not None:
             arrays["orientation"] = self.orientation
+        if self.fingertip is not None:
+            arrays["fingertip"] = self.fingertip
+            arrays["fingertip_valid"] = self.fingertip_valid
         arrays["key_names"] = np.array([e.key for e in self.key_events], dtype=str).reshape(-1)
         arrays["key_on_s"] = np.array([e.on for e in self.key_events], float).reshape(-1)
         arrays["key_off_s"] = np.array([e.off for e in self.key_events], float).reshape(-1)
@@ -233,6 +262,8 @@ class Demonstration:
                 provenance=f.read("provenance_json", json_mapping),
                 orientation=f.read("orientation", numbers) if "orientation" in f else None,
                 key_events=[NoteSpan(k, float(a), float(b)) for k, a, b in zip(names, on, off, strict=True)],
+                fingertip=f.read("fingertip", numbers) if "fingertip" in f else None,
+                fingertip_valid=f.read("fingertip_valid", flags) if "fingertip" in f else None,
             )
         except DatasetError as e:
             raise f.error(e) from None

@@ -13,6 +13,13 @@ under the arm's velocity and position limits, the held joints' velocity bounds s
 (the paper's faulty joint) and a pull to the home posture in the null space. While the
 tracker has no hand the arm holds still. The paper claims its method needs less
 computation than IK (section I); ``benchmarks/`` measures both.
+
+Aimed with the fingertip's marker (``visual="fingertip"``, issue #14) the same computation
+uses the marker's point on the playing fingertip in place of the hand's centre, on the
+teacher's hand and the robot's, and presses 8.5 mm deep (past the sounding point, short of
+the stop); the pad descends at most 0.03 m/s. That is the fair model-based rival of the
+learned controller: it sees what the learned one sees. Measured (``benchmarks/key_pairs.py``):
+ten white-key pairs note-accurate, 10/10, peak press 0.76-1.51 N.
 """
 
 from __future__ import annotations
@@ -30,8 +37,9 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.errors import ConfigError
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
-from drake_mmimit.layout import hand_centre
+from drake_mmimit.layout import fingertip_marker_point, hand_centre
 from drake_mmimit.plumbing import ARM_URL, ConfigureParser
 from drake_mmimit.scenario import Scenario
 from drake_mmimit.scripted import pad_point_in_hand
@@ -43,7 +51,17 @@ from drake_mmimit.scripted import pad_point_in_hand
 #: control period); the null-space pull to the home posture.
 CLEARANCE_M = 0.025
 PRESS_DEPTH_M = 0.012
+#: Aimed at the fingertip's marker, the pad presses 8.5 mm into the key: past its sounding
+#: point (7 mm of the 10 mm dip), short of its stop, so the press cannot wind up against it
+#: (measured in issue #14: 12 mm into the stop, 10-12 N; 8.5 mm, 1.65 N at most).
+FINGERTIP_PRESS_DEPTH_M = 0.0085
+#: The visual quantity the baseline aims with -> the point of the hand it stands for.
+AIM_POINTS = {"vision": hand_centre, "fingertip": fingertip_marker_point}
 MAX_PAD_SPEED_M_S = 0.08
+#: The fastest the pad is asked to move down: a press is its own, slower motion (measured in
+#: issue #14: at 0.08 m/s the fingertip struck C4 at 7.2 N for a moment before resting on
+#: it at 0.75 N; at 0.03 m/s down the peak stays near the held force).
+MAX_DESCENT_M_S = 0.03
 GAIN = 1.0
 POSTURE_GAIN = 0.5
 
@@ -61,12 +79,17 @@ class DiffIKPlanner:
     """The baseline's computation, one tick at a time (no Drake system: benchmarks call it
     directly): the pad target from the references, then one DiffIK solve."""
 
-    def __init__(self, scenario: Scenario, period: float, constrained: list[int]):
+    def __init__(self, scenario: Scenario, period: float, constrained: list[int], aim: str = "vision"):
+        if aim not in AIM_POINTS:
+            raise ConfigError(f"aim: expected one of {list(AIM_POINTS)}, got {aim!r}")
         self.plant = _arm_plant()
         self.context = self.plant.CreateDefaultContext()
         self.hand = self.plant.GetBodyByName("hand").body_frame()
         self.pad_in_hand = pad_point_in_hand()
-        self.centre_in_hand = hand_centre()  # (computed from the fingers' layout: once)
+        # The point the tracked quantity stands for: the hand's centre or the fingertip's
+        # marker (computed from the fingers' layout: once).
+        self.centre_in_hand = AIM_POINTS[aim]()
+        depth = FINGERTIP_PRESS_DEPTH_M if aim == "fingertip" else PRESS_DEPTH_M
         self.period = float(period)
         n = self.plant.num_positions()
         lim = np.deg2rad(K.ARM_LIMITS_DEG)
@@ -88,7 +111,7 @@ class DiffIKPlanner:
         self.fx, self.fy, self.cx, self.cy = intrinsics(scenario)
         self.size = np.array([scenario.eye.camera.width, scenario.eye.camera.height], float)
         key_top = float(X_WKeyboard(scenario).translation()[2])  # the white keys' top (keyboard frame z = 0)
-        self.pad_height = {0: key_top + CLEARANCE_M, 1: key_top - PRESS_DEPTH_M}
+        self.pad_height = {0: key_top + CLEARANCE_M, 1: key_top - depth}
         self.plant.SetPositions(self.context, self.home)
         X_WH = self.hand.CalcPoseInWorld(self.context)
         self.home_centre_minus_pad = X_WH.multiply(self.centre_in_hand) - X_WH.multiply(self.pad_in_hand)
@@ -124,6 +147,7 @@ class DiffIKPlanner:
             self.context, JacobianWrtVariable.kV, self.hand, self.pad_in_hand, world, world
         )
         V = GAIN * (target - pad) / self.period
+        V[2] = max(V[2], -MAX_DESCENT_M_S)
         speed = np.linalg.norm(V)
         if speed > MAX_PAD_SPEED_M_S:
             V *= MAX_PAD_SPEED_M_S / speed
@@ -146,18 +170,30 @@ class DiffIKImitationController(LeafSystem):
     (``period``), same re-stamping (``send_period``) and start, same ``velocity`` and
     ``command_timestamp`` outputs; inputs ``joint_positions`` (rad), ``vision`` and
     ``vision_reference`` (the tracked and the wanted hand centre, normalised image
-    coordinates, 2 each), ``vision_valid`` (1) and ``touch_reference`` (1). The command and
+    coordinates, 2 each), ``vision_valid`` (1) and ``touch_reference`` (1); with ``visual`` =
+    "fingertip" the same three for the fingertip's marker (``fingertip``,
+    ``fingertip_reference``, ``fingertip_valid``), aimed with the marker's point and pressed
+    8.5 mm deep. The command and
     its stamp are discrete state, updated at each tick (the DiffIK solve) and re-stamped at
     each send."""
 
-    def __init__(self, scenario: Scenario, *, period: float, send_period: float, start: float, constrained: list[int]):
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        period: float,
+        send_period: float,
+        start: float,
+        constrained: list[int],
+        visual: str = "vision",
+    ):
         super().__init__()
-        self._planner = DiffIKPlanner(scenario, period, constrained)
+        self._planner = DiffIKPlanner(scenario, period, constrained, aim=visual)
         n = self._planner.plant.num_positions()
         self._q = self.DeclareVectorInputPort("joint_positions", n)
-        self._tracked = self.DeclareVectorInputPort("vision", 2)
-        self._valid = self.DeclareVectorInputPort("vision_valid", 1)
-        self._vision = self.DeclareVectorInputPort("vision_reference", 2)
+        self._tracked = self.DeclareVectorInputPort(visual, 2)
+        self._valid = self.DeclareVectorInputPort(f"{visual}_valid", 1)
+        self._vision = self.DeclareVectorInputPort(f"{visual}_reference", 2)
         self._touch = self.DeclareVectorInputPort("touch_reference", 1)
         self._command = self.DeclareDiscreteState(n)
         self._stamp = self.DeclareDiscreteState(1)

@@ -35,7 +35,7 @@ from drake_mmimit.logs import PortLog
 from drake_mmimit.scenario import ImitationConfig
 
 #: The rows a demonstration can give a reference for (proprioception's comes from the held joints).
-DEMONSTRATED = ("vision", "touch", "orientation")
+DEMONSTRATED = ("vision", "fingertip", "touch", "orientation")
 
 
 @dataclass
@@ -104,8 +104,8 @@ def _references(builder, demonstration, rows, held, start, start_proprioception)
     references = {}
     for name in DEMONSTRATED:
         if name in rows:
-            if name == "orientation" and demonstration.orientation is None:
-                raise DatasetError("orientation: the demonstration has none recorded (imitate without it)")
+            if getattr(demonstration, name, None) is None:
+                raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
             breaks, values = demonstration.reference(name, start=start)
             trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, values)
             references[name] = builder.AddNamedSystem(f"{name}_reference", TrajectorySource(trajectory))

@@ -1,4 +1,5 @@
-"""HandTracker: the paper's visual modality (section II-A, "Vision data") as a LeafSystem."""
+"""HandTracker: the paper's visual modality (section II-A, "Vision data") as a LeafSystem;
+FingertipTracker: the playing fingertip's marker beside it."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
 from drake_mmimit.errors import ConfigError
+from drake_mmimit.perception.marker import MarkerConfig, MarkerState, step_marker
 from drake_mmimit.perception.optical_flow import (
     FlowTracker,
     FlowTrackerConfig,
@@ -104,3 +106,66 @@ class HandTracker(LeafSystem):
     def _calc_features(self, context, output) -> None:
         points = self._tracked(context).points
         output.set_value(np.zeros((0, 2), np.float32) if points is None else points)
+
+
+class FingertipTracker(LeafSystem):
+    """The playing fingertip's place in the image, normalised to [0, 1]^2, from its colour
+    marker (:mod:`drake_mmimit.perception.marker`): a sense beside the hand's centre.
+
+    Every ``period`` s it reads ``color_image`` (at the HandTracker's ticks the camera
+    renders once for both) and finds the marker; when the marker is hidden, its place is
+    carried with ``hand_position`` (the HandTracker's, as published before this tick: one
+    tick behind) at the offset it was last seen at. ``fingertip_valid`` is 1 once the marker
+    has been seen (seen or carried since), ``fingertip_seen`` 1 when this tick saw it.
+
+    .. pydrake_system::
+
+        name: FingertipTracker
+        input_ports:
+        - color_image
+        - hand_position
+        - hand_valid
+        output_ports:
+        - fingertip_position
+        - fingertip_valid
+        - fingertip_seen
+    """
+
+    def __init__(self, width: int, height: int, period: float = 1.0 / 15.0, config: MarkerConfig | None = None):
+        super().__init__()
+        if not period > 0:
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
+        self._config = config or MarkerConfig()
+        self._config.validate()
+        self._size = np.array([width, height], float)
+        self._image = self.DeclareAbstractInputPort("color_image", AbstractValue.Make(ImageRgba8U(width, height)))
+        self._hand = self.DeclareVectorInputPort("hand_position", 2)
+        self._hand_valid = self.DeclareVectorInputPort("hand_valid", 1)
+        self._marker = self.DeclareAbstractState(AbstractValue.Make(MarkerState(point=self._size / 2.0)))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        ticket = {self.abstract_state_ticket(self._marker)}
+        self.DeclareVectorOutputPort("fingertip_position", 2, self._calc_position, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("fingertip_valid", 1, self._calc_valid, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("fingertip_seen", 1, self._calc_seen, prerequisites_of_calc=ticket)
+
+    def _state(self, context) -> MarkerState:
+        return context.get_abstract_state(self._marker).get_value()
+
+    def _update(self, context, state) -> EventStatus:
+        image = self._image.Eval(context)
+        frame = getattr(image, "data", None)
+        if frame is not None and frame.shape[:2] != (int(self._size[1]), int(self._size[0])):
+            frame = None
+        hand_px = self._hand.Eval(context) * self._size
+        new = step_marker(self._state(context), frame, hand_px, self._hand_valid.Eval(context)[0] > 0.5, self._config)
+        state.get_mutable_abstract_state(self._marker).set_value(new)
+        return EventStatus.Succeeded()
+
+    def _calc_position(self, context, output) -> None:
+        output.SetFromVector(normalise(self._state(context).point, *self._size))
+
+    def _calc_valid(self, context, output) -> None:
+        output.SetAtIndex(0, float(self._state(context).valid))
+
+    def _calc_seen(self, context, output) -> None:
+        output.SetAtIndex(0, float(self._state(context).seen))

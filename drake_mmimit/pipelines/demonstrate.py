@@ -90,6 +90,8 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
             "vision": tracker.GetOutputPort("hand_position"),
             "valid": tracker.GetOutputPort("valid"),
             "orientation": tracker.GetOutputPort("hand_orientation"),
+            "fingertip": senses.fingertip_tracker.GetOutputPort("fingertip_position"),
+            "fingertip_valid": senses.fingertip_tracker.GetOutputPort("fingertip_valid"),
             "sounding": station.GetOutputPort("keyboard.notes_sounding"),
         },
         1.0 / demo.rate_hz,
@@ -116,8 +118,10 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
         touch=(logged["sounding"][keep][: demo.points].max(axis=1) > 0.5).astype(float),
         notes=notes_played(events),
         rate_hz=demo.rate_hz,
-        normalisation={m: ModalityNormalisation(scenario)[m] for m in ("vision", "orientation")},
+        normalisation={m: ModalityNormalisation(scenario)[m] for m in ("vision", "orientation", "fingertip")},
         orientation=logged["orientation"][keep][: demo.points, 0],
+        fingertip=logged["fingertip"][keep][: demo.points],
+        fingertip_valid=logged["fingertip_valid"][keep][: demo.points, 0] > 0.5,
         # The teacher's presses as the keyboard heard them, on the samples' clock.
         key_events=spans_from_events(events, t_end=float(times[-1]), t0=float(times[0])),
         provenance={
@@ -184,6 +188,7 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
         "key_events": [{"key": e.key, "on_s": round(e.on, 3), "off_s": round(e.off, 3)} for e in d.key_events],
         "touch_samples_on": int(d.touch.sum()),
         "vision_valid_fraction": float(d.vision_valid.mean()),
+        "fingertip_valid_fraction": float(d.fingertip_valid.mean()) if d.fingertip is not None else None,
         "image_travel_px": (px.max(axis=0) - px.min(axis=0)).round(1).tolist() if len(px) else None,
         "wall_seconds": run.wall_seconds,
         "files": files,

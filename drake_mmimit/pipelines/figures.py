@@ -173,9 +173,10 @@ def figure_5(result) -> bytes:
             ax.set_ylabel("vision error\n|s_V - r_V| (px)")
         elif panel in ("vision_x", "vision_y"):
             k = 0 if panel == "vision_x" else 1
-            ax.plot(t, result.reference["vision"][:, k] * size[k], color="k", lw=1.5, label="reference (teacher)")
-            ax.plot(t, result.executed["vision"][:, k] * size[k], color="tab:blue", lw=1.2, label="executed (robot)")
-            ax.set_ylabel(f"hand {'xy'[k]} (px)")
+            visual = result.visual
+            ax.plot(t, result.reference[visual][:, k] * size[k], color="k", lw=1.5, label="reference (teacher)")
+            ax.plot(t, result.executed[visual][:, k] * size[k], color="tab:blue", lw=1.2, label="executed (robot)")
+            ax.set_ylabel(f"{'hand' if visual == 'vision' else 'fingertip'} {'xy'[k]} (px)")
             if k == 0:
                 ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
         elif panel == "touch":
@@ -231,7 +232,8 @@ def figure_5_repetitions(groups: dict[str, list[dict]]) -> bytes:
             }
             axes[0].plot(t, s["vision_error_px"], **kw)
             ex, ref = s["executed"], s["reference"]
-            v = np.asarray(ex["vision"])
+            visual = "vision" if "vision" in ex else "fingertip"
+            v = np.asarray(ex[visual])
             axes[1].plot(v[:, 0], v[:, 1], **kw)
             if "touch" in ex:
                 axes[2].step(t, np.asarray(ex["touch"])[:, 0] + 0.03 * (g + 1), where="post", **kw)
@@ -239,7 +241,7 @@ def figure_5_repetitions(groups: dict[str, list[dict]]) -> bytes:
                 axes[3].plot(t, np.asarray(ex["proprioception"])[:, 0], **kw)
             if "reference" not in drawn_reference:
                 drawn_reference.add("reference")
-                rv = np.asarray(ref["vision"])
+                rv = np.asarray(ref[visual])
                 axes[1].plot(rv[:, 0], rv[:, 1], "k-", lw=2.2, label="reference (demonstrated)", zorder=5)
                 if "touch" in ref:
                     axes[2].step(

@@ -123,9 +123,15 @@ class ImitationResult:
         """Mean absolute error between executed and reference, per modality, normalised."""
         return {m: float(np.mean(np.abs(self.executed[m] - self.reference[m]))) for m in self.reference}
 
+    @property
+    def visual(self) -> str:
+        """The imitated visual modality: "vision" (the hand's centre) or "fingertip"."""
+        return "fingertip" if "fingertip" in self.reference else "vision"
+
     def vision_error_px(self) -> np.ndarray:
-        """(T,) distance between the tracked hand and the visual reference, in pixels."""
-        d = (self.executed["vision"] - self.reference["vision"]) * np.asarray(self.image_size, float)
+        """(T,) distance between the tracked visual quantity (the hand's centre, or the
+        fingertip's marker when that is imitated) and its reference, in pixels."""
+        d = (self.executed[self.visual] - self.reference[self.visual]) * np.asarray(self.image_size, float)
         return np.linalg.norm(d, axis=1)
 
     def touch_error_percent(self) -> dict[str, float]:
@@ -204,8 +210,9 @@ def check_imitation_inputs(dataset: SensorimotorDataset | None, demonstration: D
             f"normalisation['vision']: the demonstration's image is {demonstration.image_size}, "
             f"the scenario's camera {cam.width}x{cam.height}"
         )
-    if "orientation" in im.modalities and demonstration.orientation is None:
-        raise DatasetError("orientation: the demonstration has none recorded (imitate without it)")
+    for name in ("orientation", "fingertip"):
+        if name in im.modalities and getattr(demonstration, name) is None:
+            raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
 
 
 def _baseline(scenario: Scenario, station) -> tuple[ImitationConfig, DiffIKImitationController, dict]:
@@ -215,8 +222,9 @@ def _baseline(scenario: Scenario, station) -> tuple[ImitationConfig, DiffIKImita
     im.modalities = list(dict.fromkeys([*im.modalities, "touch"]))
     im.dead_skin = im.infer_touch = False
     held = [K.ARM_JOINT_NAMES.index(n) for n in im.constrained_joints]
+    visual = "fingertip" if "fingertip" in im.modalities else "vision"
     controller = DiffIKImitationController(
-        scenario, period=im.period, send_period=im.send_period, start=im.start_s, constrained=held
+        scenario, period=im.period, send_period=im.send_period, start=im.start_s, constrained=held, visual=visual
     )
     return im, controller, {"joint_positions": station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")}
 
@@ -272,8 +280,8 @@ def imitate(
         builder=rig.builder,
         dataset=dataset,
         demonstration=demonstration,
-        modality_ports={m: sensed[m] for m in ("proprioception", "vision", "touch", "orientation")},
-        validity_ports={"vision": senses.hand_tracker.GetOutputPort("valid")},
+        modality_ports=sensed,
+        validity_ports=senses.validity_ports(),
         velocity_input=station.GetInputPort(f"{ARM_INSTANCE}.velocity"),
         timestamp_input=station.GetInputPort(f"{ARM_INSTANCE}.command_timestamp"),
         settings=settings,
@@ -289,14 +297,15 @@ def imitate(
         {"forces": station.GetOutputPort("keyboard.press_forces")},
         scenario.keyboard.monitor_period,
     )
-    frames = _add_frame_recorder(rig, scenario) if record else None
+    visual = "fingertip" if "fingertip" in settings.modalities else "vision"
+    frames = _add_frame_recorder(rig, scenario, visual) if record else None
     run = BuildRun(rig, scenario, record=record)
     run.advance(imitation.end_time, step=settings.period, desc="imitation", unit="tick", progress=progress)
     events = station.GetOutputPort("keyboard.note_events").Eval(run.station_context())
     result = _result(imitation, run, scenario, dataset, demonstration, events)
     _attach_presses(result, demonstration, events, press_log.read(run.context), station, imitation.start)
     if frames is not None:
-        _attach_frames(result, frames, run, demonstration.reference("vision", start=imitation.start))
+        _attach_frames(result, frames, run, demonstration.reference(result.visual, start=imitation.start))
     if meshcat is not None and record:
         _draw_paths(meshcat, scenario, result, result.reference_values)
         result.replay = run
@@ -362,13 +371,13 @@ def _attach_presses(result: ImitationResult, demonstration: Demonstration, event
     )
 
 
-def _add_frame_recorder(rig, scenario: Scenario) -> tuple[EyeFrameRecorder, PortLog]:
-    """The eye's frames and the tracked centre at the tracker's rate, for eye.mp4."""
+def _add_frame_recorder(rig, scenario: Scenario, visual: str) -> tuple[EyeFrameRecorder, PortLog]:
+    """The eye's frames and the tracked visual point (the hand's centre, or the fingertip's
+    marker) at the tracker's rate, for eye.mp4."""
     cam, period = scenario.eye.camera, scenario.senses.tracker.period
     recorder = rig.builder.AddNamedSystem("eye_frames", EyeFrameRecorder(cam.width, cam.height, period))
     rig.builder.Connect(rig.station.GetOutputPort("camera.rgb_image"), recorder.GetInputPort("color_image"))
-    tracker = rig.senses.hand_tracker
-    ports = {"centre": tracker.GetOutputPort("hand_position"), "valid": tracker.GetOutputPort("valid")}
+    ports = {"centre": rig.senses.modality_ports()[visual], "valid": rig.senses.validity_ports()[visual]}
     return recorder, PortLog(rig.builder, "tracker_log", ports, period)
 
 

@@ -14,7 +14,6 @@ import pytest
 
 from drake_mmimit.experiments.success import run_success
 from drake_mmimit.experiments.sweep import MakeExecutor
-from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
 from drake_mmimit.pipelines.explore import run_exploration
 from drake_mmimit.pipelines.imitate import imitate
@@ -107,10 +106,15 @@ def test_a_killed_sweep_resumes_with_the_same_table_and_its_finished_repetition_
     assert (killed / "success.md").read_text() == (whole / "success.md").read_text()
 
 
-def test_the_diffik_baseline_plays_the_demonstrated_note_with_the_held_joint_still(demonstration):
+def test_the_diffik_baseline_plays_the_demonstrated_note_with_the_held_joint_still():
     scenario = LoadScenario(filename=TINY)
+    # A key held long enough for the baseline to reach it: its pad descends at most 3 cm/s
+    # (issue #14), 3.35 cm from above the keys to its press depth, while the tiny scenario's
+    # teacher holds its key down for about half a second.
+    scenario.demonstration.hold_s, scenario.demonstration.points = 1.5, 18
+    demonstration = run_demonstration(scenario, progress=False).demonstration
     scenario.imitation.controller = "diffik"
-    result = imitate(None, Demonstration.load(demonstration), scenario, progress=False, record=False)
-    assert "F4" in result.notes_played, result.notes_played
+    result = imitate(None, demonstration, scenario, progress=False, record=False)
+    assert "F4" in result.notes_played and result.score.note_accurate, result.score.verdict()
     assert max(result.constrained_deviation_deg) < 5.0
     assert result.void_searches == 0 and not result.neighbours.any()

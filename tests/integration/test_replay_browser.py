@@ -85,6 +85,7 @@ def test_the_imitation_replay_draws_the_scene_offline_and_makes_no_request(tmp_p
     # demonstration near the hand's rest position.
     scenario = Scenario()
     scenario.imitation.controller = "diffik"
+    scenario.imitation.modalities = ["proprioception", "vision", "touch"]  # the demonstration has no fingertip
     t = np.arange(11) * 0.2
     vision = np.c_[0.5 + 0.002 * np.arange(11), np.full(11, 0.55)]
     demonstration = Demonstration(times=t, vision=vision, touch=np.zeros(11), notes=["F4"], rate_hz=5.0)

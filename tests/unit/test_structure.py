@@ -94,6 +94,7 @@ LAYERS = {
         "settings",
         "model_writer",
         "perception.optical_flow",
+        "perception.marker",
         "perception.touch",
         "exploration.primitives",
         "exploration.dataset",
