@@ -157,7 +157,8 @@ def _print_imitation(summary: dict) -> None:
     errors = ", ".join(f"{m} {v:.3f}" for m, v in summary["errors_normalised"].items())
     px = summary["vision_error_px"]
     print(
-        f"mean |executed - reference| (normalised): {errors}; vision error {px['mean']:.1f} px mean, "
+        f"mean |executed - reference| (normalised): {errors}; "
+        f"{'fingertip' if 'fingertip' in summary['errors_normalised'] else 'hand'} error {px['mean']:.1f} px mean, "
         f"{px['median']:.1f} px median"
     )
     held = ", ".join(
@@ -371,7 +372,9 @@ EXPERIMENTS = [
         "success",
         "the two-key task repeated (paper III-A: 45/50)",
         "The two-key task repeated R times, each with a new exploration (and new sensor noise, if the scenario "
-        "has any): successes / R with a 95% Wilson interval.\nWrites success.json, success.csv, success.md, "
+        "has any): note-accurate runs / R first (each teacher press sounds its key once, nothing else), then the "
+        "paper's lenient successes / R, each with a 95% Wilson interval.\nWrites success.json, success.csv, "
+        "success.md, "
         "fig5_repetitions.png and fig4_visual_trajectories_seed<k>_n<N>.png (the first seed's babbling).",
         [
             *_experiment_options(50),
