@@ -8,7 +8,6 @@ carried with the hand's tracked centre at the last offset it was seen at, and sa
 carried; before it has ever been seen it is not valid.
 """
 
-
 from dataclasses import dataclass, field
 
 import cv2

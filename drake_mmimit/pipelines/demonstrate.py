@@ -55,6 +55,7 @@ class DemonstrationRun:
     frame_valid: np.ndarray
     note_events: list[NoteEvent]
     wall_seconds: float
+    frame_fingertip_px: np.ndarray | None = None  # the tracked fingertip marker at each frame
 
 
 def teacher_scenario(scenario: Scenario) -> Scenario:
@@ -99,7 +100,12 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
     per_frame = PortLog(
         builder,
         "tracker_log",
-        {"centre": tracker.GetOutputPort("hand_position"), "valid": tracker.GetOutputPort("valid")},
+        {
+            "centre": tracker.GetOutputPort("hand_position"),
+            "valid": tracker.GetOutputPort("valid"),
+            "fingertip": senses.fingertip_tracker.GetOutputPort("fingertip_position"),
+            "fingertip_valid": senses.fingertip_tracker.GetOutputPort("fingertip_valid"),
+        },
         period,
     )
     run = BuildRun(rig, scenario, record=meshcat is not None)
@@ -146,6 +152,9 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
         frame_valid=tracked["valid"][index, 0] > 0.5,
         note_events=list(events),
         wall_seconds=run.wall_seconds,
+        frame_fingertip_px=np.where(
+            tracked["fingertip_valid"][index] > 0.5, tracked["fingertip"][index] * size, np.nan
+        ),
     )
 
 
@@ -154,10 +163,15 @@ def demonstrate(scenario: Scenario, **kwargs) -> Demonstration:
     return run_demonstration(scenario, **kwargs).demonstration
 
 
-def annotate(frame: np.ndarray, tracked_px=None, tracked_valid: bool = True, reference_px=None) -> np.ndarray:
-    """A copy of ``frame`` with the tracked centre (a cross: green, red when held) and the
-    reference point (a yellow circle) drawn on it."""
+def annotate(
+    frame: np.ndarray, tracked_px=None, tracked_valid: bool = True, reference_px=None, fingertip_px=None
+) -> np.ndarray:
+    """A copy of ``frame`` with the tracked centre (a cross: green, red when held), the
+    reference point (a yellow circle) and the tracked fingertip marker (a small magenta
+    square, when given) drawn on it."""
     out = np.ascontiguousarray(frame[:, :, :3]).copy()
+    if fingertip_px is not None and np.all(np.isfinite(fingertip_px)):
+        cv2.drawMarker(out, tuple(int(round(c)) for c in fingertip_px), (255, 0, 255), cv2.MARKER_SQUARE, 8, 1)
     if reference_px is not None and np.all(np.isfinite(reference_px)):
         cv2.circle(out, tuple(int(round(c)) for c in reference_px), 6, (255, 215, 0), 2)
     if tracked_px is not None and np.all(np.isfinite(tracked_px)):
@@ -172,7 +186,11 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
     out = ensure_output_dir(out)
     d = run.demonstration
     fps = fps or (1.0 / np.median(np.diff(run.frame_times)) if len(run.frame_times) > 1 else 15.0)
-    frames = [annotate(f, c, v) for f, c, v in zip(run.frames, run.frame_centres_px, run.frame_valid, strict=True)]
+    tips = run.frame_fingertip_px if run.frame_fingertip_px is not None else [None] * len(run.frames)
+    frames = [
+        annotate(f, c, v, fingertip_px=t)
+        for f, c, v, t in zip(run.frames, run.frame_centres_px, run.frame_valid, tips, strict=True)
+    ]
     files = {
         "demonstration": str(d.save(out / "demonstration.npz")),
         "eye_video": str(write_video_atomic(out / "demonstration_eye.mp4", frames, fps)),
