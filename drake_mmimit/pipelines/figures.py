@@ -170,7 +170,7 @@ def figure_5(result) -> bytes:
     for ax, panel in zip(axes, panels, strict=True):
         if panel == "error":
             ax.plot(t, result.vision_error_px(), color="tab:red", lw=1.2)
-            ax.set_ylabel("vision error\n|s_V - r_V| (px)")
+            ax.set_ylabel(f"{'hand' if result.visual == 'vision' else 'fingertip'} error\n|s_V - r_V| (px)")
         elif panel in ("vision_x", "vision_y"):
             k = 0 if panel == "vision_x" else 1
             visual = result.visual
@@ -196,9 +196,12 @@ def figure_5(result) -> bytes:
             ax.set_ylabel("held joint\n(normalised)")
             ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     axes[-1].set_xlabel("time (s) from the start of the imitation; one sample per control tick")
-    verdict = "success" if result.success else "failure"
-    if result.success:
-        verdict += ", clean" if result.clean_success else ", not clean"
+    score = result.score
+    verdict = (
+        f"{'note-accurate' if score.note_accurate else 'NOT note-accurate'}, "
+        f"{score.windows_right}/{len(score.windows)} windows right; lenient: "
+        f"{'success' if result.success else 'failure'}{', clean' if result.clean_success else ''}"
+    )
     fig.suptitle(
         f"Imitation (like the paper's Fig. 5): demonstrated {' '.join(result.notes_demonstrated)}, "
         f"played {' '.join(result.notes_played) or '(none)'} ({verdict})",
@@ -270,7 +273,10 @@ def figure_learning_curve(rows: list[dict]) -> bytes:
     clean = np.array([r["clean_successes"] / r["repetitions"] for r in rows])
     fig, ax = _subplots(figsize=(7.2, 5.2))
     ax.fill_between(n, lo, hi, color="tab:blue", alpha=0.18, label="95% Wilson interval")
-    ax.plot(n, rate, "o-", color="tab:blue", label="success (demonstrated notes in order)")
+    if all("note_accurate" in r for r in rows):
+        strict = np.array([r["note_accurate"] / r["repetitions"] for r in rows])
+        ax.plot(n, strict, "D-", color="tab:red", label="note-accurate (the right key at the right moment)")
+    ax.plot(n, rate, "o-", color="tab:blue", label="lenient success (demonstrated notes in order)")
     ax.plot(n, clean, "s--", color="tab:green", label="clean success (nothing else)")
     ax.plot([50], [0.9], "k*", ms=12, label="paper, N = 50: 45/50")
     ax.set(xlabel="N, primitives babbled", ylabel="success rate", ylim=(-0.02, 1.02), xticks=n)
