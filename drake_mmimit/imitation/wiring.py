@@ -19,7 +19,7 @@ The slots, by port name: a controller's input ``<m>`` takes the sensed modality 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem, OutputPort
@@ -52,7 +52,6 @@ class Imitation:
     log: PortLog
     inference: ModalityInference | None = None
     touch_dead: bool = False
-    logged_modalities: tuple[str, ...] = field(default_factory=tuple)
 
     @property
     def searches(self) -> bool:
@@ -231,5 +230,4 @@ def AddImitation(
         log=log,
         inference=inference,
         touch_dead=settings.dead_skin and "touch" in rows,
-        logged_modalities=tuple(modality_ports),
     )
