@@ -40,7 +40,7 @@ def per_repetition_row(result: dict) -> dict:
         "primitives": result.get("n") or 0,
         "note_accurate": int(strict["note_accurate"]),
         "windows_right": strict["windows_right"],
-        "windows": " | ".join(" ".join(w["sounded"]) or "-" for w in strict["windows"]),
+        "windows": " / ".join(" ".join(w["sounded"]) or "-" for w in strict["windows"]),
         "stray_notes": len(strict["stray_notes"]),
         "tick_f1": strict["tick_f1"],
         "peak_press_force_n": result["press_forces"]["peak_press_force_n"],
