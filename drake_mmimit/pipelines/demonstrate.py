@@ -70,6 +70,37 @@ def teacher_scenario(scenario: Scenario) -> Scenario:
     return changed
 
 
+def _recorded(scenario: Scenario, logged: dict, events) -> Demonstration:
+    """The Demonstration from the samples logged at ``rate_hz`` and the keyboard's events:
+    ``points`` samples from ``record_start_s``, on their own clock (0 at the first)."""
+    demo = scenario.demonstration
+    keep = logged["time"] >= demo.record_start_s - 1e-9
+    times = logged["time"][keep][: demo.points]
+    if len(times) != demo.points:
+        raise RuntimeError(f"demonstration: recorded {len(times)} samples, expected {demo.points}")
+    kept = {name: values[keep][: demo.points] for name, values in logged.items()}
+    return Demonstration(
+        times=times - times[0],
+        vision=kept["vision"],
+        vision_valid=kept["valid"][:, 0] > 0.5,
+        touch=(kept["sounding"].max(axis=1) > 0.5).astype(float),
+        notes=notes_played(events),
+        rate_hz=demo.rate_hz,
+        normalisation={m: ModalityNormalisation(scenario)[m] for m in ("vision", "orientation", "fingertip")},
+        orientation=kept["orientation"][:, 0],
+        fingertip=kept["fingertip"],
+        fingertip_valid=kept["fingertip_valid"][:, 0] > 0.5,
+        # The teacher's presses as the keyboard heard them, on the samples' clock.
+        key_events=spans_from_events(events, t_end=float(times[-1]), t0=float(times[0])),
+        provenance={
+            "source": "simulation",
+            "seed": scenario.random_seed,
+            "record_start_s": demo.record_start_s,
+            "scenario_yaml": DumpScenario(scenario),
+        },
+    )
+
+
 def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None) -> DemonstrationRun:
     """Runs the teacher through the station's camera and the robot's HandTracker and
     records the Demonstration (``demonstration.points`` samples at ``rate_hz``)."""
@@ -111,32 +142,8 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
     run = BuildRun(rig, scenario, record=meshcat is not None)
     t_end = demo.record_seconds() + 1e-6
     run.advance(t_end, step=1.0 / demo.rate_hz, desc="demonstration", unit="sample", progress=progress)
-    logged = samples.read(run.context)
-    keep = logged["time"] >= demo.record_start_s - 1e-9
-    times = logged["time"][keep][: demo.points]
-    if len(times) != demo.points:
-        raise RuntimeError(f"demonstration: recorded {len(times)} samples, expected {demo.points}")
     events = station.GetOutputPort("keyboard.note_events").Eval(run.station_context())
-    demonstration = Demonstration(
-        times=times - times[0],
-        vision=logged["vision"][keep][: demo.points],
-        vision_valid=logged["valid"][keep][: demo.points, 0] > 0.5,
-        touch=(logged["sounding"][keep][: demo.points].max(axis=1) > 0.5).astype(float),
-        notes=notes_played(events),
-        rate_hz=demo.rate_hz,
-        normalisation={m: ModalityNormalisation(scenario)[m] for m in ("vision", "orientation", "fingertip")},
-        orientation=logged["orientation"][keep][: demo.points, 0],
-        fingertip=logged["fingertip"][keep][: demo.points],
-        fingertip_valid=logged["fingertip_valid"][keep][: demo.points, 0] > 0.5,
-        # The teacher's presses as the keyboard heard them, on the samples' clock.
-        key_events=spans_from_events(events, t_end=float(times[-1]), t0=float(times[0])),
-        provenance={
-            "source": "simulation",
-            "seed": scenario.random_seed,
-            "record_start_s": demo.record_start_s,
-            "scenario_yaml": DumpScenario(scenario),
-        },
-    )
+    demonstration = _recorded(scenario, samples.read(run.context), events)
     tracked = per_frame.read(run.context)
     size = np.array([cam.width, cam.height], float)
     frame_times = np.array(recorder.times)
