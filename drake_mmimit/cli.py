@@ -161,6 +161,11 @@ def _print_imitation(summary: dict) -> None:
         f"{'fingertip' if 'fingertip' in summary['errors_normalised'] else 'hand'} error {px['mean']:.1f} px mean, "
         f"{px['median']:.1f} px median"
     )
+    if summary.get("fingertip_seen_percent") is not None:
+        print(
+            f"the robot's fingertip marker was seen on {summary['fingertip_seen_percent']:.0f}% of control ticks "
+            "(carried with the hand's tracked motion on the others)"
+        )
     held = ", ".join(
         f"{n} {d:.1f} deg"
         for n, d in zip(summary["constrained_joints"], summary["constrained_max_deviation_deg"], strict=True)

@@ -141,6 +141,8 @@ class StrictScore:
             for w in self.windows
         )
         stray = " ".join(f"{s.key}@{s.on:.1f}s" for s in self.stray) or "none"
+        if not self.windows:
+            return f"NOTHING TO SCORE: the demonstration has no presses; notes played: {stray}"
         head = "NOTE-ACCURATE" if self.note_accurate else "NOT note-accurate"
         return (
             f"{head} ({self.windows_right}/{len(self.windows)} windows right, +-{self.tolerance_s:g} s): "

@@ -197,8 +197,9 @@ def figure_5(result) -> bytes:
             ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     axes[-1].set_xlabel("time (s) from the start of the imitation; one sample per control tick")
     score = result.score
+    strict = "note-accurate" if score.note_accurate else "NOT note-accurate"
     verdict = (
-        f"{'note-accurate' if score.note_accurate else 'NOT note-accurate'}, "
+        f"{strict if score.windows else 'no presses to score'}, "
         f"{score.windows_right}/{len(score.windows)} windows right; lenient: "
         f"{'success' if result.success else 'failure'}{', clean' if result.clean_success else ''}"
     )
@@ -344,6 +345,7 @@ def figure_piano_roll(score, played, note_names, t_end: float | None = None, tit
     ax.set_xlabel("time (s, imitation clock)")
     ax.grid(axis="x", alpha=0.3)
     verdict = "note-accurate" if score.note_accurate else "NOT note-accurate"
+    verdict = verdict if score.windows else "no presses to score"
     head = f"{title}: " if title else ""
     ax.set_title(
         f"{head}{verdict}, {score.windows_right}/{len(score.windows)} windows right, "

@@ -92,6 +92,8 @@ class ImitationResult:
     played: list[NoteSpan] = field(default_factory=list)
     tolerance_s: float = DEFAULT_TOLERANCE_S
     press_forces: dict = field(default_factory=dict)
+    # (T,) whether the robot's fingertip marker was seen at each control tick (else carried).
+    fingertip_seen: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
 
     @property
     def score(self) -> StrictScore:
@@ -155,6 +157,7 @@ class ImitationResult:
             "strict": score.to_dict(),
             "verdict": score.verdict(),
             "press_forces": self.press_forces,
+            "fingertip_seen_percent": 100.0 * float(self.fingertip_seen.mean()) if len(self.fingertip_seen) else None,
             "notes_demonstrated": self.notes_demonstrated,
             "notes_played": self.notes_played,
             "note_on_times_s": [round(t, 3) for t in self.note_on_times],
@@ -289,7 +292,10 @@ def imitate(
         start_proprioception=normalise_joints(np.deg2rad(scenario.arm.home_deg), lim[:, 0], lim[:, 1]),
         controller=controller,
         extra_inputs=extra,
-        log_ports={"joint_positions": joints},
+        log_ports={
+            "joint_positions": joints,
+            "fingertip_seen": senses.fingertip_tracker.GetOutputPort("fingertip_seen"),
+        },
     )
     press_log = PortLog(
         rig.builder,
@@ -346,6 +352,7 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
         true_touch=logged["touch"][:, 0] if imitation.touch_dead else None,
         wall_seconds=run.wall_seconds,
         tolerance_s=scenario.imitation.score_tolerance_s,
+        fingertip_seen=logged["fingertip_seen"][:, 0] > 0.5,
         provenance={
             "dataset_provenance": dataset.provenance if dataset is not None else None,
             "demonstration_provenance": {k: v for k, v in demonstration.provenance.items() if k != "scenario_yaml"},

@@ -190,4 +190,5 @@ def test_the_fingertip_variant_imitates_the_marker_from_what_babbling_learned(ex
     scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
     result = imitate(explored.dataset, demonstration, scenario, progress=False, record=False)
     assert result.visual == "fingertip" and result.void_searches == 0
+    assert 0.0 < result.summary()["fingertip_seen_percent"] <= 100.0  # how often the marker was seen
     assert np.median(result.vision_error_px()) < 10.0, np.median(result.vision_error_px())

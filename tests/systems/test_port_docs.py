@@ -13,8 +13,8 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.exploration.recorder import SensorimotorRecorder
 from drake_mmimit.imitation.controller import RangeSearchImitationController
-from drake_mmimit.keyboard import KeyboardMonitor
-from drake_mmimit.perception.hand_tracking import HandTracker
+from drake_mmimit.keyboard import KeyboardMonitor, KeyPressForces
+from drake_mmimit.perception.hand_tracking import FingertipTracker, HandTracker
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.tactile import TactileBinarizer
 from drake_mmimit.scenario import Scenario
@@ -41,6 +41,8 @@ CASES = {
     "babbling": (BabblingSource, lambda: BabblingSource(PRIMITIVES, 0.05)),
     "keyboard": (KeyboardMonitor, lambda: KeyboardMonitor(["C4", "D4"], 0.01)),
     "tracker": (HandTracker, lambda: HandTracker(32, 24)),
+    "fingertip": (FingertipTracker, lambda: FingertipTracker(32, 24)),
+    "press_forces": (KeyPressForces, lambda: KeyPressForces({1: 0, 2: 1}, {}, [], None)),
     "binarizer": (TactileBinarizer, lambda: TactileBinarizer()),
     "proprioception": (Proprioception, lambda: Proprioception([-1, -1], [1, 1])),
 }

@@ -10,8 +10,8 @@ from pydrake.systems.sensors import ImageRgba8U
 from drake_mmimit import icub_constants as K
 from drake_mmimit.exploration.babbling import BabblingSource
 from drake_mmimit.geometry import X_WEye, intrinsics
-from drake_mmimit.kinematics import project
-from drake_mmimit.layout import hand_centre
+from drake_mmimit.kinematics import palm_pose, project
+from drake_mmimit.layout import fingertip_marker_point, hand_centre
 from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.touch import TaxelTable
@@ -215,3 +215,41 @@ def test_a_force_threshold_keeps_the_taxels_off_until_the_contact_presses_that_h
     pressed = _taxels_during_a_press(firm).any(axis=1)
     assert any_contact.sum() > pressed.sum() > 0
     assert not _taxels_during_a_press(impossible).any()
+
+
+def test_the_tracked_fingertip_marker_sits_on_the_projected_marker_while_babbling():
+    """Issue #14, item 4: the FingertipTracker's point against the marker's point projected
+    through the eye's model, over 10 s of the default babbling; how often the marker is seen."""
+    scenario = Scenario()
+    builder = DiagramBuilder()
+    station = add_station(builder, scenario)
+    senses = AddSenses(builder=builder, station=station, scenario=scenario)
+    babbling = builder.AddSystem(BabblingSource(sample_primitives(scenario, 5)))
+    builder.Connect(babbling.GetOutputPort("velocity"), station.GetInputPort("icub.velocity"))
+    builder.Connect(babbling.GetOutputPort("command_timestamp"), station.GetInputPort("icub.command_timestamp"))
+    period = scenario.senses.tracker.period
+    dut = senses.fingertip_tracker
+    point = _log(builder, dut.GetOutputPort("fingertip_position"), 2, period)
+    seen = _log(builder, dut.GetOutputPort("fingertip_seen"), 1, period)
+    valid = _log(builder, dut.GetOutputPort("fingertip_valid"), 1, period)
+    joints = _log(builder, station.GetOutputPort("icub.position_measured"), 7, period)
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(10.2)
+    context = simulator.get_context()
+    size = np.array([scenario.eye.camera.width, scenario.eye.camera.height], float)
+    tracked = point.FindLog(context).data().T * size
+    seen_now = seen.FindLog(context).data()[0] > 0.5
+    known = valid.FindLog(context).data()[0] > 0.5
+    marker = np.r_[fingertip_marker_point(), 1.0]
+    projected = np.array(
+        [
+            project(X_WEye(scenario), (palm_pose(q) @ marker)[:3], *intrinsics(scenario))
+            for q in joints.FindLog(context).data().T
+        ]
+    )
+    # The log samples at the tracker's tick, before its update: compare with the joints one tick earlier.
+    error = np.linalg.norm(tracked[1:] - projected[:-1], axis=1)
+    print(f"marker seen on {100 * seen_now.mean():.0f}% of ticks; error median {np.median(error[seen_now[1:]]):.2f} px")
+    assert seen_now.mean() > 0.8 and known[2:].all()
+    assert np.median(error[seen_now[1:]]) < 2.0
+    assert np.median(error[known[1:]]) < 4.0  # carried with the hand when hidden

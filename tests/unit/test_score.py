@@ -95,3 +95,9 @@ def test_spans_from_note_events_shift_the_clock_and_close_a_note_still_sounding(
 def test_bad_score_settings_are_refused_naming_the_field(kwargs):
     with pytest.raises(ConfigError, match=next(iter(kwargs))):
         strict_score(TEACHER, [], **kwargs)
+
+
+def test_a_demonstration_without_presses_is_said_to_have_nothing_to_score():
+    dut = strict_score([], [NoteSpan("F4", 1.0, 2.0)])
+    assert dut.verdict().startswith("NOTHING TO SCORE") and "F4@1.0s" in dut.verdict()
+    assert not dut.note_accurate  # the note it played is a stray
