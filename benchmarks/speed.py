@@ -7,7 +7,7 @@ ratios where absolute times drift (these machines are noisy).
 2. ``controller``: one ``RangeSearchImitationController`` update at N = 50 ... 10^6
    synthetic primitives of the real shapes, with the kd-tree and by brute force; build time
    and memory; for the local-Jacobian variant (30 nearest, the default until issue #14; the
-   default now, knn20_fingertip, has the same rows and fewer neighbours) and the paper's
+   default now, knn20_fingertip, has as many rows and fewer neighbours) and the paper's
    (r = 0.3, pinv).
 3. ``diffik``: one range-search update against one Drake DifferentialInverseKinematics step
    (``DiffIKImitationController``) on the same arm and target, N = 50 ... 10^4.
