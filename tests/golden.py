@@ -1,0 +1,76 @@
+"""The deterministic runs of the code before trial noise existed (commit ef54969), kept as a
+fixture: with every noise setting at zero a repetition must equal them bit for bit (#15).
+
+``python -m tests.golden`` wrote ``tests/data/deterministic_runs.npz`` at that commit; the
+test ``test_trial_noise.py`` reruns :func:`golden_runs` and compares. What is compared: a
+two-primitive babbling (seed 3: its S, A and returns), a one-key demonstration, and 2 s of
+imitation of it by the range search (over that babbling) and by the DiffIK baseline (their
+joint trajectories and the controller's commands, every tick)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+GOLDEN = Path(__file__).parent / "data" / "deterministic_runs.npz"
+
+
+def short_scenario(scenario):
+    """A one-key demonstration that is over in 4 s (E4), so the runs stay short."""
+    d = scenario.demonstration
+    d.keys, d.lead_in_s, d.move_s, d.press_s, d.hold_s = ["E4"], 0.2, 1.2, 0.6, 0.4
+    d.points = int(np.ceil((d.path_seconds() + 0.2) * d.rate_hz)) + 1
+    scenario.random_seed = 3
+    return scenario
+
+
+def golden_runs(scenario) -> dict[str, np.ndarray]:
+    """The arrays of the four short runs of ``scenario`` (see the module doc)."""
+    from drake_mmimit.pipelines.demonstrate import run_demonstration
+    from drake_mmimit.pipelines.explore import run_exploration
+    from drake_mmimit.pipelines.imitate import imitate
+
+    scenario = short_scenario(scenario)
+    dataset = run_exploration(scenario, 2, progress=False).dataset
+    demonstration = run_demonstration(scenario, progress=False).demonstration
+    out = {f"S_{m}": b for m, b in dataset.blocks.items()}
+    out["A"] = dataset.A
+    out["demo_vision"] = demonstration.vision
+    out["demo_fingertip"] = demonstration.fingertip
+    for controller in ("range_search", "diffik"):
+        scenario.imitation.controller = controller
+        result = imitate(dataset, short_demonstration(demonstration, 2.0), scenario, progress=False, record=False)
+        out[f"{controller}_q"] = result.joint_positions
+        out[f"{controller}_times"] = result.times
+    return out
+
+
+def short_demonstration(demonstration, seconds: float):
+    """The demonstration's first ``seconds`` (its presses cut to them)."""
+    import dataclasses
+
+    keep = demonstration.times <= seconds + 1e-9
+    cut = lambda a: None if a is None else a[keep]  # noqa: E731
+    events = [e for e in demonstration.key_events if e.on <= seconds]
+    return dataclasses.replace(
+        demonstration,
+        times=demonstration.times[keep],
+        vision=demonstration.vision[keep],
+        touch=demonstration.touch[keep],
+        vision_valid=cut(demonstration.vision_valid),
+        orientation=cut(demonstration.orientation),
+        fingertip=cut(demonstration.fingertip),
+        fingertip_valid=cut(demonstration.fingertip_valid),
+        key_events=[(e.key, e.on, min(e.off, seconds)) for e in events],
+        notes=[e.key for e in events],
+    )
+
+
+if __name__ == "__main__":
+    from drake_mmimit.scenario import Scenario
+
+    runs = golden_runs(Scenario())
+    np.savez_compressed(GOLDEN, **runs)
+    print(f"wrote {GOLDEN}: " + ", ".join(f"{k}{v.shape}" for k, v in runs.items()), file=sys.stderr)
