@@ -50,21 +50,27 @@ def _markdown(results: dict) -> str:
                 f"| {r['variant']} | {r['N']:,} | {r['columns']:,} | {r['neighbours']:,} | {r['step_kdtree_us']:.1f} | "
                 f"{r['step_brute_us']:.1f} | {r['build_s']:.3f} | {r['build_peak_traced_MB']:.1f} |"
             )
-        lines += ["", "Target: <= 1000 us per step at N = 10^6.", ""]
+        lines += [
+            "",
+            "Targets: <= 1000 us per step at N = 10^6; the build's traced peak at N = 10^6 <= 320 MB (#15).",
+            "",
+        ]
     if "diffik" in results:
         lines += [
-            "## 3. Range search (default variant) against one DiffIK step",
+            "## 3. One range-search update against one DiffIK update, side by side",
             "",
-            "| N | range-search update (us) | DiffIK update (us) | of which Drake's solve (us) | ratio |",
-            "|---|---|---|---|---|",
+            "| variant | DiffIK aims | N | range-search update (us) | DiffIK update (us) "
+            "| of which Drake's solve (us) | ratio |",
+            "|---|---|---|---|---|---|---|",
         ]
         for r in results["diffik"]:
             ratio = r["ratio_range_over_diffik"]
             solve = r.get("diffik_solve_only_us", float("nan"))
             lines.append(
-                f"| {r['N']:,} | {r['range_search_us']:.1f} | {r['diffik_us']:.1f} | {solve:.1f} | {ratio:.2f} |"
+                f"| {r.get('variant', 'jacobian')} | {r.get('diffik_aim', 'vision')} | {r['N']:,} | "
+                f"{r['range_search_us']:.1f} | {r['diffik_us']:.1f} | {solve:.1f} | {ratio:.2f} |"
             )
-        lines += ["", "Target: ratio < 1 at every N up to 10^4.", ""]
+        lines += ["", "Target: ratio <= 0.5 at every N up to 10^4 (#15).", ""]
     if "piano" in results:
         r = results["piano"]
         phases = ", ".join(f"{k} {v:.2f}" for k, v in r["sim_s_per_wall_s"].items())

@@ -3,7 +3,8 @@
 For each seed, 10 s of the default babbling; the tracked centre against the hand centre
 projected through the camera model (mean error in px, and the correlation of their 0.5 s
 displacements per image axis), with the eye's capsules drawn as capsules and as cylinders
-(``eye.capsules_as_cylinders``), and with a 4 ms plant step in place of 2 ms; each run's
+(``eye.capsules_as_cylinders``), with a 4 ms plant step in place of 2 ms, with the trial
+noise on (#15), and with the camera at 5 Hz (``senses.tracker.period``); each run's
 wall time per simulated second and one render's cost. Not part of the test suite:
 
     python benchmarks/bench_tracker.py --seeds 0 1 2 --out out/bench
@@ -93,15 +94,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--out", default="out/bench")
+    parser.add_argument("--quick", action="store_true", help="skip the capsules (the slowest setting)")
     args = parser.parse_args()
     rows = []
-    settings = (("capsules, 2 ms", False, 0.002), ("cylinders, 2 ms", True, 0.002), ("cylinders, 4 ms", True, 0.004))
+    # (name, cylinders, plant step, tracker period, trial noise)
+    settings = [
+        ("capsules, 2 ms, 15 Hz", False, 0.002, 1 / 15, False),
+        ("cylinders, 2 ms, 15 Hz", True, 0.002, 1 / 15, False),
+        ("cylinders, 4 ms, 15 Hz", True, 0.004, 1 / 15, False),
+        ("cylinders, 4 ms, 15 Hz, noise", True, 0.004, 1 / 15, True),
+        ("cylinders, 4 ms, 5 Hz, noise", True, 0.004, 0.2, True),
+    ]
+    if args.quick:
+        settings = settings[1:]
     for seed in args.seeds:
-        for name, cylinders, step in settings:
+        for name, cylinders, step, period, noise in settings:
             scenario = copy.deepcopy(Scenario())
+            if not noise:
+                scenario.noiseless()
             scenario.random_seed = seed
             scenario.eye.capsules_as_cylinders = cylinders
             scenario.plant_config.time_step = step
+            scenario.senses.tracker.period = period
             rows.append({"seed": seed, "setting": name, "render_ms": render_ms(scenario), **tracker_accuracy(scenario)})
             print(rows[-1])
     out = Path(args.out)

@@ -50,7 +50,11 @@ from drake_mmimit.scenario import Scenario
 from drake_mmimit.settings import Variant
 from drake_mmimit.station import MakeStation
 
+#: the active rows of each measured variant: the held joint, the visual quantity, touch
 ROWS = {"proprioception": [2], "vision": None, "touch": None}
+FINGERTIP_ROWS = {"proprioception": [2], "fingertip": None, "touch": None}
+#: the variants measured: the default (knn20_fingertip), the former default, the paper's
+MEASURED = {"knn20_fingertip": FINGERTIP_ROWS, "jacobian": ROWS, "paper": ROWS}
 
 
 # ------------------------------------------------------------------------------ 1. loop
@@ -114,6 +118,7 @@ def synthetic_dataset(n: int, seed: int = 0) -> SensorimotorDataset:
         "vision": rng.normal(0, 0.04, (2, n)),
         "touch": touch,
         "orientation": rng.normal(0, 0.02, (1, n)),
+        "fingertip": rng.normal(0, 0.04, (2, n)),
     }
     A = rng.uniform(-0.17, 0.17, (7, n))
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
@@ -142,14 +147,21 @@ class BruteForce(RangeSearchImitation):
 
 def _controller_with_inputs(controller, e_rng):
     context = controller.CreateDefaultContext()
-    for name in ("proprioception", "vision", "touch"):
+    for name in controller.core.rows:
         port = controller.GetInputPort(name)
         port.FixValue(context, e_rng.normal(0, 0.01, port.size()))
         controller.GetInputPort(f"{name}_reference").FixValue(
             context, e_rng.normal(0, 0.02, controller.GetInputPort(f"{name}_reference").size())
         )
-    controller.GetInputPort("vision_valid").FixValue(context, [1.0])
+    visual = "fingertip" if "fingertip" in controller.core.rows else "vision"
+    controller.GetInputPort(f"{visual}_valid").FixValue(context, [1.0])
     return context
+
+
+def _controller(variant: str, n: int) -> RangeSearchImitationController:
+    rows = MEASURED[variant]
+    visual = "fingertip" if "fingertip" in rows else "vision"
+    return RangeSearchImitationController(synthetic_dataset(n), rows, Variant(variant).search, validity=[visual])
 
 
 def time_update(controller, context, update, repeats: int) -> float:
@@ -165,20 +177,22 @@ def time_update(controller, context, update, repeats: int) -> float:
 
 def bench_controller(Ns=(50, 1_000, 100_000, 1_000_000)) -> list[dict]:
     rows = []
-    for variant in ("jacobian", "paper"):
+    for variant in MEASURED:
         settings = Variant(variant).search
+        active = MEASURED[variant]
+        visual = "fingertip" if "fingertip" in active else "vision"
         for n in Ns:
             dataset = synthetic_dataset(n)
             tracemalloc.start()
             t = time.perf_counter()
-            controller = RangeSearchImitationController(dataset, ROWS, settings, validity=["vision"])
+            controller = RangeSearchImitationController(dataset, active, settings, validity=[visual])
             build = time.perf_counter() - t
             _, peak = tracemalloc.get_traced_memory()
             tracemalloc.stop()
             context = _controller_with_inputs(controller, np.random.default_rng(1))
-            repeats = 200 if (variant == "jacobian" or n <= 1000) else 5
+            repeats = 200 if (settings.k_nearest > 0 or n <= 1000) else 5
             step = time_update(controller, context, controller._solve, repeats)
-            brute_core = BruteForce(dataset, ROWS, settings, scale=controller.core._scale / settings.gain)
+            brute_core = BruteForce(dataset, active, settings, scale=controller.core._scale / settings.gain)
             controller.core, kd_core = brute_core, controller.core
             brute = time_update(controller, context, controller._solve, repeats)
             controller.core = kd_core
@@ -200,43 +214,66 @@ def bench_controller(Ns=(50, 1_000, 100_000, 1_000_000)) -> list[dict]:
 
 
 # ---------------------------------------------------------------------------- 3. diffik
-def bench_diffik(Ns=(50, 200, 1_000, 10_000)) -> list[dict]:
+def _diffik(visual: str):
+    """The baseline's controller with fixed inputs (its aim ``visual``: fingertip or vision)."""
     scenario = Scenario()
-    diffik = DiffIKImitationController(scenario, period=0.2, send_period=0.05, start=0.0, constrained=[2])
-    dctx = diffik.CreateDefaultContext()
-    diffik.GetInputPort("joint_positions").FixValue(dctx, np.deg2rad(scenario.arm.home_deg))
-    diffik.GetInputPort("vision_reference").FixValue(dctx, [0.45, 0.62])
-    diffik.GetInputPort("vision").FixValue(dctx, [0.48, 0.60])
-    diffik.GetInputPort("vision_valid").FixValue(dctx, [1.0])
-    diffik.GetInputPort("touch_reference").FixValue(dctx, [0.0])
-    diffik_us = 1e6 * time_update(diffik, dctx, diffik._tick, 300)
-    # Drake's solve alone, on the same task (our target and Jacobian computed beforehand).
-    planner = diffik._planner
-    q = np.deg2rad(scenario.arm.home_deg)
-    V, J, _ = planner.task(q, np.array([0.48, 0.60]), np.array([0.45, 0.62]), 0.0)
-    samples = []
-    for _ in range(300):
-        t = time.perf_counter()
-        DoDifferentialInverseKinematics(q, planner.v_zero, V, J, planner.params)
-        samples.append(time.perf_counter() - t)
-    solve_us = 1e6 * float(np.median(samples))
+    diffik = DiffIKImitationController(
+        scenario, period=0.2, send_period=0.05, start=0.0, constrained=[2], visual=visual
+    )
+    context = diffik.CreateDefaultContext()
+    diffik.GetInputPort("joint_positions").FixValue(context, np.deg2rad(scenario.arm.home_deg))
+    diffik.GetInputPort(f"{visual}_reference").FixValue(context, [0.45, 0.62])
+    diffik.GetInputPort(visual).FixValue(context, [0.48, 0.60])
+    diffik.GetInputPort(f"{visual}_valid").FixValue(context, [1.0])
+    diffik.GetInputPort("touch_reference").FixValue(context, [0.0])
+    return diffik, context
+
+
+def _side_by_side(a, b, rounds: int = 7, repeats: int = 60) -> tuple[float, float]:
+    """Median seconds of one update of each of ``a`` and ``b`` ((system, context, update)
+    triples), measured in alternating rounds so that both see the same machine."""
+    times_a, times_b = [], []
+    for _ in range(rounds):
+        times_a.append(time_update(*a, repeats))
+        times_b.append(time_update(*b, repeats))
+    return float(np.median(times_a)), float(np.median(times_b))
+
+
+def bench_diffik(Ns=(50, 200, 1_000, 10_000)) -> list[dict]:
+    """One range-search update against one update of the DiffIK baseline, side by side (the
+    same rounds), for the default variant against the baseline aiming its fingertip, and
+    the former default against the baseline aiming the hand's centre."""
     rows = []
-    for n in Ns:
-        controller = RangeSearchImitationController(
-            synthetic_dataset(n), ROWS, Variant("jacobian").search, validity=["vision"]
-        )
-        context = _controller_with_inputs(controller, np.random.default_rng(2))
-        step = 1e6 * time_update(controller, context, controller._solve, 300)
-        rows.append(
-            {
-                "N": n,
-                "range_search_us": step,
-                "diffik_us": diffik_us,
-                "diffik_solve_only_us": solve_us,
-                "ratio_range_over_diffik": step / diffik_us,
-            }
-        )
-        print(rows[-1], flush=True)
+    pairs = (("knn20_fingertip", "fingertip"), ("jacobian", "vision"))
+    for variant, visual in pairs:
+        diffik, dctx = _diffik(visual)
+        # Drake's solve alone, on the same task (our target and Jacobian computed beforehand).
+        planner = diffik._planner
+        q = np.deg2rad(Scenario().arm.home_deg)
+        V, J, _ = planner.task(q, np.array([0.48, 0.60]), np.array([0.45, 0.62]), 0.0)
+        samples = []
+        for _ in range(300):
+            t = time.perf_counter()
+            DoDifferentialInverseKinematics(q, planner.v_zero, V, J, planner.params)
+            samples.append(time.perf_counter() - t)
+        solve_us = 1e6 * float(np.median(samples))
+        for n in Ns:
+            controller = _controller(variant, n)
+            context = _controller_with_inputs(controller, np.random.default_rng(2))
+            ours, theirs = _side_by_side((controller, context, controller._solve), (diffik, dctx, diffik._tick))
+            rows.append(
+                {
+                    "variant": variant,
+                    "diffik_aim": visual,
+                    "N": n,
+                    "range_search_us": 1e6 * ours,
+                    "diffik_us": 1e6 * theirs,
+                    "diffik_solve_only_us": solve_us,
+                    "ratio_range_over_diffik": ours / theirs,
+                    "target_ratio": 0.5,
+                }
+            )
+            print(rows[-1], flush=True)
     return rows
 
 
@@ -261,7 +298,7 @@ def bench_piano(out: Path) -> dict:
     }
     return {
         "wall_s": wall,
-        "target_s": 120.0,
+        "target_s": 60.0,
         "sim_s_per_wall_s": phases,
         "success": result["success"],
         "notes_played": result["notes_played"],

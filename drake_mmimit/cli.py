@@ -24,11 +24,12 @@ from drake_mmimit.experiments.table1 import run_table1, table_markdown
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import check_output_dir, removed_if_refused
-from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
-from drake_mmimit.pipelines.explore import run_exploration, write_exploration
+from drake_mmimit.melody import MELODIES, parse_melody
+from drake_mmimit.pipelines.demonstrate import record_demonstration, run_demonstration, write_demonstration
+from drake_mmimit.pipelines.explore import babbling_segments, run_exploration, write_exploration
 from drake_mmimit.pipelines.imitate import imitate, write_imitation
 from drake_mmimit.pipelines.scene import run_scene
-from drake_mmimit.scenario import LoadScenario, Scenario, ValidateScenario
+from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, ValidateScenario
 from drake_mmimit.settings import VARIANT_NAMES, Variant
 
 
@@ -185,8 +186,20 @@ def _print_imitation(summary: dict) -> None:
         print(f"wrote {path}")
 
 
+def _apply_melody(scenario: Scenario, args) -> None:
+    """``--melody``: the teacher plays it (a shipped name or notes), recorded for as long
+    as its path takes (N_target grows with it); refused in one line before anything runs."""
+    if getattr(args, "melody", None) is None:
+        return
+    notes = parse_melody(args.melody, "--melody")
+    scenario.demonstration.keys = [n.text() for n in notes]
+    scenario.demonstration.points = 0
+
+
 def _cmd_demonstrate(args) -> int:
     scenario = _scenario(args.scenario)
+    _apply_melody(scenario, args)
+    ValidateScenario(scenario)
     run = run_demonstration(scenario, meshcat=_live_meshcat(args))
     summary = write_demonstration(run, args.out)
     print(
@@ -214,6 +227,7 @@ def _cmd_piano(args) -> int:
     if args.seed is not None:
         scenario.random_seed = args.seed
     _apply_imitation_options(scenario, args)
+    _apply_melody(scenario, args)
     ValidateScenario(scenario)
     started = time.perf_counter()
     out = Path(args.out)
@@ -221,21 +235,43 @@ def _cmd_piano(args) -> int:
     dataset = SensorimotorDataset.load(args.dataset) if args.dataset else None
     demonstration = Demonstration.load(args.demonstration) if args.demonstration else None
     meshcat = _live_meshcat(args)
-    if dataset is None:
-        print(f"1/3 exploration: babbling {args.primitives} primitives (seed {scenario.random_seed})")
-        run = run_exploration(scenario, args.primitives, meshcat=meshcat)
-        write_exploration(run, out / "exploration")
-        dataset = run.dataset
-    if demonstration is None:
-        print("2/3 demonstration: the teacher plays " + " then ".join(scenario.demonstration.keys))
-        demo_run = run_demonstration(scenario, meshcat=meshcat)
-        write_demonstration(demo_run, out / "demonstration")
-        demonstration = demo_run.demonstration
+    if meshcat is not None or args.workers == 1:  # one process: Meshcat shows every phase
+        dataset, demonstration = _explore_and_demonstrate(scenario, args, out, dataset, demonstration, None, meshcat)
+    else:
+        with MakeExecutor(args.workers) as pool:
+            dataset, demonstration = _explore_and_demonstrate(scenario, args, out, dataset, demonstration, pool, None)
     print(f"3/3 imitation ({args.variant or 'default'} variant)")
     result = imitate(dataset, demonstration, scenario, meshcat=meshcat)
     _print_imitation(write_imitation(result, out))
     print(f"piano took {time.perf_counter() - started:.0f} s wall in all")
     return 0
+
+
+def _explore_and_demonstrate(scenario, args, out: Path, dataset, demonstration, pool, meshcat):
+    """The piano's first two phases: with ``pool`` the demonstration runs beside the
+    babbling (they are independent) and the babbling's segments side by side."""
+    keys = " then ".join(scenario.demonstration.keys)
+    pending = None
+    if demonstration is None and pool is not None:
+        print(f"2/3 demonstration: the teacher plays {keys} (in a worker, beside the babbling)")
+        pending = pool.submit(
+            record_demonstration, scenario_yaml=DumpScenario(scenario), out=str(out / "demonstration")
+        )
+    if dataset is None:
+        segments = len(babbling_segments(scenario, args.primitives))
+        where = f", {segments} segments on {args.workers} workers" if pool is not None and segments > 1 else ""
+        print(f"1/3 exploration: babbling {args.primitives} primitives (seed {scenario.random_seed}{where})")
+        run = run_exploration(scenario, args.primitives, meshcat=meshcat, executor=pool)
+        write_exploration(run, out / "exploration")
+        dataset = run.dataset
+    if pending is not None:
+        demonstration = pending.result()
+    elif demonstration is None:
+        print(f"2/3 demonstration: the teacher plays {keys}")
+        demo_run = run_demonstration(scenario, meshcat=meshcat)
+        write_demonstration(demo_run, out / "demonstration")
+        demonstration = demo_run.demonstration
+    return dataset, demonstration
 
 
 def _experiment_scenario(args) -> Scenario:
@@ -324,6 +360,13 @@ OUT = _option("--out", required=True, help="output folder (created if needed)")
 SCENARIO = _option("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
 MESHCAT = _option("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
 COMMON = [OUT, SCENARIO, MESHCAT]
+MELODY = _option(
+    "--melody",
+    default=None,
+    help=f"what the teacher plays: notes of the octave C4-C5 (black keys with #), each with an optional "
+    f"':seconds' hold (default: demonstration.hold_s, 3 s), R for a rest, e.g. \"E4 D4 C4 D4 E4 E4 E4\"; "
+    f"or a shipped melody: {', '.join(sorted(MELODIES))} (default: the scenario's keys)",
+)
 SEED = _option("--seed", type=int, default=None, help="the scenario's random_seed; default: scenario's")
 PRIMITIVES = _option("--primitives", type=_positive_int, default=50, help="N, primitives per exploration")
 IMITATION = [
@@ -483,6 +526,14 @@ COMMANDS = [
             SEED,
             _option("--dataset", default=None, help="a dataset.npz to use instead of exploring"),
             _option("--demonstration", default=None, help="a demonstration.npz to use instead of demonstrating"),
+            MELODY,
+            _option(
+                "--workers",
+                type=_positive_int,
+                default=2,
+                help="processes for the demonstration beside the babbling and the babbling's segments "
+                "(1: all in this one; the numbers are the same)",
+            ),
             *IMITATION,
         ],
         _cmd_piano,
@@ -492,7 +543,7 @@ COMMANDS = [
         "the teacher plays the scenario's two notes in front of the robot's eye",
         "Simulate the teacher's demonstration (paper III) and record it as the robot sees it.\n"
         "Writes demonstration.npz, demonstration_eye.mp4 and demonstration.json.",
-        COMMON,
+        [*COMMON, MELODY],
         _cmd_demonstrate,
     ),
     Command(

@@ -1,5 +1,6 @@
 """The scene's geometry as a scenario fixes it: the left eye's pose and intrinsics, and the
-keyboard's pose, all in the root (world) frame. Pure numpy and Drake's RigidTransform.
+keyboard's pose, all in the root (world) frame, and where the arm starts a trial. Pure
+numpy and Drake's RigidTransform.
 
 Each function reads only a scenario's ``eye`` and ``keyboard`` parts (any object that has
 them, :class:`SceneParts`), so this module sits below :mod:`drake_mmimit.scenario`, whose
@@ -13,6 +14,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.kinematics import eye_optical_frame
+from drake_mmimit.seeding import rng_for
 
 
 class SceneParts(Protocol):
@@ -44,3 +46,16 @@ def keyboard_centre(scenario: SceneParts) -> np.ndarray:
     """World position of the middle of the octave's white key tops."""
     octave = 8 * K.WHITE_KEY_PITCH
     return X_WKeyboard(scenario).multiply(np.array([-K.WHITE_KEY_LENGTH / 2, octave / 2, 0.0]))
+
+
+def arm_start_deg(scenario: Any) -> np.ndarray:
+    """Where the arm starts a trial (deg, one per joint): ``arm.home_deg`` plus a uniform
+    draw in +-``noise.start_jitter_deg`` on each joint, clipped to the joint's limits, from
+    the scenario's ``random_seed`` (the same seed, the same start; 0 jitter: the home pose)."""
+    home = np.asarray(scenario.arm.home_deg, float)
+    bound = float(scenario.noise.start_jitter_deg)
+    if bound == 0:
+        return home
+    jitter = rng_for(scenario.random_seed, "arm.start_jitter").uniform(-bound, bound, home.shape)
+    lim = K.ARM_LIMITS_DEG
+    return np.clip(home + jitter, lim[: len(home), 0], lim[: len(home), 1])

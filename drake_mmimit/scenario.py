@@ -12,6 +12,7 @@ keyboard's pose) is :mod:`drake_mmimit.geometry`, below this module.
 """
 
 import dataclasses
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -28,7 +29,7 @@ from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, ScenarioError
 from drake_mmimit.geometry import X_WEye, intrinsics, keyboard_centre
 from drake_mmimit.kinematics import project
-from drake_mmimit.layout import NOTE_NAMES
+from drake_mmimit.melody import MelodyNote, parse_melody
 from drake_mmimit.perception.marker import MarkerConfig
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
@@ -48,6 +49,7 @@ __all__ = [
     "SensesConfig",
     "SkinConfig",
     "TrackerConfig",
+    "TrialNoiseConfig",
     "ValidateScenario",
 ]
 
@@ -63,7 +65,9 @@ def _check_vector(prefix: str, name: str, values, size: int, what: str = "one pe
 
 # ---------------------------------------------------------------------------- the parts
 def _default_plant_config() -> MultibodyPlantConfig:
-    return MultibodyPlantConfig(time_step=0.002, discrete_contact_approximation="sap", contact_model="point")
+    # 4 ms: 26% faster than 2 ms with the tracker's error unchanged (benchmarks/bench_tracker.py)
+    # and the strict score no worse on seeds 0-9 (benchmarks/imitation_variants.py; #15's note).
+    return MultibodyPlantConfig(time_step=0.004, discrete_contact_approximation="sap", contact_model="point")
 
 
 def _default_camera_config() -> CameraConfig:
@@ -84,10 +88,10 @@ class ArmConfig:
     """The iCub left arm: home pose, joint servo gains and the velocity interface.
 
     ``home_deg``: the 7 joint angles (shoulder pitch, roll, yaw, elbow, wrist prosup,
-    pitch, yaw) the arm starts at, in degrees; our choice: palm down with the fingertips
-    about 3 cm above the octave's middle. ``kp``/``kd`` are the joint servos' gains
-    (N m/rad, N m s/rad). The arm's gravity is compensated, as the iCub's joint
-    controllers do. ``locked_joints`` name joints held at their start angle (broken).
+    pitch, yaw) the arm starts at, in degrees (plus the trial's ``noise.start_jitter_deg``);
+    our choice: palm down with the fingertips about 3 cm above the octave's middle.
+    ``kp``/``kd`` are the joint servos' gains (N m/rad, N m s/rad). The arm's gravity is
+    compensated, as the iCub's joint controllers do. ``locked_joints`` name joints held at their start angle (broken).
     """
 
     home_deg: list[float] = field(default_factory=lambda: [-14.0, 85.0, 59.0, 78.0, 1.0, -24.0, -19.0])
@@ -201,13 +205,12 @@ class TrackerConfig:
 @dataclass
 class SkinConfig:
     """TactileSkin and TactileBinarizer (the paper's p_l, p and p~): the skin's period,
-    whether the palm is sensed, the blinking probability per taxel and tick, and the
-    binarizer's window (samples) and threshold. ``min_force_n``: the contact force a
+    whether the palm is sensed, and the binarizer's window (samples) and threshold (the
+    skin's blinking is trial noise: ``noise.taxel_blink_probability``). ``min_force_n``: the contact force a
     taxel needs to respond (0: any contact)."""
 
     period: float = 0.02
     include_palm: bool = False
-    blink_probability: float = 0.0
     min_force_n: float = 0.0
     window: int = 10
     threshold: float = 0.1
@@ -215,14 +218,52 @@ class SkinConfig:
     def validate(self, prefix: str = "senses.skin.") -> None:
         if not self.period > 0:
             _fail(prefix, "period", "> 0 s", self.period)
-        if not 0 <= self.blink_probability < 0.5:
-            _fail(prefix, "blink_probability", "in [0, 0.5)", self.blink_probability)
         if not self.window >= 1:
             _fail(prefix, "window", ">= 1 sample", self.window)
         if not self.min_force_n >= 0:
             _fail(prefix, "min_force_n", ">= 0 N", self.min_force_n)
         if not 0 < self.threshold < 1:
             _fail(prefix, "threshold", "in (0, 1)", self.threshold)
+
+
+@dataclass
+class TrialNoiseConfig:
+    """What makes one trial differ from another besides its babbling (#15): the sensors'
+    noise and the arm's start, each drawn from the scenario's ``random_seed`` (the same seed
+    gives the same run bit for bit; :meth:`Scenario.noiseless` sets them all to 0, and the
+    runs are then those of the code before trial noise, a test proves it).
+
+    ``pixel_std``: Gaussian noise on each colour channel of each pixel of the eye's image,
+    in grey levels of 255, new at every frame (what both trackers see; the frames a run
+    records stay clean). Our choice, 2.0: under 1% of the range, the order of the temporal
+    noise of a machine-vision CCD at moderate gain.
+    ``encoder_std_deg``: Gaussian noise on each joint angle the robot senses (its
+    proprioception, and the baseline's joint reading), new at every reading; the servos
+    and the logged trajectories use the true angles. Our choice, 0.05 deg: about half a
+    count of a 12-bit absolute encoder (0.088 deg a count).
+    ``taxel_blink_probability``: each taxel flips per skin tick with this probability
+    (the capacitive skin's spurious readings); the binarizer's window absorbs it. Our
+    choice, 0.01: 0.6 of the fingertips' 60 taxels a tick, a tenth of the touch threshold.
+    ``start_jitter_deg``: the arm starts at ``arm.home_deg`` plus a uniform draw in
+    +-this on each joint (within its limits), as when the arm is homed by position control
+    before each trial. Our choice, 1.0 deg: about 5 mm at the fingertip.
+    """
+
+    pixel_std: float = 2.0
+    encoder_std_deg: float = 0.05
+    taxel_blink_probability: float = 0.01
+    start_jitter_deg: float = 1.0
+
+    def validate(self, prefix: str = "noise.") -> None:
+        for name, top in (("pixel_std", 64.0), ("encoder_std_deg", 5.0), ("start_jitter_deg", 10.0)):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0 <= value <= top):
+                _fail(prefix, name, f"in [0, {top:g}] (0: none)", value)
+        if not 0 <= self.taxel_blink_probability < 0.5:
+            _fail(prefix, "taxel_blink_probability", "in [0, 0.5) (0: none)", self.taxel_blink_probability)
+
+    def is_zero(self) -> bool:
+        return not any((self.pixel_std, self.encoder_std_deg, self.taxel_blink_probability, self.start_jitter_deg))
 
 
 @dataclass
@@ -250,9 +291,14 @@ class ExplorationConfig:
     ``start``: the first t0, after the tracker has locked on to the hand. ``send_period``:
     how often the command is sent, at most; the wiring uses the largest divisor of d/2
     that is no longer (see :func:`drake_mmimit.exploration.wiring.send_period_for`).
+    ``segment_primitives``: babbling runs in segments of this many primitives, each from
+    the arm's start (0: one run), so that a long babbling can run on several processes
+    (``drake-mmimit piano`` runs them side by side); primitive i is in segment i // this,
+    whatever N is (see :func:`drake_mmimit.pipelines.explore.babbling_segments`).
     """
 
     duration: float = 2.0
+    segment_primitives: int = 25
     vmin_deg_s: list[float] = field(default_factory=lambda: [-5.0, -6.0, -5.0, -6.0, -8.0, -6.0, -8.0])
     vmax_deg_s: list[float] = field(default_factory=lambda: [10.0, 6.0, 8.0, 6.0, 8.0, 10.0, 8.0])
     start: float = 0.2
@@ -272,25 +318,34 @@ class ExplorationConfig:
             _fail(prefix, "send_period", f"in (0, d/2 = {self.duration / 2}] s", self.send_period)
         if not self.start >= 0:
             _fail(prefix, "start", ">= 0 s", self.start)
+        if not (isinstance(self.segment_primitives, int) and self.segment_primitives >= 0):
+            _fail(prefix, "segment_primitives", "a whole number >= 0 (0: one run)", self.segment_primitives)
+
+
+#: the rest recorded after the teacher's last lift when ``demonstration.points`` is 0 (s)
+REST_AFTER_S = 4.2
 
 
 @dataclass
 class DemonstrationConfig:
-    """The teacher's demonstration (paper section III): which two keys, in order, and the
-    path of the teacher's hand over them, and how the robot records it.
-
-    The teacher's hand starts where the robot's hand rests (its playing pad at the home
-    pose), waits ``lead_in_s``, moves in ``move_s`` to ``clearance_m`` above key A, presses
-    in ``press_s`` down to ``press_depth_m`` below its top (the key sounds at 7 mm and stops at
-    its 10 mm dip: 8.5 mm presses it without winding up against the stop),
-    holds ``hold_s``, lifts in ``press_s``, moves across to key B the same way, presses,
-    holds, lifts, and rests. With one key (section III-C's task: one note, held in
-    constant contact) it stops after the first lift. The robot's eye records ``points`` samples at ``rate_hz``
-    (the paper: 135 points at about 5 Hz), from ``record_start_s`` (once the tracker sees
-    the hand). Meanwhile the robot's arm is at ``arm_away_deg``, out of the camera's view.
-    ``teacher_rgba``: the teacher hand's colour (default: the robot hand's skin);
-    ``tracker_hsv_low``/``tracker_hsv_high``: the tracker's colour range for it (empty:
-    the robot's, ``senses.tracker.flow``).
+    """The teacher's demonstration (paper section III): the piece (``keys``: the paper's
+    two notes by default, or any melody in the octave, :mod:`drake_mmimit.melody`: notes
+    with an optional hold, ``E4:1.5``, and rests, ``R``), the path of the teacher's hand
+    over it, and how the robot records it.  The teacher's hand starts where the robot's
+    hand rests (its playing pad at the home pose), waits ``lead_in_s``, moves in
+    ``move_s`` to ``clearance_m`` above key A, presses in ``press_s`` down to
+    ``press_depth_m`` below its top (the key sounds at 7 mm and stops at its 10 mm dip:
+    8.5 mm presses it without winding up against the stop), holds ``hold_s`` (or the
+    note's own hold), lifts in ``press_s``, moves across to the next key the same way (a
+    repeated key: lifts and presses it again), presses, holds, lifts, and so on; a rest
+    holds the hand lifted. With one key (section III-C's task: one note, held in
+    constant contact) it stops after the first lift. The robot's eye records ``points``
+    samples at ``rate_hz`` (the paper: 135 points at about 5 Hz; 0: as many as the path
+    needs, N_target growing with the melody), from ``record_start_s`` (once the tracker
+    sees the hand). Meanwhile the robot's arm is at ``arm_away_deg``, out of the
+    camera's view. ``teacher_rgba``: the teacher hand's colour (default: the robot
+    hand's skin); ``tracker_hsv_low``/``tracker_hsv_high``: the tracker's colour range
+    for it (empty: the robot's, ``senses.tracker.flow``).
     """
 
     keys: list[str] = field(default_factory=lambda: ["F4", "G4"])
@@ -308,28 +363,39 @@ class DemonstrationConfig:
     tracker_hsv_low: list[int] = field(default_factory=list)
     tracker_hsv_high: list[int] = field(default_factory=list)
 
+    def melody(self) -> list[MelodyNote]:
+        """``keys`` as notes and rests (:func:`~drake_mmimit.melody.parse_melody`)."""
+        return parse_melody(self.keys, "demonstration.keys")
+
     def path_seconds(self) -> float:
-        """How long the teacher's path takes, lead-in to the last lift."""
-        return self.lead_in_s + len(self.keys) * (self.move_s + 2 * self.press_s + self.hold_s)
+        """How long the teacher's path takes, lead-in to the last lift (or rest)."""
+        total = self.lead_in_s
+        for note in self.melody():
+            hold = self.hold_s if note.hold_s is None else note.hold_s
+            total += hold if note.is_rest else self.move_s + 2 * self.press_s + hold
+        return total
+
+    def record_points(self) -> int:
+        """N_target: ``points``, or with ``points`` = 0 as many as cover the path and
+        :data:`REST_AFTER_S` of rest at ``rate_hz`` (135 for the paper's two notes)."""
+        if self.points:
+            return int(self.points)
+        return int(math.ceil((self.path_seconds() + REST_AFTER_S - self.record_start_s) * self.rate_hz - 1e-9)) + 1
 
     def record_seconds(self) -> float:
         """The time of the last recorded sample."""
-        return self.record_start_s + (self.points - 1) / self.rate_hz
+        return self.record_start_s + (self.record_points() - 1) / self.rate_hz
 
     def validate(self, prefix: str = "demonstration.") -> None:
-        if len(self.keys) not in (1, 2) or len(set(self.keys)) != len(self.keys):
-            _fail(prefix, "keys", "one note, or two different notes", self.keys)
-        for key in self.keys:
-            if key not in NOTE_NAMES:
-                _fail(prefix, "keys", f"notes the keyboard has ({', '.join(NOTE_NAMES)})", key)
+        self.melody()  # one line naming a bad note (or an empty melody)
         for name in ("move_s", "press_s", "hold_s", "rate_hz", "clearance_m", "press_depth_m"):
             if not getattr(self, name) > 0:
                 _fail(prefix, name, "> 0", getattr(self, name))
         for name in ("lead_in_s", "record_start_s"):
             if not getattr(self, name) >= 0:
                 _fail(prefix, name, ">= 0 s", getattr(self, name))
-        if not self.points >= 2:
-            _fail(prefix, "points", "a whole number >= 2", self.points)
+        if not (self.points == 0 or self.points >= 2):
+            _fail(prefix, "points", "a whole number >= 2 (or 0: as many as the path needs)", self.points)
         if self.record_seconds() < self.path_seconds():
             _fail(
                 prefix,
@@ -445,6 +511,14 @@ class Scenario:
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     demonstration: DemonstrationConfig = field(default_factory=DemonstrationConfig)
     imitation: ImitationConfig = field(default_factory=ImitationConfig)
+    noise: TrialNoiseConfig = field(default_factory=TrialNoiseConfig)
+
+    def noiseless(self) -> "Scenario":
+        """This scenario with every trial-noise setting at 0 (in place; returns it)."""
+        self.noise = TrialNoiseConfig(
+            pixel_std=0.0, encoder_std_deg=0.0, taxel_blink_probability=0.0, start_jitter_deg=0.0
+        )
+        return self
 
 
 # ---------------------------------------------------------------------------- validation
@@ -475,6 +549,7 @@ def ValidateScenario(scenario: Scenario) -> None:
         scenario.exploration.validate("exploration.")
         scenario.demonstration.validate("demonstration.")
         scenario.imitation.validate("imitation.")
+        scenario.noise.validate("noise.")
     except ScenarioError:
         raise
     except ConfigError as e:

@@ -20,7 +20,7 @@ from pydrake.geometry import GeometryId, Meshcat
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 
 from drake_mmimit import icub_constants as K
-from drake_mmimit.perception.hand_tracking import FingertipTracker, HandTracker
+from drake_mmimit.perception.hand_tracking import FingertipTracker, HandTracker, PixelNoise
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.tactile import TactileBinarizer, TactileSkin
 from drake_mmimit.perception.touch import TaxelTable
@@ -155,14 +155,29 @@ def AddSenses(
     already added to ``builder``); exports their outputs when ``export``."""
     cfg = scenario.senses
     cam = scenario.eye.camera
+    noise = scenario.noise
+    image = station.GetOutputPort("camera.rgb_image")
+    if noise.pixel_std > 0:  # the trial's pixel noise (#15), between the eye and both trackers
+        pixels = builder.AddNamedSystem(
+            "eye_noise",
+            PixelNoise(
+                cam.width,
+                cam.height,
+                noise.pixel_std,
+                derive_seed(scenario.random_seed, "eye.pixel_noise"),
+                cfg.tracker.period,
+            ),
+        )
+        builder.Connect(image, pixels.get_input_port())
+        image = pixels.get_output_port()
     tracker = builder.AddNamedSystem(
         "hand_tracker", HandTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.flow)
     )
-    builder.Connect(station.GetOutputPort("camera.rgb_image"), tracker.GetInputPort("color_image"))
+    builder.Connect(image, tracker.GetInputPort("color_image"))
     fingertip = builder.AddNamedSystem(
         "fingertip_tracker", FingertipTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.marker)
     )
-    builder.Connect(station.GetOutputPort("camera.rgb_image"), fingertip.GetInputPort("color_image"))
+    builder.Connect(image, fingertip.GetInputPort("color_image"))
     builder.Connect(tracker.GetOutputPort("hand_position"), fingertip.GetInputPort("hand_position"))
     builder.Connect(tracker.GetOutputPort("valid"), fingertip.GetInputPort("hand_valid"))
 
@@ -177,7 +192,7 @@ def AddSenses(
             FingertipGeometries(plant, scene_graph, hand, set(table.parts)),
             int(hand.index()),
             period=cfg.skin.period,
-            blink_probability=cfg.skin.blink_probability,
+            blink_probability=noise.taxel_blink_probability,
             seed=derive_seed(scenario.random_seed, "tactile_skin.blink"),
             min_force=cfg.skin.min_force_n,
         ),
@@ -190,7 +205,15 @@ def AddSenses(
     builder.Connect(skin.GetOutputPort("pressure"), binarizer.GetInputPort("pressure"))
 
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
-    proprioception = builder.AddNamedSystem("proprioception", Proprioception(lim[:, 0], lim[:, 1]))
+    proprioception = builder.AddNamedSystem(
+        "proprioception",
+        Proprioception(
+            lim[:, 0],
+            lim[:, 1],
+            noise_std=np.deg2rad(noise.encoder_std_deg),
+            seed=derive_seed(scenario.random_seed, "proprioception.encoders"),
+        ),
+    )
     builder.Connect(station.GetOutputPort(f"{ARM_INSTANCE}.position_measured"), proprioception.get_input_port())
 
     if meshcat is not None:
@@ -205,7 +228,7 @@ def AddSenses(
         builder.ExportOutput(binarizer.GetOutputPort("touch"), "touch")
         builder.ExportOutput(skin.GetOutputPort("taxels"), "taxels")
         builder.ExportOutput(skin.GetOutputPort("pressure"), "pressure")
-        builder.ExportOutput(proprioception.get_output_port(), "proprioception")
+        builder.ExportOutput(proprioception.GetOutputPort("proprioception"), "proprioception")
         builder.ExportOutput(fingertip.GetOutputPort("fingertip_position"), "fingertip_position")
         builder.ExportOutput(fingertip.GetOutputPort("fingertip_valid"), "fingertip_valid")
     return Senses(tracker, skin, binarizer, proprioception, fingertip)

@@ -29,7 +29,7 @@ from pydrake.systems.sensors import RgbdSensor
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.arm import JointVelocityInterface
-from drake_mmimit.geometry import X_WEye, X_WKeyboard
+from drake_mmimit.geometry import X_WEye, X_WKeyboard, arm_start_deg
 from drake_mmimit.keyboard import KeyboardMonitor, KeyPressForces
 from drake_mmimit.kinematics import palm_pose
 from drake_mmimit.layout import NOTE_NAMES, PLAYING_TIP_GEOMETRY
@@ -210,7 +210,7 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, *, teacher: 
     teacher_hand = _add_teacher_hand(plant, parser, scenario) if teacher else None
     plant.Finalize()
     # During the demonstration the robot's arm is out of the camera's view.
-    start_deg = scenario.demonstration.arm_away_deg if teacher else scenario.arm.home_deg
+    start_deg = scenario.demonstration.arm_away_deg if teacher else arm_start_deg(scenario)
     plant.SetDefaultPositions(arm, np.deg2rad(start_deg))
     _add_arm_interface(builder, plant, arm, scenario)
     _add_keyboard_monitor(builder, plant, keyboard, scenario)

@@ -228,6 +228,37 @@ class SensorimotorDataset:
             provenance=provenance,
         )
 
+    @staticmethod
+    def concatenate(parts: Sequence[SensorimotorDataset], provenance: list[dict]) -> SensorimotorDataset:
+        """The columns of ``parts`` in order, as one dataset (babbling in segments: each part's
+        return strokes follow its primitives, so every part but the last must have all of
+        them, or the return columns would no longer be primitive i's)."""
+        if not parts:
+            raise DatasetError("parts: expected at least one dataset")
+        head = parts[0]
+        for k, part in enumerate(parts):
+            if part.modalities != head.modalities or part.joint_names != head.joint_names:
+                raise DatasetError(f"parts[{k}]: expected the modalities {head.modalities} and joints of parts[0]")
+            if part.duration != head.duration or part.normalisation != head.normalisation:
+                raise DatasetError(f"parts[{k}]: expected the duration and normalisation of parts[0]")
+            if k < len(parts) - 1 and part.A_return.shape[1] != part.N:
+                raise DatasetError(f"parts[{k}]: expected a return stroke for each of its {part.N} primitives")
+        cat = lambda get: np.concatenate([get(p) for p in parts], axis=-1)  # noqa: E731
+        return SensorimotorDataset(
+            blocks={m: cat(lambda p, m=m: p.blocks[m]) for m in head.modalities},
+            A=cat(lambda p: p.A),
+            joint_names=head.joint_names,
+            joint_lower=head.joint_lower,
+            joint_upper=head.joint_upper,
+            duration=head.duration,
+            normalisation=head.normalisation,
+            valid=cat(lambda p: p.valid),
+            return_blocks={m: cat(lambda p, m=m: p.return_blocks[m]) for m in head.return_blocks},
+            A_return=cat(lambda p: p.A_return),
+            return_valid=cat(lambda p: p.return_valid),
+            provenance=provenance,
+        )
+
     def equals(self, other: SensorimotorDataset) -> bool:
         """Bit-for-bit equality of every array and field."""
         if not isinstance(other, SensorimotorDataset):

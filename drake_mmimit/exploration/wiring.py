@@ -8,7 +8,7 @@ is its use on the iCub station, and ``tests/integration/test_second_robot.py`` a
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -71,6 +71,34 @@ class ExplorationRun:
             return None
         return denormalise_joints(self.signals["proprioception"], self.dataset.joint_lower, self.dataset.joint_upper)
 
+    @staticmethod
+    def concatenate(
+        runs: Sequence[ExplorationRun], primitives: ActuationPrimitives, *, provenance: dict, wall_seconds: float
+    ) -> ExplorationRun:
+        """One run of the segments ``runs`` (babbled one after another, each on a clock of its
+        own from its start): their columns in order, their logs on one clock (each segment's
+        times one log period after the previous segment's last), ``primitives`` the whole
+        draw."""
+        offset, times, index, first = 0.0, [], [], 0
+        for run in runs:
+            times.append(run.times + offset)
+            index.append(run.primitive_index + first)
+            if len(run.times) > 1:  # the next segment's first sample one log period later
+                offset = float(times[-1][-1] + run.times[1] - run.times[0])
+            first += run.dataset.N
+        datasets = [r.dataset for r in runs]
+        return ExplorationRun(
+            dataset=SensorimotorDataset.concatenate(datasets, provenance=[provenance]),
+            primitives=primitives,
+            times=np.concatenate(times),
+            command=np.vstack([r.command for r in runs]),
+            primitive_index=np.concatenate(index),
+            signals={m: np.vstack([r.signals[m] for r in runs]) for m in runs[0].signals},
+            signal_valid={m: np.concatenate([r.signal_valid[m] for r in runs]) for m in runs[0].signal_valid},
+            wall_seconds=wall_seconds,
+            final_image=runs[-1].final_image,
+        )
+
     def summary(self) -> dict:
         d = self.dataset
         out = {
@@ -97,8 +125,19 @@ class ExplorationRun:
         if q is not None:
             lo, hi = d.joint_lower, d.joint_upper
             out["joint_range_used_deg"] = np.rad2deg(q.max(axis=0) - q.min(axis=0)).round(2).tolist()
-            out["within_joint_limits"] = bool(np.all(q >= lo - 1e-6) and np.all(q <= hi + 1e-6))
+            # The command's desired position is clamped at each limit; the servo may pass it
+            # by its following error before the plant's (compliant) limit stops it.
+            tol = np.deg2rad(LIMIT_OVERSHOOT_DEG)
+            out["within_joint_limits"] = bool(np.all(q >= lo - tol) and np.all(q <= hi + tol))
+            out["worst_limit_overshoot_deg"] = float(np.rad2deg(max(0.0, (lo - q).max(), (q - hi).max())))
         return out
+
+
+#: how far past a joint limit the servo may carry a joint (deg) and still be "within" it:
+#: the velocity interface clamps the desired position at the limit, and the PD servo's
+#: following error carries the joint past it by up to 0.07 deg (measured: babbling seed 0,
+#: N = 50, with the start jittered 0.6 deg towards the wrist yaw's limit)
+LIMIT_OVERSHOOT_DEG = 0.2
 
 
 @dataclass

@@ -347,18 +347,25 @@ def teacher_pad_path(config, pad_home: np.ndarray, X_WKeyboard: np.ndarray) -> t
     to be joined by straight lines (``config`` is a DemonstrationConfig).
 
     From the robot hand's resting pad position: wait, move to ``clearance_m`` above the
-    black keys' tops over key A, press down to ``press_depth_m`` below the key's top, hold,
-    lift, move across to key B at the same clearance, press, hold, lift, rest (with one
-    key, rest after the first lift).
+    black keys' tops over the first key, press down to ``press_depth_m`` below the key's
+    top, hold, lift, move across to the next key at the same clearance (clear of every
+    key between: the path runs above the black keys' tops), press, hold, lift, and so on
+    for each note of ``config.melody()``; a rest waits where the hand is, lifted.
     """
     white_top = (np.asarray(X_WKeyboard) @ np.array([0.0, 0.0, 0.0, 1.0]))[2]
     lift = white_top + K.BLACK_KEY_RISE + config.clearance_m  # clear of the black keys' tops
     legs = [(config.lead_in_s, pad_home)]
-    for note in config.keys:
-        top = key_top_point(note, X_WKeyboard)
+    here = np.asarray(pad_home, float)
+    for note in config.melody():
+        hold = config.hold_s if note.hold_s is None else note.hold_s
+        if note.is_rest:  # the hand stays where it is, lifted
+            legs.append((hold, here))
+            continue
+        top = key_top_point(note.key, X_WKeyboard)
         above = np.array([top[0], top[1], lift])
         down = top - [0.0, 0.0, config.press_depth_m]
-        legs += [(config.move_s, above), (config.press_s, down), (config.hold_s, down), (config.press_s, above)]
+        legs += [(config.move_s, above), (config.press_s, down), (hold, down), (config.press_s, above)]
+        here = above
     times, points = [0.0], [np.asarray(pad_home, float)]
     for duration, point in legs:
         times.append(times[-1] + duration)

@@ -94,29 +94,41 @@ class RangeSearchImitation:
         unknown = [m for m in self.settings.row_weights if m not in self.rows]
         if unknown:
             raise ConfigError(f"row_weights: {unknown} are not active modalities {list(self.rows)}")
-        data = dataset.only_valid()
-        blocks = [data.blocks[m][r] for m, r in self.rows.items()]
-        S, A = np.vstack(blocks), data.A
-        if self.settings.include_return and data.A_return.shape[1]:
-            S = np.hstack([S, np.vstack([data.return_blocks[m][r] for m, r in self.rows.items()])])
-            A = np.hstack([A, data.A_return])
-        if S.shape[1] == 0:
-            raise DatasetError("dataset: no valid columns to search")
         self.row_names = [f"{m}[{r}]" for m, rs in self.rows.items() for r in rs]
         self._w = np.concatenate([np.full(len(r), self.settings.row_weights.get(m, 1.0)) for m, r in self.rows.items()])
-        self.S, self.A = S, A
-        self.joint_span = data.joint_upper - data.joint_lower
-        self._SW = S * self._w[:, None]
-        self._tree = cKDTree(self._SW.T)
+        self.joint_span = dataset.joint_upper - dataset.joint_lower
+        # The searched columns (the valid primitives, then the valid returns) are written once,
+        # weighted, into the (columns x rows) array the kd-tree is built on without a copy; A
+        # gets the same columns. No other copy of S or A is made (#15: the build's memory).
+        valid = dataset.valid
+        returns = dataset.return_valid if self.settings.include_return and dataset.A_return.shape[1] else None
+        n1 = int(np.count_nonzero(valid))
+        n = n1 + (int(np.count_nonzero(returns)) if returns is not None else 0)
+        if n == 0:
+            raise DatasetError("dataset: no valid columns to search")
+        SW_T = np.empty((n, len(self._w)))
+        k = 0
+        for m, rs in self.rows.items():
+            for r in rs:
+                np.multiply(np.compress(valid, dataset.blocks[m][r]), self._w[k], out=SW_T[:n1, k])
+                if returns is not None:
+                    np.multiply(np.compress(returns, dataset.return_blocks[m][r]), self._w[k], out=SW_T[n1:, k])
+                k += 1
+        self.A = np.empty((dataset.J, n))
+        np.compress(valid, dataset.A, axis=1, out=self.A[:, :n1])
+        if returns is not None:
+            np.compress(returns, dataset.A_return, axis=1, out=self.A[:, n1:])
+        self._tree = cKDTree(SW_T)
+        self._SW = SW_T.T  # rows x columns, a view
         self._scale = float(scale) * self.settings.gain
 
     @property
     def M(self) -> int:
-        return self.S.shape[0]
+        return self._SW.shape[0]
 
     @property
     def N(self) -> int:
-        return self.S.shape[1]
+        return self._SW.shape[1]
 
     @property
     def J(self) -> int:

@@ -1,5 +1,5 @@
 """HandTracker: the paper's visual modality (section II-A, "Vision data") as a LeafSystem;
-FingertipTracker: the playing fingertip's marker beside it."""
+FingertipTracker: the playing fingertip's marker beside it; PixelNoise: the eye's sensor noise."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from pydrake.systems.sensors import ImageRgba8U
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.perception.marker import MarkerConfig, MarkerState, step_marker
+from drake_mmimit.perception.noise import PixelNoiseTable, tick_rng
 from drake_mmimit.perception.optical_flow import (
     FlowTracker,
     FlowTrackerConfig,
@@ -169,3 +170,50 @@ class FingertipTracker(LeafSystem):
 
     def _calc_seen(self, context, output) -> None:
         output.SetAtIndex(0, float(self._state(context).seen))
+
+
+class PixelNoise(LeafSystem):
+    """The eye's sensor noise (#15): ``color_image`` with Gaussian noise of ``std`` grey
+    levels on each colour channel of each pixel, new at each frame (a window of a table
+    drawn once from ``seed``, at an offset drawn from the frame's tick on a ``period`` grid,
+    :class:`~drake_mmimit.perception.noise.PixelNoiseTable`: a run repeats bit for bit),
+    clipped to [0, 255].
+
+    .. pydrake_system::
+
+        name: PixelNoise
+        input_ports:
+        - color_image
+        output_ports:
+        - color_image
+
+    The output is computed when a tracker's tick evaluates it (cached for the other
+    tracker at the same instant): nothing renders unless a tracker asks.
+    """
+
+    def __init__(self, width: int, height: int, std: float, seed: int, period: float = 1.0 / 15.0):
+        super().__init__()
+        if not (np.isfinite(std) and std >= 0):
+            raise ConfigError(f"std: expected >= 0 grey levels, got {std!r}")
+        if not period > 0:
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
+        self._std, self._seed, self._period = float(std), int(seed), float(period)
+        self._shape = (int(height), int(width))
+        self._noise = PixelNoiseTable((*self._shape, 3), self._std, self._seed)  # drawn once
+        self._image = self.DeclareAbstractInputPort("color_image", AbstractValue.Make(ImageRgba8U(width, height)))
+        self.DeclareAbstractOutputPort(
+            "color_image",
+            lambda: AbstractValue.Make(ImageRgba8U(width, height)),
+            self._calc,
+            prerequisites_of_calc={self.time_ticket(), self._image.ticket()},
+        )
+
+    def _calc(self, context, output) -> None:
+        image = self._image.Eval(context)
+        out = output.get_mutable_value()
+        if image.data.shape[:2] != self._shape:
+            out.resize(image.width(), image.height())
+            out.mutable_data[:] = image.data
+            return
+        rng = tick_rng(self._seed, context.get_time(), self._period)
+        self._noise.apply(image.data, rng, out.mutable_data)

@@ -21,7 +21,7 @@ from drake_mmimit.keyboard import NoteEvent, notes_played
 from drake_mmimit.logs import PortLog
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import TEACHER_INSTANCE
-from drake_mmimit.scenario import DumpScenario, Scenario
+from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
 from drake_mmimit.score import spans_from_events
 from drake_mmimit.scripted import pad_position
 from drake_mmimit.senses import ModalityNormalisation
@@ -75,10 +75,10 @@ def _recorded(scenario: Scenario, logged: dict, events) -> Demonstration:
     ``points`` samples from ``record_start_s``, on their own clock (0 at the first)."""
     demo = scenario.demonstration
     keep = logged["time"] >= demo.record_start_s - 1e-9
-    times = logged["time"][keep][: demo.points]
-    if len(times) != demo.points:
-        raise RuntimeError(f"demonstration: recorded {len(times)} samples, expected {demo.points}")
-    kept = {name: values[keep][: demo.points] for name, values in logged.items()}
+    times = logged["time"][keep][: demo.record_points()]
+    if len(times) != demo.record_points():
+        raise RuntimeError(f"demonstration: recorded {len(times)} samples, expected {demo.record_points()}")
+    kept = {name: values[keep][: demo.record_points()] for name, values in logged.items()}
     return Demonstration(
         times=times - times[0],
         vision=kept["vision"],
@@ -103,7 +103,7 @@ def _recorded(scenario: Scenario, logged: dict, events) -> Demonstration:
 
 def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None) -> DemonstrationRun:
     """Runs the teacher through the station's camera and the robot's HandTracker and
-    records the Demonstration (``demonstration.points`` samples at ``rate_hz``)."""
+    records the Demonstration (``demonstration.record_points()`` samples at ``rate_hz``)."""
     scenario = teacher_scenario(scenario)
     demo = scenario.demonstration
     rig = StartRig(scenario, meshcat=meshcat, teacher=True)
@@ -220,3 +220,11 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
     }
     write_json_atomic(out / "demonstration.json", summary)
     return summary
+
+
+def record_demonstration(*, scenario_yaml: str, out: str) -> Demonstration:
+    """Runs the demonstration of ``scenario_yaml`` and writes it into ``out`` (in a worker
+    process: plain data in, the Demonstration out; its frames stay in the video)."""
+    run = run_demonstration(LoadScenario(data=scenario_yaml), progress=False)
+    write_demonstration(run, out)
+    return run.demonstration

@@ -5,10 +5,14 @@ and A, draw Fig. 2 and Fig. 4. The wiring itself is robot-agnostic
 
 from __future__ import annotations
 
+import copy
+import time
 from collections.abc import Sequence
+from concurrent.futures import Executor
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError
@@ -19,8 +23,8 @@ from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_at
 from drake_mmimit.pipelines.figures import figure_2, figure_4
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
-from drake_mmimit.scenario import DumpScenario, Scenario
-from drake_mmimit.seeding import rng_for
+from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
+from drake_mmimit.seeding import derive_seed, rng_for
 from drake_mmimit.senses import ICUB_MODALITIES, ModalityNormalisation
 
 
@@ -44,14 +48,92 @@ def run_exploration(
     modalities: Sequence[str] = tuple(ICUB_MODALITIES),
     progress: bool = True,
     meshcat=None,
+    executor: Executor | None = None,
 ) -> ExplorationRun:
-    """Babbles N primitives on the iCub station and records S and A (section II-A)."""
+    """Babbles N primitives on the iCub station and records S and A (section II-A).
+
+    The babbling runs in segments of ``exploration.segment_primitives`` primitives
+    (:func:`babbling_segments`), each from the arm's start; with ``executor`` the segments
+    run side by side on it (the same numbers, bit for bit, as one after the other)."""
     unknown = [m for m in modalities if m not in ICUB_MODALITIES]
     if unknown:
         raise ConfigError(f"modalities: unknown {unknown}, the station senses {list(ICUB_MODALITIES)}")
     if not modalities:
         raise ConfigError("modalities: expected at least one modality")
     primitives = sample_primitives(scenario, n_primitives)
+    segments = babbling_segments(scenario, n_primitives)
+    if len(segments) == 1:
+        return _babble(scenario, primitives, modalities, progress, meshcat)
+    started = time.perf_counter()
+    parts = [(segment_scenario(scenario, k), _slice(primitives, first, n)) for k, first, n in segments]
+    if executor is None or meshcat is not None:
+        runs = [_babble(sc, prims, modalities, progress, meshcat) for sc, prims in parts]
+    else:
+        futures = [
+            executor.submit(
+                babble_segment,
+                scenario_yaml=DumpScenario(sc),
+                magnitudes=prims.magnitudes.tolist(),
+                modalities=list(modalities),
+            )
+            for sc, prims in parts
+        ]
+        runs = [f.result() for f in tqdm(futures, desc="babbling segments", unit="segment", disable=not progress)]
+    provenance = _provenance(scenario, n_primitives)
+    provenance["segments"] = [
+        {"first": first, "n": n, "noise_seed": sc.random_seed}
+        for (_, first, n), (sc, _) in zip(segments, parts, strict=True)
+    ]
+    return ExplorationRun.concatenate(
+        runs, primitives, provenance=provenance, wall_seconds=time.perf_counter() - started
+    )
+
+
+def babbling_segments(scenario: Scenario, n_primitives: int) -> list[tuple[int, int, int]]:
+    """(segment k, first primitive, count) of each segment of a babbling of ``n_primitives``.
+
+    Primitive i is in segment i // ``exploration.segment_primitives`` (0: one segment),
+    whatever N is, so that babbling N' > N records the same first N columns as babbling N
+    (:meth:`SensorimotorDataset.first`). Each segment starts from the arm's start posture,
+    where in one long run primitive i starts where primitive i - 1's return stroke left it:
+    a primitive returns to where it started only up to the servo's following error and the
+    contacts it made (measured by ``tests/integration/test_explore.py``); that drift is what
+    a segment's first primitive does not inherit."""
+    size = scenario.exploration.segment_primitives or n_primitives
+    return [(k, first, min(size, n_primitives - first)) for k, first in enumerate(range(0, n_primitives, size))]
+
+
+def segment_scenario(scenario: Scenario, k: int) -> Scenario:
+    """Segment ``k``'s scenario: segment 0 is the scenario itself; a later segment draws its
+    own trial noise (sensors and start jitter) from a seed of its own, derived from the
+    scenario's (its primitives are the scenario's, :func:`sample_primitives`)."""
+    if k == 0:
+        return scenario
+    segment = copy.deepcopy(scenario)
+    segment.random_seed = derive_seed(scenario.random_seed, f"babbling.segment{k}")
+    return segment
+
+
+def babble_segment(*, scenario_yaml: str, magnitudes: list, modalities: list[str]) -> ExplorationRun:
+    """One segment, in a worker: the primitives of ``magnitudes`` (n x J, rad/s) babbled
+    on the station of ``scenario_yaml`` (plain data: it crosses process boundaries)."""
+    scenario = LoadScenario(data=scenario_yaml)
+    ex = scenario.exploration
+    primitives = ActuationPrimitives(np.asarray(magnitudes, float), ex.duration, ex.start)
+    return _babble(scenario, primitives, modalities, False, None)
+
+
+def _slice(primitives: ActuationPrimitives, first: int, n: int) -> ActuationPrimitives:
+    """Primitives ``first`` .. ``first + n - 1``, on a clock of their own (from ``start``)."""
+    return ActuationPrimitives(primitives.magnitudes[first : first + n].copy(), primitives.duration, primitives.start)
+
+
+def _provenance(scenario: Scenario, n: int) -> dict:
+    return {"seed": scenario.random_seed, "n": n, "robot": "icub_left_arm", "scenario_yaml": DumpScenario(scenario)}
+
+
+def _babble(scenario: Scenario, primitives: ActuationPrimitives, modalities, progress: bool, meshcat) -> ExplorationRun:
+    """One babbling run of ``primitives`` on the scenario's station, from the arm's start."""
     rig = StartRig(scenario, meshcat=meshcat)
     ports = rig.senses.modality_ports()
     validity = {m: p for m, p in rig.senses.validity_ports().items() if m in modalities}
@@ -76,12 +158,6 @@ def run_exploration(
         progress=progress,
     )
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
-    provenance = {
-        "seed": scenario.random_seed,
-        "n": primitives.N,
-        "robot": "icub_left_arm",
-        "scenario_yaml": DumpScenario(scenario),
-    }
     return exploration.run(
         run.context,
         wall_seconds=run.wall_seconds,
@@ -90,7 +166,7 @@ def run_exploration(
         joint_lower=lim[:, 0],
         joint_upper=lim[:, 1],
         normalisation=ModalityNormalisation(scenario),
-        provenance=provenance,
+        provenance=_provenance(scenario, primitives.N),
     )
 
 

@@ -20,7 +20,7 @@ from pydrake.geometry import Rgba
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
-from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
+from drake_mmimit.geometry import X_WEye, X_WKeyboard, arm_start_deg, intrinsics
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.diffik import DiffIKImitationController
 from drake_mmimit.imitation.wiring import AddImitation, Imitation
@@ -218,9 +218,10 @@ def check_imitation_inputs(dataset: SensorimotorDataset | None, demonstration: D
             raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
 
 
-def _baseline(scenario: Scenario, station) -> tuple[ImitationConfig, DiffIKImitationController, dict]:
+def _baseline(scenario: Scenario, senses) -> tuple[ImitationConfig, DiffIKImitationController, dict]:
     """The model-based baseline in the range search's slots: its settings (it reads the
-    touch reference, press or not, never the skin), the controller and its extra input."""
+    touch reference, press or not, never the skin), the controller and its extra input
+    (the joint angles as the encoders sense them)."""
     im = copy.deepcopy(scenario.imitation)
     im.modalities = list(dict.fromkeys([*im.modalities, "touch"]))
     im.dead_skin = im.infer_touch = False
@@ -229,7 +230,7 @@ def _baseline(scenario: Scenario, station) -> tuple[ImitationConfig, DiffIKImita
     controller = DiffIKImitationController(
         scenario, period=im.period, send_period=im.send_period, start=im.start_s, constrained=held, visual=visual
     )
-    return im, controller, {"joint_positions": station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")}
+    return im, controller, {"joint_positions": senses.proprioception.GetOutputPort("position_sensed")}
 
 
 def _variant(im: ImitationConfig) -> dict:
@@ -277,7 +278,7 @@ def imitate(
     joints = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")
     settings, controller, extra = scenario.imitation, None, {}
     if scenario.imitation.controller == "diffik":
-        settings, controller, extra = _baseline(scenario, station)
+        settings, controller, extra = _baseline(scenario, senses)
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
     imitation = AddImitation(
         builder=rig.builder,
@@ -289,7 +290,7 @@ def imitate(
         timestamp_input=station.GetInputPort(f"{ARM_INSTANCE}.command_timestamp"),
         settings=settings,
         joint_names=K.ARM_JOINT_NAMES,
-        start_proprioception=normalise_joints(np.deg2rad(scenario.arm.home_deg), lim[:, 0], lim[:, 1]),
+        start_proprioception=normalise_joints(np.deg2rad(arm_start_deg(scenario)), lim[:, 0], lim[:, 1]),
         controller=controller,
         extra_inputs=extra,
         log_ports={
@@ -322,7 +323,7 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
     """The ImitationResult of a finished run, from the imitation's log and the note events."""
     logged = imitation.read(run.context)
     held, rows, start = imitation.held, imitation.rows, imitation.start
-    home = np.deg2rad(scenario.arm.home_deg)
+    home = np.deg2rad(arm_start_deg(scenario))  # where this trial's arm started
     q = logged["joint_positions"]
     executed = {m: logged[m] for m in rows if m != "proprioception"}
     reference = {m: logged[f"{m}_reference"] for m in rows if m != "proprioception"}

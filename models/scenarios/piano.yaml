@@ -2,7 +2,7 @@
 # Defaults live in code (drake_mmimit/station.py); this file only overrides.
 random_seed: 0
 plant_config:
-  time_step: 0.002
+  time_step: 0.004
   discrete_contact_approximation: sap
 arm:
   home_deg: [-14.0, 85.0, 59.0, 78.0, 1.0, -24.0, -19.0]

@@ -36,7 +36,7 @@ def test_an_out_path_that_is_an_existing_file_is_refused_before_any_simulation(
     [
         ("exploration: {duration: fast}\n", "exploration.duration"),
         ("exploration: {vmin_deg_s: 5}\n", "exploration.vmin_deg_s"),
-        ("senses: {skin: {blink_probability: 7}}\n", "senses.skin.blink_probability"),
+        ("noise: {taxel_blink_probability: 7}\n", "noise.taxel_blink_probability"),
         ("arm: [1, 2\n", "malformed YAML"),
     ],
 )
@@ -99,3 +99,21 @@ def test_a_dask_scheduler_that_does_not_answer_is_one_line_before_any_simulation
     assert cli.main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert "no Dask scheduler answers at 'tcp://127.0.0.1:9'" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "melody, expected",
+    [
+        ("", "--melody: the melody is empty"),
+        ("E4 C6", "--melody: note 'C6' is outside the keyboard's octave"),
+        ("E4 Do4", "--melody: 'Do4' is not a note name"),
+    ],
+)
+@pytest.mark.parametrize("command", ["piano", "demonstrate"])
+def test_a_bad_melody_is_one_line_naming_the_note_before_any_simulation(
+    tmp_path, capsys, no_simulation, command, melody, expected
+):
+    out = tmp_path / "out"
+    assert cli.main([command, "--melody", melody, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert expected in err and "\n" not in err and not out.exists()

@@ -11,7 +11,8 @@ from drake_mmimit.scenario import Scenario
 
 @pytest.fixture(scope="module")
 def demo_run():
-    return run_demonstration(Scenario(), progress=False)
+    # No trial noise: from_video is compared with the tracker on the same (clean) frames.
+    return run_demonstration(Scenario().noiseless(), progress=False)
 
 
 def test_the_default_demonstration_has_135_points_at_5hz_and_the_two_notes_in_order(demo_run):
@@ -64,3 +65,18 @@ def test_from_video_of_the_cameras_frames_gives_the_visual_reference_within_3px_
     # H.264 smears the colour edges of the fingertip's blue marker (issue #14) inside the hand:
     # measured 1.9 px typical and 4.8 px at worst (3.0 at worst before the marker).
     assert np.median(error_px) <= 3.0 and error_px.max() <= 5.0, (np.median(error_px), error_px.max())
+
+
+def test_a_melody_with_a_black_key_and_a_repeated_note_is_demonstrated_press_for_press():
+    """#17 must-show 1: the key events equal the melody; the repeat is two presses."""
+    scenario = Scenario()
+    d = scenario.demonstration
+    d.keys = ["F#4", "G4", "G4:0.6"]
+    d.lead_in_s, d.move_s, d.press_s, d.hold_s, d.points = 0.4, 2.0, 0.7, 0.8, 0
+    dut = run_demonstration(scenario, progress=False).demonstration
+    assert [e.key for e in dut.key_events] == ["F#4", "G4", "G4"]
+    assert dut.notes == ["F#4", "G4", "G4"]
+    first, second = dut.key_events[1:]
+    assert first.off < second.on  # the finger lifted between: two presses
+    assert dut.T == d.record_points() and dut.times[-1] >= d.path_seconds() - d.record_start_s
+    assert dut.vision_valid.mean() > 0.9 and dut.fingertip_valid.mean() > 0.9

@@ -105,7 +105,7 @@ def test_cli_explore_rejects_vmin_above_vmax(tmp_path, capsys):
 def test_a_saved_datasets_provenance_rebuilds_the_scenario_that_made_it(tmp_path):
     scenario = Scenario(random_seed=5)
     scenario.eye.camera.width, scenario.eye.camera.height = 240, 180
-    scenario.senses.skin.blink_probability = 0.02
+    scenario.noise.taxel_blink_probability = 0.02
     scenario.senses.tracker.flow.max_features = 60
     scenario.plant_config.time_step = 0.001
     scenario.exploration.duration = 0.4
@@ -114,7 +114,7 @@ def test_a_saved_datasets_provenance_rebuilds_the_scenario_that_made_it(tmp_path
     rebuilt = LoadScenario(data=loaded.provenance[0]["scenario_yaml"])
     assert DumpScenario(rebuilt) == DumpScenario(scenario)
     assert (rebuilt.eye.camera.width, rebuilt.eye.camera.height) == (240, 180)
-    assert rebuilt.senses.skin.blink_probability == 0.02 and rebuilt.plant_config.time_step == 0.001
+    assert rebuilt.noise.taxel_blink_probability == 0.02 and rebuilt.plant_config.time_step == 0.001
     # The normalisation is data a machine can compare: the vision block's image size.
     assert loaded.normalisation["vision"]["width"] == 240 and loaded.normalisation["vision"]["height"] == 180
     np.testing.assert_allclose(loaded.normalisation["proprioception"]["lower"], np.deg2rad(K.ARM_LIMITS_DEG[:, 0]))

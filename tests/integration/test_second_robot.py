@@ -133,7 +133,7 @@ def _planar_rig(tmp_path, num_joints: int, textured: bool):
     proprioception = builder.AddSystem(Proprioception([-2.0] * num_joints, [2.0] * num_joints))
     builder.Connect(demux.get_output_port(0), proprioception.get_input_port())
     ports = {
-        "proprioception": proprioception.get_output_port(),
+        "proprioception": proprioception.GetOutputPort("proprioception"),
         "vision": tracker.GetOutputPort("hand_position"),
         "vision_valid": tracker.GetOutputPort("valid"),
         "velocity": interface.GetInputPort("velocity"),

@@ -84,7 +84,7 @@ def test_arm_comes_to_rest_100ms_after_the_command_stops():
 
 
 def test_locked_joint_does_not_move_under_command():
-    scenario = Scenario()
+    scenario = Scenario().noiseless()  # the arm starts at home_deg
     scenario.arm.locked_joints = ["shoulder_yaw"]
     command = ConstantVectorSource(np.deg2rad(np.full(7, 20.0)))
     _, x = _run(scenario, command, seconds=0.8)

@@ -76,7 +76,7 @@ def test_tracked_hand_follows_the_projected_hand_while_babbling():
 
 
 def test_a_fingertip_press_lights_that_fingertip_and_touch_follows_within_200ms():
-    scenario = Scenario()
+    scenario = Scenario().noiseless()  # no blinking: which taxels the contact lights
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
     senses = AddSenses(builder=builder, station=station, scenario=scenario)
@@ -106,7 +106,7 @@ def test_a_fingertip_press_lights_that_fingertip_and_touch_follows_within_200ms(
 
 def test_blinking_skin_without_contact_never_makes_a_touch():
     scenario = Scenario()
-    scenario.senses.skin.blink_probability = 0.05
+    scenario.noise.taxel_blink_probability = 0.05
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
     senses = AddSenses(builder=builder, station=station, scenario=scenario)
@@ -121,14 +121,32 @@ def test_blinking_skin_without_contact_never_makes_a_touch():
     assert touch.FindLog(context).data().max() == 0.0
 
 
+def test_noisy_encoders_give_every_reader_at_one_instant_the_same_angles_and_proprioception_follows():
+    lim = np.deg2rad(K.ARM_LIMITS_DEG)
+    dut = Proprioception(lim[:, 0], lim[:, 1], noise_std=np.deg2rad(0.05), seed=5)
+    context = dut.CreateDefaultContext()
+    q = np.deg2rad(np.array([-14.0, 85.0, 59.0, 78.0, 1.0, -24.0, -19.0]))
+    dut.get_input_port().FixValue(context, q)
+    readings = []
+    for k in range(300):
+        context.SetTime(0.01 * k)
+        readings.append(dut.GetOutputPort("position_sensed").Eval(context).copy())
+        s = dut.GetOutputPort("proprioception").Eval(context)
+        np.testing.assert_allclose(s, (readings[-1] - lim[:, 0]) / (lim[:, 1] - lim[:, 0]), rtol=0, atol=1e-15)
+    error_deg = np.rad2deg(np.array(readings) - q)
+    assert 0.04 < error_deg.std() < 0.06
+    context.SetTime(0.01 * 7)
+    assert np.array_equal(dut.GetOutputPort("position_sensed").Eval(context), readings[7])
+
+
 def test_proprioception_system_maps_limits_to_0_and_1():
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
     dut = Proprioception(lim[:, 0], lim[:, 1])
     context = dut.CreateDefaultContext()
     dut.get_input_port().FixValue(context, lim[:, 0])
-    np.testing.assert_allclose(dut.get_output_port().Eval(context), 0.0)
+    np.testing.assert_allclose(dut.GetOutputPort("proprioception").Eval(context), 0.0)
     dut.get_input_port().FixValue(context, lim[:, 1])
-    np.testing.assert_allclose(dut.get_output_port().Eval(context), 1.0)
+    np.testing.assert_allclose(dut.GetOutputPort("proprioception").Eval(context), 1.0)
 
 
 def test_hand_tracker_given_a_wrong_sized_image_goes_invalid_and_keeps_running(scenario):
@@ -208,7 +226,7 @@ def _taxels_during_a_press(scenario):
 
 
 def test_a_force_threshold_keeps_the_taxels_off_until_the_contact_presses_that_hard():
-    light, firm, impossible = Scenario(), Scenario(), Scenario()
+    light, firm, impossible = (Scenario().noiseless() for _ in range(3))  # no blinking
     firm.senses.skin.min_force_n = 1.2  # the key's spring gives about 1 N; its stop more
     impossible.senses.skin.min_force_n = 100.0
     any_contact = _taxels_during_a_press(light).any(axis=1)

@@ -31,7 +31,7 @@ from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
         ("keyboard: {monitor_period: 0}", "keyboard.monitor_period"),
         ("eye: {camera: {width: 0}}", "eye.camera.width"),
         ("eye: {renderer_backend: OSMesa}", "eye.renderer_backend"),
-        ("senses: {skin: {blink_probability: 7}}", "senses.skin.blink_probability"),
+        ("noise: {taxel_blink_probability: 7}", "noise.taxel_blink_probability"),
         ("senses: {skin: {window: 0}}", "senses.skin.window"),
         ("senses: {skin: {threshold: 1.5}}", "senses.skin.threshold"),
         ("senses: {tracker: {period: 0}}", "senses.tracker.period"),
@@ -65,13 +65,13 @@ def test_a_bad_value_anywhere_is_refused_at_load_with_one_line_naming_the_dotted
 def test_dump_then_load_rebuilds_a_changed_scenario_field_for_field():
     scenario = Scenario(random_seed=7)
     scenario.eye.camera.width, scenario.eye.camera.height = 240, 180
-    scenario.senses.skin.blink_probability = 0.05
+    scenario.noise.taxel_blink_probability = 0.05
     scenario.senses.tracker.flow.max_features = 50
     scenario.plant_config.time_step = 0.001
     scenario.arm.locked_joints = ["shoulder_yaw"]
     again = LoadScenario(data=DumpScenario(scenario))
     assert DumpScenario(again) == DumpScenario(scenario)
-    assert again.eye.camera.width == 240 and again.senses.skin.blink_probability == 0.05
+    assert again.eye.camera.width == 240 and again.noise.taxel_blink_probability == 0.05
     assert again.plant_config.time_step == 0.001 and again.arm.locked_joints == ["shoulder_yaw"]
     assert DumpScenario(Scenario()) != DumpScenario(scenario)
 

@@ -1,0 +1,69 @@
+"""Independent trials (#15): every trial's noise comes from its seed; with none, the runs
+are the deterministic ones of the code before trial noise (tests/golden.py)."""
+
+import numpy as np
+import pytest
+from golden import GOLDEN, golden_runs, short_demonstration, short_scenario
+
+from drake_mmimit.geometry import arm_start_deg
+from drake_mmimit.pipelines.demonstrate import run_demonstration
+from drake_mmimit.pipelines.explore import run_exploration
+from drake_mmimit.pipelines.imitate import imitate
+from drake_mmimit.scenario import Scenario
+
+
+def as_before_trial_noise(scenario: Scenario) -> Scenario:
+    """The settings of the code the golden runs came from: a 2 ms plant step and one
+    babbling run (the 4 ms step and the segments came with #15, and are not noise)."""
+    scenario.plant_config.time_step = 0.002
+    scenario.exploration.segment_primitives = 0
+    return scenario
+
+
+def test_with_every_noise_setting_at_zero_the_runs_equal_the_code_before_trial_noise_bit_for_bit():
+    expected = dict(np.load(GOLDEN))
+    got = golden_runs(as_before_trial_noise(Scenario().noiseless()))
+    assert sorted(got) == sorted(expected)
+    differing = [k for k in expected if not np.array_equal(got[k], expected[k])]
+    assert not differing, f"differ from the golden runs: {differing}"
+
+
+@pytest.fixture(scope="module")
+def shared():
+    """One babbling (seed 3, 2 primitives) and one short demonstration, with noise on."""
+    scenario = short_scenario(Scenario())
+    dataset = run_exploration(scenario, 2, progress=False).dataset
+    demonstration = short_demonstration(run_demonstration(scenario, progress=False).demonstration, 2.0)
+    return dataset, demonstration
+
+
+def _trial(shared, controller: str, seed: int) -> np.ndarray:
+    dataset, demonstration = shared
+    scenario = short_scenario(Scenario())
+    scenario.random_seed = seed
+    scenario.imitation.controller = controller
+    result = imitate(dataset, demonstration, scenario, progress=False, record=False)
+    return np.hstack([result.joint_positions, result.executed[result.visual]])
+
+
+@pytest.mark.parametrize("controller", ["diffik", "range_search"])
+def test_two_seeds_give_two_trials_and_one_seed_the_same_trial_bit_for_bit(shared, controller):
+    first, again, other = (_trial(shared, controller, s) for s in (11, 11, 12))
+    assert np.array_equal(first, again)
+    assert not np.allclose(first, other, rtol=0, atol=1e-6)
+    if controller == "diffik":  # the noise is small: the baseline's two trials stay close
+        assert np.rad2deg(np.abs(first[:, :7] - other[:, :7])).max() < 5.0
+
+
+def test_the_start_posture_jitter_is_within_its_bound_and_seeded():
+    scenario = Scenario()
+    starts = []
+    for seed in range(20):
+        scenario.random_seed = seed
+        starts.append(arm_start_deg(scenario))
+    offsets = np.array(starts) - scenario.arm.home_deg
+    assert np.abs(offsets).max() <= scenario.noise.start_jitter_deg
+    assert np.abs(offsets).max() > 0.5 * scenario.noise.start_jitter_deg
+    scenario.random_seed = 7
+    assert np.array_equal(arm_start_deg(scenario), starts[7])
+    assert np.array_equal(arm_start_deg(scenario.noiseless()), scenario.arm.home_deg)
