@@ -75,7 +75,9 @@ class RangeSearchImitationController(LeafSystem):
         self._sensed = []
         self._references = []
         for name, idx in self.core.rows.items():
-            self._sensed.append((self.DeclareVectorInputPort(name, dataset.blocks[name].shape[0]), np.array(idx)))
+            size = dataset.blocks[name].shape[0]
+            rows = slice(None) if list(idx) == list(range(size)) else np.array(idx)  # a slice copies nothing
+            self._sensed.append((self.DeclareVectorInputPort(name, size), rows, len(idx)))
             self._references.append(self.DeclareVectorInputPort(f"{name}_reference", len(idx)))
         self._valid = [self.DeclareVectorInputPort(f"{v}_valid", 1) for v in validity]
         self._e = np.zeros(self.core.M)
@@ -117,9 +119,8 @@ class RangeSearchImitationController(LeafSystem):
     def wanted_displacement(self, context) -> np.ndarray:
         """e = reference - state on the active rows, at ``context``."""
         k = 0
-        for (sensed, idx), reference in zip(self._sensed, self._references, strict=True):
-            n = len(idx)
-            self._e[k : k + n] = reference.Eval(context) - sensed.Eval(context)[idx]
+        for (sensed, rows, n), reference in zip(self._sensed, self._references, strict=True):
+            np.subtract(reference.Eval(context), sensed.Eval(context)[rows], out=self._e[k : k + n])
             k += n
         return self._e
 

@@ -29,12 +29,27 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from pykdtree.kdtree import KDTree
+from scipy.linalg.lapack import dgesdd
 from scipy.optimize import nnls
 from scipy.spatial import cKDTree
 
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.settings import SearchSettings
+
+
+def _pinv(a: np.ndarray, rcond: float) -> np.ndarray:
+    """``np.linalg.pinv(a, rcond)`` for a real matrix: the SVD by LAPACK's dgesdd (numpy's
+    algorithm; scipy's call skips numpy's generic wrapping: 6 us against 10 on our 4 x 20),
+    then pinv's operations in pinv's order (the same bits here, a test checks it)."""
+    u, s, vt, info = dgesdd(a, full_matrices=0)
+    if info != 0:  # did not converge: numpy's own SVD raises LinAlgError the same way
+        u, s, vt = np.linalg.svd(a, full_matrices=False)
+    large = s > rcond * s.max()
+    s = np.divide(1, s, where=large, out=s)
+    s[~large] = 0
+    return np.matmul(vt.T, np.multiply(s[:, np.newaxis], u.T))
 
 
 @dataclass(frozen=True)
@@ -118,7 +133,11 @@ class RangeSearchImitation:
         np.compress(valid, dataset.A, axis=1, out=self.A[:, :n1])
         if returns is not None:
             np.compress(returns, dataset.A_return, axis=1, out=self.A[:, n1:])
-        self._tree = cKDTree(SW_T)
+        # The k nearest by pykdtree (its query costs 6 us where cKDTree's costs 13, measured:
+        # the controller's update, #15), the radius by cKDTree (pykdtree has no ball query).
+        k_nearest = self.settings.k_nearest > 0
+        self._tree = KDTree(SW_T) if k_nearest else cKDTree(SW_T)
+        self._query = np.empty((1, SW_T.shape[1]))  # the one query point, reused
         self._SW = SW_T.T  # rows x columns, a view
         self._scale = float(scale) * self.settings.gain
 
@@ -136,11 +155,12 @@ class RangeSearchImitation:
 
     def neighbours(self, e: np.ndarray) -> np.ndarray:
         """Indices of the columns of S near the wanted displacement ``e`` (sorted)."""
-        q = self._w * e
+        q = np.multiply(self._w, e, out=self._query[0])
         if self.settings.k_nearest > 0:
             k = min(int(self.settings.k_nearest), self.N)
-            _, idx = self._tree.query(q, k=k)
-            return np.sort(np.atleast_1d(idx))
+            idx = self._tree.query(self._query, k=k)[1].reshape(-1).astype(np.intp)
+            idx.sort()
+            return idx
         return np.array(sorted(self._tree.query_ball_point(q, self.settings.radius)), dtype=int)
 
     def command(self, e: Sequence[float], posture_error: Sequence[float] | None = None) -> SearchResult:
@@ -149,7 +169,7 @@ class RangeSearchImitation:
         ``posture_error``: start posture - current posture, in the dataset's normalised
         proprioception (J,), used by the jacobian solver's null-space pull."""
         e = np.asarray(e, float)
-        if e.shape != (self.M,) or not np.all(np.isfinite(e)):
+        if e.shape != (self.M,) or not np.isfinite(e).all():
             raise ConfigError(f"e: expected {self.M} finite values ({self.row_names}), got {e!r}")
         idx = self.neighbours(e)
         if len(idx) == 0:
@@ -169,5 +189,5 @@ class RangeSearchImitation:
         if self.settings.solver == "nnls":
             w, _ = nnls(S_n, target)
         else:
-            w = np.linalg.pinv(S_n, rcond=self.settings.rcond) @ target
+            w = _pinv(S_n, self.settings.rcond) @ target
         return SearchResult(self._scale * (self.A[:, idx] @ w), len(idx), False, w)

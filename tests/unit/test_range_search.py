@@ -101,3 +101,17 @@ def test_the_posture_pull_moves_only_what_the_sensed_rows_do_not_feel():
     extra = pulled.command(e, posture_error=[0.1, -0.2, 0.3]).command - plain.command(e).command
     assert np.linalg.norm(extra) > 1e-3  # the pull does move the joints
     np.testing.assert_allclose(M[:2] @ extra, 0.0, atol=1e-3 * np.linalg.norm(extra))  # unseen by vision
+
+
+def test_the_solve_s_pseudo_inverse_is_numpys_bit_for_bit():
+    """search._pinv (LAPACK's dgesdd through scipy, then pinv's operations) is what
+    np.linalg.pinv returns, so the faster update (#15) plays the same runs."""
+    from drake_mmimit.imitation.search import _pinv
+
+    rng = np.random.default_rng(5)
+    for shape in [(4, 20), (4, 30), (7, 20), (3, 3), (4, 2)]:
+        for _ in range(50):
+            a = rng.normal(size=shape) * rng.uniform(1e-3, 1.0, size=(shape[0], 1))
+            assert np.array_equal(_pinv(a, 1e-15), np.linalg.pinv(a, rcond=1e-15))
+            a[0] = 0.0  # a rank-deficient one: the cut-off
+            assert np.array_equal(_pinv(a, 1e-15), np.linalg.pinv(a, rcond=1e-15))
