@@ -128,6 +128,8 @@ def _apply_imitation_options(scenario: Scenario, args) -> None:
     if getattr(args, "dead_skin", False):
         scenario.imitation.dead_skin = True
         scenario.imitation.infer_touch = True
+    if getattr(args, "learn", None) is not None:
+        scenario.imitation.learning.enabled = args.learn == "on"
 
 
 def _print_presses(summary: dict) -> None:
@@ -175,6 +177,12 @@ def _print_imitation(summary: dict) -> None:
         f"held joint(s) max deviation: {held or '(none)'}; void searches {summary['void_searches']} of "
         f"{summary['control_ticks']} ticks; neighbours per tick median {summary['neighbours_per_tick']['median']:g}"
     )
+    learning = summary["learning_while_playing"]
+    if learning["mode"] == "on":
+        print(
+            f"learning while playing: {learning['columns_added']} columns added to S and A, "
+            f"{learning['seconds_probing']:.1f} s probing"
+        )
     if summary["touch_error_percent"]:
         inferred = "inferred" in summary["touch_error_percent"]
         print(
@@ -378,9 +386,16 @@ IMITATION = [
         action="store_true",
         help="the skin is dead: the controller uses touch inferred from proprioception",
     ),
+    _option(
+        "--learn",
+        choices=("on", "off"),
+        default=None,
+        help="learning while playing (paper III-B): stuck or void, babble a few small primitives and add "
+        "their columns (default: the scenario's imitation.learning.enabled, off)",
+    ),
 ]
 #: The experiments that take no imitation options still read them (as their defaults).
-NO_IMITATION_OPTIONS = {"variant": None, "radius": None, "lock_joint": False, "dead_skin": False}
+NO_IMITATION_OPTIONS = {"variant": None, "radius": None, "lock_joint": False, "dead_skin": False, "learn": None}
 
 
 def _experiment_options(repetitions: int) -> list:

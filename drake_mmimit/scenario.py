@@ -34,7 +34,7 @@ from drake_mmimit.perception.marker import MarkerConfig
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
 from drake_mmimit.score import DEFAULT_TOLERANCE_S
-from drake_mmimit.settings import DEFAULT_VARIANT, SearchSettings, Variant
+from drake_mmimit.settings import DEFAULT_VARIANT, LearningSettings, SearchSettings, Variant
 
 __all__ = [
     "ArmConfig",
@@ -448,7 +448,9 @@ class ImitationConfig:
     measured, hidden, for the errors), and ``infer_touch`` then feeds it the touch inferred
     from proprioception instead (section II-C), found by the range search ``inference``.
     ``score_tolerance_s``: the strict score widens each teacher press by this on each side
-    (the robot may lag; :mod:`drake_mmimit.score`).
+    (the robot may lag; :mod:`drake_mmimit.score`). ``learning``: learning while playing
+    (paper III-B, off by default; :class:`~drake_mmimit.settings.LearningSettings`): stuck
+    or void, the range search babbles small probes and adds their columns.
     """
 
     modalities: list[str] = field(default_factory=lambda: list(Variant(DEFAULT_VARIANT).modalities))
@@ -463,6 +465,7 @@ class ImitationConfig:
     infer_touch: bool = False
     inference: SearchSettings = field(default_factory=lambda: SearchSettings(k_nearest=10, include_return=True))
     score_tolerance_s: float = DEFAULT_TOLERANCE_S
+    learning: LearningSettings = field(default_factory=LearningSettings)
 
     def validate(self, prefix: str = "imitation.") -> None:
         allowed = ("proprioception", "vision", "touch", "orientation", "fingertip")
@@ -484,6 +487,7 @@ class ImitationConfig:
             _fail(prefix, "controller", "'range_search' or 'diffik'", self.controller)
         self.search.validate(f"{prefix}search.")
         self.inference.validate(f"{prefix}inference.")
+        self.learning.validate(f"{prefix}learning.")
         if not self.period > 0:
             _fail(prefix, "period", "> 0 s", self.period)
         if not 0 < self.send_period <= self.period:

@@ -19,6 +19,42 @@ SOLVERS = ("pinv", "nnls", "jacobian")
 
 
 @dataclass
+class LearningSettings:
+    """Learning while playing (paper section III-B: when a search is void the robot "should
+    go back to exploring"; #17). Off by default (``enabled``).
+
+    When a search is void, or the wanted displacement's norm has not fallen below
+    (1 - ``stall_fraction``) of its best for ``stall_ticks`` control ticks (2 s at 5 Hz), the
+    controller babbles ``probes`` small primitives around the current posture: each
+    +v for ``half_stroke_ticks`` control ticks, then -v as long (so it returns), with v
+    drawn uniformly within babbling's velocity ranges (``exploration.vmin_deg_s`` ...
+    ``vmax_deg_s``) times ``scale`` and the held joints at 0. Each stroke's effect on the
+    active rows, with its velocity scaled to babbling's half-stroke, becomes a column of S
+    and A searched from the next tick on (both strokes when the variant searches returns),
+    at most ``max_columns`` in a run. It never starts while the touch reference says a key
+    should be down, and a probe stops (its strokes unrecorded) when that reference turns on.
+    """
+
+    enabled: bool = False
+    stall_ticks: int = 10
+    stall_fraction: float = 0.05
+    probes: int = 2
+    half_stroke_ticks: int = 3
+    scale: float = 0.5
+    max_columns: int = 40
+
+    def validate(self, prefix: str = "") -> None:
+        for name, low in (("stall_ticks", 1), ("probes", 1), ("half_stroke_ticks", 1), ("max_columns", 1)):
+            value = getattr(self, name)
+            if int(value) != value or value < low:
+                raise ConfigError(f"{prefix}{name}: expected a whole number >= {low}, got {value!r}")
+        if not (np.isfinite(self.stall_fraction) and 0 <= self.stall_fraction < 1):
+            raise ConfigError(f"{prefix}stall_fraction: expected in [0, 1), got {self.stall_fraction!r}")
+        if not (np.isfinite(self.scale) and 0 < self.scale <= 1):
+            raise ConfigError(f"{prefix}scale: expected in (0, 1] (of babbling's ranges), got {self.scale!r}")
+
+
+@dataclass
 class SearchSettings:
     """How neighbours are found and combined (defaults: the paper's variant, section II-B).
 

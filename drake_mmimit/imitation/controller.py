@@ -11,7 +11,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.search import ActiveRows, RangeSearchImitation
-from drake_mmimit.settings import SearchSettings
+from drake_mmimit.settings import LearningSettings, SearchSettings
 
 
 class RangeSearchImitationController(LeafSystem):
@@ -42,6 +42,16 @@ class RangeSearchImitationController(LeafSystem):
         - num_neighbours
         - void_searches
         - skipped_ticks
+        - learned_columns
+        - learning_ticks
+
+    With ``learning`` (:class:`~drake_mmimit.settings.LearningSettings`, enabled) it learns
+    while playing (paper III-B): stuck or void, it babbles small probes around the posture
+    (velocities within ``velocity_range`` (rad/s, J each) times the settings' scale, the
+    ``held`` joints at 0, drawn from ``seed`` and the probe's number) and searches their
+    columns beside the dataset's from then on. The columns live in the Context (discrete
+    state); ``learned_columns`` counts them and ``learning_ticks`` the control ticks spent
+    probing.
 
     ``velocity`` and ``command_timestamp`` have the names of the station's inputs
     (``icub.velocity``, ``icub.command_timestamp``), like the BabblingSource's. Units: the
@@ -57,6 +67,10 @@ class RangeSearchImitationController(LeafSystem):
         send_period: float = 0.05,
         start: float = 0.0,
         validity: Sequence[str] = (),
+        learning: LearningSettings | None = None,
+        velocity_range: tuple[Sequence[float], Sequence[float]] | None = None,
+        held: Sequence[int] = (),
+        seed: int = 0,
     ):
         super().__init__()
         if not (np.isfinite(period) and period > 0):
@@ -94,6 +108,14 @@ class RangeSearchImitationController(LeafSystem):
         )
         # [v (J), stamp, neighbours, void searches, skipped ticks, start posture (J), posture kept]
         self._state = self.DeclareDiscreteState(2 * J + 5)
+        self._learning = None
+        if learning is not None and learning.enabled:
+            learning.validate("learning.")
+            if velocity_range is None:
+                raise ConfigError("velocity_range: expected (vmin, vmax) in rad/s for learning while playing")
+            touch = self._references[names.index("touch")] if "touch" in names else None
+            self._learning = _Learner(self.core, learning, velocity_range, held, seed, dataset.duration, period, touch)
+            self._learned = self.DeclareDiscreteState(self._learning.size)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, start, self._solve)
         self.DeclarePeriodicDiscreteUpdateEvent(send_period, start, self._send)
         ticket = {self.discrete_state_ticket(self._state)}
@@ -105,16 +127,35 @@ class RangeSearchImitationController(LeafSystem):
             ("skipped_ticks", J + 3, J + 4),
         ):
             self.DeclareVectorOutputPort(name, b - a, self._slice_output(a, b), prerequisites_of_calc=ticket)
+        for name in ("learned_columns", "learning_ticks"):
+            self.DeclareVectorOutputPort(name, 1, self._learning_output(name), prerequisites_of_calc=ticket)
 
     @property
     def period(self) -> float:
         return self._period
+
+    def _learning_output(self, name: str):
+        def calc(context, output):
+            if self._learning is None:
+                output.SetAtIndex(0, 0.0)
+                return
+            output.SetAtIndex(0, self._learning.counter(context.get_discrete_state(self._learned).value(), name))
+
+        return calc
 
     def _slice_output(self, a: int, b: int):
         def calc(context, output):
             output.SetFromVector(context.get_discrete_state(self._state).value()[a:b])
 
         return calc
+
+    def _sensed_rows(self, context) -> np.ndarray:
+        """The sensed values on the active rows (what a probe's stroke moves)."""
+        out, k = self._learning.sensed, 0
+        for sensed, rows, n in self._sensed:
+            out[k : k + n] = sensed.Eval(context)[rows]
+            k += n
+        return out
 
     def wanted_displacement(self, context) -> np.ndarray:
         """e = reference - state on the active rows, at ``context``."""
@@ -128,6 +169,8 @@ class RangeSearchImitationController(LeafSystem):
         x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         J = self._J
         if not all(port.Eval(context)[0] > 0.5 for port in self._valid):
+            if self._learning is not None:  # a probe whose sense is lost stops unrecorded
+                self._learning.stop(discrete_state.get_mutable_vector(self._learned).get_mutable_value())
             x[:J] = 0.0
             x[J + 1] = 0.0
             x[J + 3] += 1.0
@@ -144,7 +187,17 @@ class RangeSearchImitationController(LeafSystem):
                 x[J + 4 : 2 * J + 4] = s
                 x[2 * J + 4] = 1.0
             posture_error = x[J + 4 : 2 * J + 4] - s
-        result = self.core.command(self.wanted_displacement(context), posture_error)
+        e = self.wanted_displacement(context)
+        if self._learning is not None:
+            learned = discrete_state.get_mutable_vector(self._learned).get_mutable_value()
+            probe = self._learning.probe_command(context, learned, self._sensed_rows(context))
+            if probe is not None:  # probing: the probe's stroke, not the search's command
+                x[:J] = probe
+                return
+            result = self.core.command(e, posture_error, extra=self._learning.columns(learned))
+            self._learning.after_search(context, learned, e, result.void, self._sensed_rows(context))
+        else:
+            result = self.core.command(e, posture_error)
         x[:J] = result.command
         x[J + 1] = result.neighbours
         if result.void:
@@ -153,3 +206,102 @@ class RangeSearchImitationController(LeafSystem):
     def _send(self, context, discrete_state) -> None:
         x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         x[self._J] = context.get_time()
+
+
+class _Learner:
+    """The bookkeeping of learning while playing, over one discrete-state vector (layout in
+    ``__init__``); the probe's velocity is drawn from (seed, probe number), so a run repeats."""
+
+    def __init__(self, core, settings: LearningSettings, velocity_range, held, seed, duration, period, touch_reference):
+        self.core, self.settings = core, settings
+        self.vmin, self.vmax = (np.asarray(v, float) * settings.scale for v in velocity_range)
+        self.held = list(held)
+        self.seed = int(seed)
+        self.touch = touch_reference
+        M, J, L = core.M, core.J, settings.max_columns
+        # A column learned from a stroke of h control ticks at velocity v moved the rows as
+        # babbling's primitive of velocity v * (h T) / (d / 2) would in its half-stroke d/2.
+        self.to_primitive = settings.half_stroke_ticks * period / (duration / 2)
+        self.returns = core.settings.include_return
+        names = ["mode", "tick", "probes_left", "probe", "best", "stall", "columns", "ticks"]
+        self.at = {n: i for i, n in enumerate(names)}
+        k = len(names)
+        self.v = slice(k, k + J)
+        self.s0 = slice(k + J, k + J + M)
+        self.SW = slice(k + J + M, k + J + M + M * L)
+        self.A = slice(self.SW.stop, self.SW.stop + J * L)
+        self.size = self.A.stop
+        self.M, self.J, self.L = M, J, L
+        self.sensed = np.zeros(M)  # scratch for the controller's reading of the active rows
+
+    def stop(self, x) -> None:
+        x[self.at["mode"]], x[self.at["stall"]] = 0, 0
+
+    def counter(self, x, name: str) -> float:
+        return float(x[self.at["columns"]] if name == "learned_columns" else x[self.at["ticks"]])
+
+    def columns(self, x) -> tuple[np.ndarray, np.ndarray]:
+        n = int(x[self.at["columns"]])
+        return x[self.SW].reshape(self.M, self.L)[:, :n], x[self.A].reshape(self.J, self.L)[:, :n]
+
+    def _key_wanted(self, context) -> bool:
+        return self.touch is not None and self.touch.Eval(context)[0] > 0.5
+
+    def _new_velocity(self, x) -> None:
+        rng = np.random.default_rng([self.seed, int(x[self.at["probe"]])])
+        x[self.at["probe"]] += 1
+        v = rng.uniform(self.vmin, self.vmax)
+        v[self.held] = 0.0
+        x[self.v] = v
+
+    def after_search(self, context, x, e, void: bool, sensed: np.ndarray) -> None:
+        """After a search tick: is the imitation stuck (void, or no progress)? Then start."""
+        at, s = self.at, self.settings
+        error = float(np.linalg.norm(self.core.weights * e))
+        if x[at["stall"]] == 0 or error < (1 - s.stall_fraction) * x[at["best"]]:
+            x[at["best"]] = error
+            x[at["stall"]] = 1
+        else:
+            x[at["stall"]] += 1
+        stuck = void or x[at["stall"]] > s.stall_ticks
+        room = x[at["columns"]] + (2 if self.returns else 1) <= self.L
+        if stuck and room and not self._key_wanted(context):
+            x[at["mode"]], x[at["tick"]], x[at["probes_left"]] = 1, 0, s.probes
+            self._new_velocity(x)
+            x[self.s0] = sensed  # where the stroke starts (its column: where it ends - this)
+
+    def _append(self, x, dS: np.ndarray, v: np.ndarray) -> None:
+        n = int(x[self.at["columns"]])
+        if n >= self.L:
+            return
+        x[self.SW].reshape(self.M, self.L)[:, n] = self.core.weights * dS
+        x[self.A].reshape(self.J, self.L)[:, n] = v * self.to_primitive
+        x[self.at["columns"]] = n + 1
+
+    def probe_command(self, context, x, sensed: np.ndarray) -> np.ndarray | None:
+        """While probing, the stroke's velocity (and the columns of finished strokes)."""
+        at, h = self.at, self.settings.half_stroke_ticks
+        if x[at["mode"]] < 0.5:
+            return None
+        if self._key_wanted(context):  # a key should be held: stop, record the stroke nothing
+            self.stop(x)
+            return None
+        x[at["ticks"]] += 1
+        tick = int(x[at["tick"]])
+        v = x[self.v]
+        if tick == h:  # the forward stroke ends
+            self._append(x, sensed - x[self.s0], v)
+            x[self.s0] = sensed
+        elif tick == 2 * h:
+            if self.returns:
+                self._append(x, sensed - x[self.s0], -v)
+            x[at["probes_left"]] -= 1
+            if x[at["probes_left"]] <= 0 or x[at["columns"]] + (2 if self.returns else 1) > self.L:
+                self.stop(x)
+                return None
+            x[at["tick"]] = 0
+            self._new_velocity(x)
+            x[self.s0] = sensed
+            tick = 0
+        x[at["tick"]] = tick + 1
+        return (v if tick < h else -v).copy()

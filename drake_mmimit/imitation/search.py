@@ -163,21 +163,54 @@ class RangeSearchImitation:
             return idx
         return np.array(sorted(self._tree.query_ball_point(q, self.settings.radius)), dtype=int)
 
-    def command(self, e: Sequence[float], posture_error: Sequence[float] | None = None) -> SearchResult:
+    @property
+    def weights(self) -> np.ndarray:
+        """The active rows' weights (M,): the search's space is ``weights * S``."""
+        return self._w
+
+    def _neighbours_with(self, e: np.ndarray, SW_extra: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The neighbours among the dataset's columns and among ``SW_extra`` (weighted, M x L,
+        the columns learned while playing, searched by a scan): (base, extra) sorted."""
+        q = self._w * e
+        d_extra = np.linalg.norm(SW_extra - q[:, None], axis=0)
+        if self.settings.k_nearest <= 0:
+            return self.neighbours(e), np.flatnonzero(d_extra <= self.settings.radius)
+        k = min(int(self.settings.k_nearest), self.N + SW_extra.shape[1])
+        d_base, i_base = self._tree.query(q[None, :], k=min(k, self.N))
+        d_all = np.concatenate([np.atleast_1d(d_base).reshape(-1), d_extra])
+        keep = np.sort(np.argsort(d_all, kind="stable")[:k])
+        n_base = min(k, self.N)
+        base = np.sort(np.atleast_1d(i_base).reshape(-1)[keep[keep < n_base]].astype(np.intp))
+        return base, keep[keep >= n_base] - n_base
+
+    def command(
+        self,
+        e: Sequence[float],
+        posture_error: Sequence[float] | None = None,
+        extra: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> SearchResult:
         """v* for the wanted displacement ``e`` = reference - state on the active rows.
 
         ``posture_error``: start posture - current posture, in the dataset's normalised
-        proprioception (J,), used by the jacobian solver's null-space pull."""
+        proprioception (J,), used by the jacobian solver's null-space pull. ``extra``:
+        columns learned while playing, (weighted S columns M x L, A columns J x L), searched
+        beside the dataset's (none: exactly the dataset's search)."""
         e = np.asarray(e, float)
         if e.shape != (self.M,) or not np.isfinite(e).all():
             raise ConfigError(f"e: expected {self.M} finite values ({self.row_names}), got {e!r}")
-        idx = self.neighbours(e)
-        if len(idx) == 0:
+        if extra is not None and extra[0].shape[1]:
+            base, more = self._neighbours_with(e, extra[0])
+            S_n = np.hstack([self._SW[:, base], extra[0][:, more]])
+            A_n = np.hstack([self.A[:, base], extra[1][:, more]])
+        else:
+            idx = self.neighbours(e)
+            S_n, A_n = self._SW[:, idx], None
+        if S_n.shape[1] == 0:
             return SearchResult(np.zeros(self.J), 0, True, np.zeros(0))
-        S_n = self._SW[:, idx]
+        if A_n is None:
+            A_n = self.A[:, idx]
         target = self._w * e
         if self.settings.solver == "jacobian":
-            A_n = self.A[:, idx]
             # The local sensorimotor Jacobian of the neighbours: S~ = M A~ (least squares).
             M = S_n @ A_n.T @ np.linalg.inv(A_n @ A_n.T + self.settings.ridge * np.eye(self.J))
             M_pinv = np.linalg.pinv(M, rcond=self.settings.rcond)
@@ -185,9 +218,9 @@ class RangeSearchImitation:
             if self.settings.posture_gain > 0 and posture_error is not None:
                 pull = self.settings.posture_gain * np.asarray(posture_error, float) * self.joint_span
                 v = v + (np.eye(self.J) - M_pinv @ M) @ pull
-            return SearchResult(v, len(idx), False, M_pinv @ target)
+            return SearchResult(v, S_n.shape[1], False, M_pinv @ target)
         if self.settings.solver == "nnls":
             w, _ = nnls(S_n, target)
         else:
             w = _pinv(S_n, self.settings.rcond) @ target
-        return SearchResult(self._scale * (self.A[:, idx] @ w), len(idx), False, w)
+        return SearchResult(self._scale * (A_n @ w), S_n.shape[1], False, w)

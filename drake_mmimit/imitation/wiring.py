@@ -74,14 +74,13 @@ class Imitation:
         return out
 
     def counters(self, root_context) -> dict[str, int]:
-        """The range search's void searches and skipped ticks (0 for other controllers)."""
+        """The range search's void searches, skipped ticks, columns learned while playing and
+        control ticks spent probing (0 for other controllers)."""
+        names = ("void_searches", "skipped_ticks", "learned_columns", "learning_ticks")
         if not self.searches:
-            return {"void_searches": 0, "skipped_ticks": 0}
+            return dict.fromkeys(names, 0)
         context = self.controller.GetMyContextFromRoot(root_context)
-        return {
-            name: int(self.controller.GetOutputPort(name).Eval(context)[0])
-            for name in ("void_searches", "skipped_ticks")
-        }
+        return {name: int(self.controller.GetOutputPort(name).Eval(context)[0]) for name in names}
 
 
 def imitated_rows(settings: ImitationConfig, joint_names: Sequence[str]) -> tuple[dict, list[int]]:
@@ -169,6 +168,8 @@ def AddImitation(
     controller: LeafSystem | None = None,
     extra_inputs: Mapping[str, OutputPort] | None = None,
     log_ports: Mapping[str, OutputPort] | None = None,
+    velocity_range: tuple[Sequence[float], Sequence[float]] | None = None,
+    seed: int = 0,
 ) -> Imitation:
     """Adds the imitation of ``demonstration`` for any robot (see the module doc).
 
@@ -178,7 +179,9 @@ def AddImitation(
     ``infer_touch``). ``controller``: a controller with the same slots in place of the range
     search over ``dataset`` (which may then be None). Every sensed modality, its validity,
     every reference, the controller's neighbours and the inferred touch are logged at the
-    control period, with ``log_ports`` beside them (:meth:`Imitation.read`).
+    control period, with ``log_ports`` beside them (:meth:`Imitation.read`). With
+    ``settings.learning`` enabled the range search learns while playing, its probes within
+    ``velocity_range`` ((vmin, vmax) rad/s per joint: babbling's) drawn from ``seed``.
     """
     validity_ports = dict(validity_ports or {})
     extra_inputs = dict(extra_inputs or {})
@@ -204,6 +207,10 @@ def AddImitation(
             send_period=settings.send_period,
             start=start,
             validity=[m for m in validity_ports if m in rows],
+            learning=settings.learning,
+            velocity_range=velocity_range,
+            held=held,
+            seed=seed,
         )
     builder.AddNamedSystem("imitation_controller", controller)
     _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch)
@@ -215,6 +222,9 @@ def AddImitation(
     ports |= {f"{m}_reference": s.get_output_port() for m, s in references.items()}
     if isinstance(controller, RangeSearchImitationController):
         ports["neighbours"] = controller.GetOutputPort("num_neighbours")
+        if settings.learning.enabled:
+            ports["learned_columns"] = controller.GetOutputPort("learned_columns")
+            ports["learning_ticks"] = controller.GetOutputPort("learning_ticks")
     if inference is not None:
         ports["touch_inferred"] = inference.GetOutputPort("touch_inferred")
     ports |= dict(log_ports or {})

@@ -36,6 +36,7 @@ from drake_mmimit.pipelines.harness import BuildRun, LookAtKeyboard, Run, StartR
 from drake_mmimit.plumbing import ARM_INSTANCE, KEYBOARD_INSTANCE
 from drake_mmimit.scenario import DumpScenario, ImitationConfig, Scenario
 from drake_mmimit.score import DEFAULT_TOLERANCE_S, NoteSpan, StrictScore, spans_from_events, strict_score
+from drake_mmimit.seeding import derive_seed
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
 
@@ -94,6 +95,11 @@ class ImitationResult:
     press_forces: dict = field(default_factory=dict)
     # (T,) whether the robot's fingertip marker was seen at each control tick (else carried).
     fingertip_seen: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
+    # Learning while playing (#17): whether it ran, the columns it added, the time probing.
+    learning: bool = False
+    learned_columns: int = 0
+    learning_seconds: float = 0.0
+    probing: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)  # (T,) a probe's tick
 
     @property
     def score(self) -> StrictScore:
@@ -169,6 +175,11 @@ class ImitationResult:
             "touch_error_percent": self.touch_error_percent(),
             "void_searches": self.void_searches,
             "skipped_ticks": self.skipped_ticks,
+            "learning_while_playing": {
+                "mode": "on" if self.learning else "off",
+                "columns_added": self.learned_columns,
+                "seconds_probing": self.learning_seconds,
+            },
             "control_ticks": len(self.times),
             "neighbours_per_tick": {
                 "median": float(np.median(self.neighbours)),
@@ -293,6 +304,8 @@ def imitate(
         start_proprioception=normalise_joints(np.deg2rad(arm_start_deg(scenario)), lim[:, 0], lim[:, 1]),
         controller=controller,
         extra_inputs=extra,
+        velocity_range=(np.deg2rad(scenario.exploration.vmin_deg_s), np.deg2rad(scenario.exploration.vmax_deg_s)),
+        seed=derive_seed(scenario.random_seed, "imitation.learning"),
         log_ports={
             "joint_positions": joints,
             "fingertip_seen": senses.fingertip_tracker.GetOutputPort("fingertip_seen"),
@@ -344,6 +357,9 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
         neighbours=logged["neighbours"][:, 0].astype(int) if imitation.searches else np.zeros(len(q), int),
         void_searches=counters["void_searches"],
         skipped_ticks=counters["skipped_ticks"],
+        learning=imitation.searches and scenario.imitation.learning.enabled,
+        learned_columns=counters["learned_columns"],
+        learning_seconds=counters["learning_ticks"] * scenario.imitation.period,
         constrained_joints=list(scenario.imitation.constrained_joints),
         constrained_deviation_deg=np.rad2deg(np.abs(q[:, held] - home[held]).max(axis=0)).tolist() if held else [],
         joint_positions=q,
@@ -354,6 +370,11 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
         wall_seconds=run.wall_seconds,
         tolerance_s=scenario.imitation.score_tolerance_s,
         fingertip_seen=logged["fingertip_seen"][:, 0] > 0.5,
+        probing=(
+            np.diff(np.r_[0.0, logged["learning_ticks"][:, 0]]) > 0
+            if "learning_ticks" in logged
+            else np.zeros(len(q), bool)
+        ),
         provenance={
             "dataset_provenance": dataset.provenance if dataset is not None else None,
             "demonstration_provenance": {k: v for k, v in demonstration.provenance.items() if k != "scenario_yaml"},

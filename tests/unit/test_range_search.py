@@ -115,3 +115,33 @@ def test_the_solve_s_pseudo_inverse_is_numpys_bit_for_bit():
             assert np.array_equal(_pinv(a, 1e-15), np.linalg.pinv(a, rcond=1e-15))
             a[0] = 0.0  # a rank-deficient one: the cut-off
             assert np.array_equal(_pinv(a, 1e-15), np.linalg.pinv(a, rcond=1e-15))
+
+
+@pytest.mark.parametrize("settings", [SearchSettings(k_nearest=5), SearchSettings(radius=0.05)], ids=["knn", "radius"])
+def test_columns_learned_while_playing_are_searched_beside_the_datasets_as_one_set(settings):
+    """The extra columns (#17) are found exactly as if they were the dataset's last ones."""
+    M, dataset = _linear_dataset(n=40)
+    rng = np.random.default_rng(3)
+    A_new = rng.uniform(-0.1, 0.1, (3, 6))
+    S_new = M @ A_new
+    rows = {"vision": None, "proprioception": None}
+    dut = RangeSearchImitation(dataset, rows, settings, scale=1.0)
+    both = SensorimotorDataset(
+        blocks={
+            "vision": np.hstack([dataset.blocks["vision"], S_new[:2]]),
+            "proprioception": np.hstack([dataset.blocks["proprioception"], S_new[2:]]),
+        },
+        A=np.hstack([dataset.A, A_new]),
+        joint_names=dataset.joint_names,
+        joint_lower=dataset.joint_lower,
+        joint_upper=dataset.joint_upper,
+        duration=2.0,
+    )
+    reference = RangeSearchImitation(both, rows, settings, scale=1.0)
+    for e in rng.uniform(-0.05, 0.05, (20, 3)):
+        got = dut.command(e, extra=(S_new, A_new))
+        want = reference.command(e)
+        assert got.neighbours == want.neighbours
+        np.testing.assert_allclose(got.command, want.command, rtol=1e-9, atol=1e-12)
+    # No learned columns: exactly the dataset's search.
+    assert np.array_equal(dut.command(e, extra=(np.zeros((3, 0)), np.zeros((3, 0)))).command, dut.command(e).command)
