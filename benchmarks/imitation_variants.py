@@ -45,18 +45,34 @@ def _scenario(seed: int, scenario_file: str | None) -> Scenario:
     return scenario
 
 
-def _dataset(seed: int, n: int, folder: Path, scenario_file: str | None) -> str:
+def _dataset(seed: int, n: int, folder: Path, scenario_file: str | None, first_of: str | None = None) -> str:
+    """seed<k>/dataset.npz of ``folder`` (babbled if missing), or with ``first_of`` (a folder
+    of seed<k>/dataset.npz of N' >= n) its first n columns, which babbling n records too."""
     path = folder / f"seed{seed}" / "dataset.npz"
-    if not path.is_file():
-        run = run_exploration(_scenario(seed, scenario_file), n, progress=False)
-        write_exploration(run, path.parent)
+    if path.is_file():
+        return str(path)
+    if first_of is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        SensorimotorDataset.load(Path(first_of) / f"seed{seed}" / "dataset.npz").first(n).save(path)
+        return str(path)
+    run = run_exploration(_scenario(seed, scenario_file), n, progress=False)
+    write_exploration(run, path.parent)
     return str(path)
 
 
 def _one(
-    variant: str, seed: int, dataset: str, demonstration: str, out: str, lock: bool, dead_skin: bool, scenario_file
+    variant: str,
+    seed: int,
+    dataset: str,
+    demonstration: str,
+    out: str,
+    lock: bool,
+    dead_skin: bool,
+    scenario_file,
+    learn: bool = False,
 ) -> dict:
     scenario = _scenario(seed, scenario_file)
+    scenario.imitation.learning.enabled = learn
     if variant in BASELINES:
         scenario.imitation.controller = "diffik"
         if variant == "diffik_fingertip":
@@ -108,14 +124,20 @@ def table(results: dict[str, list[dict]]) -> tuple[list[dict], str]:
                 "median_vision_error_px": float(np.median(px)) if px else None,
                 "median_yaw_deviation_deg": float(np.median([max(r["constrained_max_deviation_deg"]) for r in runs])),
                 "void_searches": int(sum(r["void_searches"] for r in runs)),
+                "learning": runs[0].get("learning_while_playing", {}).get("mode", "off") if runs else "off",
+                "columns_added": int(sum(r.get("learning_while_playing", {}).get("columns_added", 0) for r in runs)),
+                "seconds_probing": float(
+                    sum(r.get("learning_while_playing", {}).get("seconds_probing", 0.0) for r in runs)
+                ),
                 "seeds_note_accurate": [r["seed"] for r in runs if r["strict"]["note_accurate"]],
                 "seeds_failed": [r["seed"] for r in runs if not r["success"]],
             }
         )
     md = [
         "| variant | runs | note-accurate | windows right | pooled key F1 | lenient success | clean | notes/run "
-        "| peak press (N) | largest other force (N) | vision error (px) | held-joint dev (deg) | void searches |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| peak press (N) | largest other force (N) | vision error (px) | held-joint dev (deg) | void searches "
+        "| learning while playing: columns added (s probing) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         md.append(
@@ -124,7 +146,8 @@ def table(results: dict[str, list[dict]]) -> tuple[list[dict], str]:
             f"{r['pooled_tick_f1']:.2f} | {r['success']}/{r['runs']} | {r['clean_success']}/{r['runs']} | "
             f"{r['median_notes_per_run']:g} | {r['median_peak_press_force_n']:.1f} | "
             f"{r['median_largest_other_force_n']:.1f} | {r['median_vision_error_px']:.2f} | "
-            f"{r['median_yaw_deviation_deg']:.2f} | {r['void_searches']} |"
+            f"{r['median_yaw_deviation_deg']:.2f} | {r['void_searches']} | "
+            + (f"{r['columns_added']} ({r['seconds_probing']:.0f} s) |" if r["learning"] == "on" else "off |")
         )
     md.append("")
     md.append(
@@ -141,10 +164,14 @@ def main() -> None:
     )
     parser.add_argument("--primitives", type=int, default=50)
     parser.add_argument("--datasets", default=None, help="folder of seed<k>/dataset.npz (default: OUT/datasets)")
+    parser.add_argument(
+        "--first-of", default=None, help="a folder of seed<k>/dataset.npz of more primitives: use their first N"
+    )
     parser.add_argument("--demonstration", default=None, help="demonstration.npz (default: made in OUT)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--lock-joint", action="store_true")
     parser.add_argument("--dead-skin", action="store_true")
+    parser.add_argument("--learn", action="store_true", help="learning while playing on (range-search variants)")
     parser.add_argument("--scenario", default=None, help="scenario YAML for every run (default: built-in)")
     parser.add_argument("--out", default="out/variants")
     args = parser.parse_args()
@@ -158,7 +185,7 @@ def main() -> None:
             write_demonstration(run_demonstration(_scenario(0, args.scenario), progress=False), out / "demonstration")
     with ProcessPoolExecutor(args.workers) as pool:
         paths = {}
-        jobs = {pool.submit(_dataset, s, args.primitives, datasets, args.scenario): s for s in seeds}
+        jobs = {pool.submit(_dataset, s, args.primitives, datasets, args.scenario, args.first_of): s for s in seeds}
         for job in tqdm(as_completed(jobs), total=len(jobs), desc="datasets"):
             paths[jobs[job]] = job.result()
         results: dict[str, list[dict]] = {v: [] for v in args.variants}
@@ -179,6 +206,7 @@ def main() -> None:
                     args.lock_joint,
                     args.dead_skin,
                     args.scenario,
+                    args.learn and variant not in BASELINES,
                 )
                 jobs[job] = variant
         for job in tqdm(as_completed(jobs), total=len(jobs), desc="imitations"):
