@@ -289,6 +289,8 @@ def _experiment_scenario(args) -> Scenario:
     _apply_imitation_options(scenario, args)
     if getattr(args, "controller", None):
         scenario.imitation.controller = args.controller
+    if getattr(args, "demonstration_per_repetition", False):
+        scenario.demonstration.vary = True
     ValidateScenario(scenario)
     return scenario
 
@@ -412,6 +414,12 @@ def _experiment_options(repetitions: int) -> list:
             help="folder of cached explorations, shared between experiments (default: OUT/datasets)",
         ),
         _option("--demonstration", default=None, help="a demonstration.npz (default: simulated once in OUT)"),
+        _option(
+            "--demonstration-per-repetition",
+            action="store_true",
+            help="each repetition records its own demonstration, the teacher's path and timing varied within "
+            "demonstration.timing_jitter and target_jitter_m, tracked afresh (default: one, shared)",
+        ),
     ]
 
 

@@ -362,18 +362,28 @@ class DemonstrationConfig:
     teacher_rgba: list[float] = field(default_factory=lambda: [0.93, 0.78, 0.62, 1.0])
     tracker_hsv_low: list[int] = field(default_factory=list)
     tracker_hsv_high: list[int] = field(default_factory=list)
+    # A teacher who varies (#15): with ``vary`` every leg of the path takes its duration times
+    # U(1 - timing_jitter, 1 + timing_jitter) and every key is pressed U(-target_jitter_m,
+    # +target_jitter_m) off its point along and across the keys, drawn from the scenario's
+    # seed (a human's repeat of the same two notes; our bounds: +-10% and +-2 mm, a tenth of
+    # a key's width). The experiments' --demonstration-per-repetition records one such
+    # demonstration per repetition, tracked afresh; off, the teacher plays the path exactly.
+    vary: bool = False
+    timing_jitter: float = 0.1
+    target_jitter_m: float = 0.002
 
     def melody(self) -> list[MelodyNote]:
         """``keys`` as notes and rests (:func:`~drake_mmimit.melody.parse_melody`)."""
         return parse_melody(self.keys, "demonstration.keys")
 
     def path_seconds(self) -> float:
-        """How long the teacher's path takes, lead-in to the last lift (or rest)."""
+        """How long the teacher's path takes, lead-in to the last lift (or rest); with
+        ``vary``, the longest it can take."""
         total = self.lead_in_s
         for note in self.melody():
             hold = self.hold_s if note.hold_s is None else note.hold_s
             total += hold if note.is_rest else self.move_s + 2 * self.press_s + hold
-        return total
+        return total * (1 + self.timing_jitter) if self.vary else total
 
     def record_points(self) -> int:
         """N_target: ``points``, or with ``points`` = 0 as many as cover the path and
@@ -394,6 +404,10 @@ class DemonstrationConfig:
         for name in ("lead_in_s", "record_start_s"):
             if not getattr(self, name) >= 0:
                 _fail(prefix, name, ">= 0 s", getattr(self, name))
+        if not 0 <= self.timing_jitter < 0.5:
+            _fail(prefix, "timing_jitter", "in [0, 0.5) (a fraction of each leg)", self.timing_jitter)
+        if not 0 <= self.target_jitter_m <= 0.005:
+            _fail(prefix, "target_jitter_m", "in [0, 0.005] m (within a key)", self.target_jitter_m)
         if not (self.points == 0 or self.points >= 2):
             _fail(prefix, "points", "a whole number >= 2 (or 0: as many as the path needs)", self.points)
         if self.record_seconds() < self.path_seconds():

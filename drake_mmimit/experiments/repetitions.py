@@ -2,9 +2,9 @@
 run for its seed (cached) and an imitation of the demonstration with it.
 
 A repetition's seed is the scenario's ``random_seed``: a new exploration (new primitives)
-and new sensor noise where the scenario has any (the skin's ``blink_probability``, 0 by
-default: then a repetition of the model-based baseline, which babbles nothing, repeats
-the same run). Explorations are cached on disk by the part of the scenario that
+and its own trial noise (``scenario.noise``, on by default: with it all at 0 a repetition
+of the model-based baseline, which babbles nothing, would repeat the same run), and with
+``demonstration.vary`` its own demonstration. Explorations are cached on disk by the part of the scenario that
 shapes them (everything but the demonstration and the imitation) and the seed, in
 ``<cache>/<key>/seed<k>_n<N>/``; a cached run of N' >= N primitives serves N by its first N
 columns (:meth:`SensorimotorDataset.first`: the same numbers, bit for bit, as babbling only
@@ -99,6 +99,10 @@ def explore_trial(spec: dict) -> dict:
     return {"dataset": summary["files"]["dataset"], "explored": True, "wall_seconds": summary["wall_seconds"]}
 
 
+#: a trial's ``demonstration`` when each repetition records its own (a varying teacher)
+PER_REPETITION = "one per repetition"
+
+
 def imitation_trial(spec: dict) -> dict:
     """One imitation (record off): the scenario ``spec["scenario_yaml"]`` with seed
     ``spec["seed"]``, the demonstration ``spec["demonstration"]``, and (for the range
@@ -106,7 +110,10 @@ def imitation_trial(spec: dict) -> dict:
     result's summary with its per-tick series (for the figures)."""
     scenario = LoadScenario(data=spec["scenario_yaml"])
     scenario.random_seed = int(spec["seed"])
-    demonstration = Demonstration.load(spec["demonstration"])
+    if spec["demonstration"] == PER_REPETITION:  # the teacher plays again, seen afresh
+        demonstration = run_demonstration(scenario, progress=False).demonstration
+    else:
+        demonstration = Demonstration.load(spec["demonstration"])
     dataset = None
     if spec.get("n"):
         dataset = ExplorationCache(spec["cache"]).load(scenario, scenario.random_seed, int(spec["n"]))
@@ -120,6 +127,8 @@ def imitation_trial(spec: dict) -> dict:
     }
     if result.inferred_touch is not None:
         summary["series"]["inferred_touch"] = result.inferred_touch.tolist()
+    own = spec["demonstration"] == PER_REPETITION
+    summary["demonstration"] = f"its own (seed {scenario.random_seed})" if own else "shared"
     return {**summary, "seed": scenario.random_seed, "n": spec.get("n")}
 
 
@@ -190,7 +199,7 @@ class Repetitions:
         yaml = DumpScenario(scenario)
         n = None if scenario.imitation.controller == "diffik" else n
         common = {"scenario_yaml": yaml, "n": n, "cache": str(self.cache.folder)}
-        common["demonstration"] = str(self.demonstration_path)
+        common["demonstration"] = PER_REPETITION if scenario.demonstration.vary else str(self.demonstration_path)
         return [Trial(f"{prefix}seed{s}", {**common, "seed": s}) for s in self.seeds]
 
     def imitate(self, name: str, trials: list[Trial], executor: Executor, *, progress: bool = True) -> dict[str, dict]:
@@ -227,6 +236,8 @@ def StartRepetitions(
     (the scenario, the demonstration and ``config``), then gets the demonstration
     (``demonstration`` or simulated once in ``out``)."""
     repetitions = check_repetitions(repetitions)
+    if demonstration is not None and scenario.demonstration.vary:
+        raise ConfigError("--demonstration: expected none with a demonstration per repetition (each records its own)")
     # Every input file goes through its loader first, and the folders are checked before
     # anything is created: a refused experiment leaves nothing behind.
     if demonstration is not None:
@@ -239,6 +250,7 @@ def StartRepetitions(
         "scenario_yaml": DumpScenario(scenario),
         **config,
         "demonstration": file_digest(demonstration) if demonstration else "simulated from the scenario",
+        "demonstrations": PER_REPETITION if scenario.demonstration.vary else "one, shared by every repetition",
     }
     check_config(out, name, config)
     path = demonstration_for(scenario, out, demonstration, progress=progress)

@@ -3,8 +3,9 @@ experiment, where the iCub robot is required to play consequentially two keys, a
 teacher demonstration. The success achieved [...] was 45 over 50 (90%)."
 
 Each repetition k has its own seed (the scenario's ``random_seed`` + k): a new exploration
-of N primitives and new sensor noise where the scenario has some (the default has none:
-``senses.skin.blink_probability`` = 0); all imitate the one demonstration. A repetition
+of N primitives and its own trial noise (``scenario.noise``: the eye's pixels, the encoders,
+the skin's blink and the arm's start; on by default); all imitate the one demonstration, or
+with ``demonstration.vary`` each its own (``--demonstration-per-repetition``). A repetition
 succeeds when the demonstrated notes sound in order (other notes allowed, the paper's
 criterion, lenient); "clean" when nothing else sounds; "note-accurate" (the headline, the
 strict score of :mod:`drake_mmimit.score`) when every teacher press's window sounds its
@@ -17,6 +18,7 @@ Writes ``success.json``, ``success.csv`` (one row per repetition), ``success.md`
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 from concurrent.futures import Executor
 from pathlib import Path
@@ -131,6 +133,8 @@ def run_success(
         "nothing sounds outside them; lenient (the paper's): the demonstrated notes sound in order, other notes "
         "allowed; clean: nothing else",
         "tolerance_s": scenario.imitation.score_tolerance_s,
+        "demonstrations": run.config["demonstrations"],
+        "trial_noise": dataclasses.asdict(scenario.noise),
     }
     rows = [per_repetition_row(r) for r in results]
     files = {
@@ -178,6 +182,10 @@ def success_markdown(summary: dict, rows: list[dict]) -> str:
     babbled = f"N = {summary['primitives']}" if summary["primitives"] else "model-based, no babbling"
     lines = [
         f"# Success over {summary['repetitions']} repetitions ({summary['controller']}, {babbled})",
+        "",
+        f"Demonstrations: {summary.get('demonstrations', 'one, shared by every repetition')}; trial noise: "
+        + ", ".join(f"{k} {v:g}" for k, v in summary.get("trial_noise", {}).items())
+        + ".",
         "",
         "| | successes | rate | 95% Wilson interval |",
         "|---|---|---|---|",

@@ -342,7 +342,9 @@ def key_top_point(note: str, X_WKeyboard: np.ndarray) -> np.ndarray:
     return (np.asarray(X_WKeyboard) @ np.array([x, key["y"], top, 1.0]))[:3]
 
 
-def teacher_pad_path(config, pad_home: np.ndarray, X_WKeyboard: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def teacher_pad_path(
+    config, pad_home: np.ndarray, X_WKeyboard: np.ndarray, rng: np.random.Generator | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The teacher's playing pad along its scripted path: (times (K,), positions (K, 3)),
     to be joined by straight lines (``config`` is a DemonstrationConfig).
 
@@ -350,7 +352,10 @@ def teacher_pad_path(config, pad_home: np.ndarray, X_WKeyboard: np.ndarray) -> t
     black keys' tops over the first key, press down to ``press_depth_m`` below the key's
     top, hold, lift, move across to the next key at the same clearance (clear of every
     key between: the path runs above the black keys' tops), press, hold, lift, and so on
-    for each note of ``config.melody()``; a rest waits where the hand is, lifted.
+    for each note of ``config.melody()``; a rest waits where the hand is, lifted. With
+    ``rng`` (a varying teacher, ``config.vary``) each key's point is off by up to
+    ``target_jitter_m`` along and across the keys and each leg's duration by up to
+    ``timing_jitter`` of it.
     """
     white_top = (np.asarray(X_WKeyboard) @ np.array([0.0, 0.0, 0.0, 1.0]))[2]
     lift = white_top + K.BLACK_KEY_RISE + config.clearance_m  # clear of the black keys' tops
@@ -362,12 +367,16 @@ def teacher_pad_path(config, pad_home: np.ndarray, X_WKeyboard: np.ndarray) -> t
             legs.append((hold, here))
             continue
         top = key_top_point(note.key, X_WKeyboard)
+        if rng is not None:  # a varying teacher: off the key's point within the bound
+            top = top + np.r_[rng.uniform(-config.target_jitter_m, config.target_jitter_m, 2), 0.0]
         above = np.array([top[0], top[1], lift])
         down = top - [0.0, 0.0, config.press_depth_m]
         legs += [(config.move_s, above), (config.press_s, down), (hold, down), (config.press_s, above)]
         here = above
     times, points = [0.0], [np.asarray(pad_home, float)]
     for duration, point in legs:
+        if rng is not None and duration > 0:
+            duration *= rng.uniform(1 - config.timing_jitter, 1 + config.timing_jitter)
         times.append(times[-1] + duration)
         points.append(np.asarray(point, float))
     return np.array(times), np.array(points)

@@ -24,6 +24,7 @@ from drake_mmimit.plumbing import TEACHER_INSTANCE
 from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
 from drake_mmimit.score import spans_from_events
 from drake_mmimit.scripted import pad_position
+from drake_mmimit.seeding import rng_for
 from drake_mmimit.senses import ModalityNormalisation
 from drake_mmimit.station import X_WTeacherBase
 from drake_mmimit.viz import EyeFrameRecorder
@@ -35,7 +36,8 @@ def MakeTeacherCommand(scenario: Scenario) -> TrajectorySource:
     to key A, down, held, up, across to key B, down, held, up; then still."""
     home = np.deg2rad(scenario.arm.home_deg)
     pad_home = pad_position(home)
-    times, pads = teacher_pad_path(scenario.demonstration, pad_home, X_WKeyboard(scenario).GetAsMatrix4())
+    rng = rng_for(scenario.random_seed, "teacher.path") if scenario.demonstration.vary else None
+    times, pads = teacher_pad_path(scenario.demonstration, pad_home, X_WKeyboard(scenario).GetAsMatrix4(), rng)
     R = X_WTeacherBase(scenario).rotation().matrix()
     slides = (pads - pad_home) @ R  # the slides run along the base frame's axes
     times = np.r_[times, times[-1] + 1000.0]

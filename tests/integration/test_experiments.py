@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from drake_mmimit.errors import ConfigError
 from drake_mmimit.experiments.success import run_success
 from drake_mmimit.experiments.sweep import MakeExecutor
 from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
@@ -118,3 +119,21 @@ def test_the_diffik_baseline_plays_the_demonstrated_note_with_the_held_joint_sti
     assert "F4" in result.notes_played and result.score.note_accurate, result.score.verdict()
     assert max(result.constrained_deviation_deg) < 5.0
     assert result.void_searches == 0 and not result.neighbours.any()
+
+
+def test_a_demonstration_per_repetition_is_each_repetitions_own_and_the_results_say_so(tmp_path):
+    """#15: with a varying teacher each repetition records its own demonstration (its seed's
+    path and timing, tracked afresh); the experiment's files say which demonstrations ran."""
+    scenario = LoadScenario(filename=TINY)
+    scenario.demonstration.vary = True
+    scenario.imitation.controller = "diffik"
+    with MakeExecutor(workers=1) as pool:
+        summary = run_success(scenario, repetitions=2, primitives=3, out=tmp_path, executor=pool, progress=False)
+    assert summary["demonstrations"] == "one per repetition"
+    trials = _trials(tmp_path)
+    assert [t["demonstration"] for t in trials.values()] == ["its own (seed 0)", "its own (seed 1)"]
+    windows = [[w["window_s"] for w in t["strict"]["windows"]] for t in trials.values()]
+    assert windows[0] != windows[1]  # the teacher pressed at other moments
+    assert "Demonstrations: one per repetition" in (tmp_path / "success.md").read_text()
+    with pytest.raises(ConfigError, match="--demonstration: expected none"):
+        run_success(scenario, repetitions=1, primitives=3, out=tmp_path / "x", executor=pool, demonstration=str(TINY))

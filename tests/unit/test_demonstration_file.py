@@ -140,3 +140,24 @@ def test_bad_key_events_are_refused_naming_the_field():
         Demonstration(**kwargs, key_events=[NoteSpan("H9", 0.0, 1.0)])
     with pytest.raises(DatasetError, match="key_events: expected each press to end after it starts"):
         Demonstration(**kwargs, key_events=[NoteSpan("F4", 1.0, 1.0)])
+
+
+def test_a_varying_teacher_stays_within_its_stated_bounds_and_repeats_with_its_seed():
+    """#15: each leg's duration within +-timing_jitter, each key point within
+    +-target_jitter_m, from the generator (the same seed, the same path)."""
+    from drake_mmimit.geometry import X_WKeyboard
+    from drake_mmimit.scenario import Scenario
+
+    scenario = Scenario()
+    d = scenario.demonstration
+    X = X_WKeyboard(scenario).GetAsMatrix4()
+    home = np.array([-0.3, -0.2, 0.05])
+    t0, p0 = teacher_pad_path(d, home, X)
+    t1, p1 = teacher_pad_path(d, home, X, np.random.default_rng(4))
+    t2, p2 = teacher_pad_path(d, home, X, np.random.default_rng(4))
+    assert np.array_equal(t1, t2) and np.array_equal(p1, p2)
+    ratio = np.diff(t1) / np.diff(t0)
+    assert np.all(np.abs(ratio - 1) <= d.timing_jitter) and np.ptp(ratio) > 0
+    offset = p1 - p0
+    assert np.abs(offset[:, :2]).max() <= d.target_jitter_m + 1e-12 and np.all(offset[:, 2] == 0)
+    assert t1[-1] <= t0[-1] * (1 + d.timing_jitter)
