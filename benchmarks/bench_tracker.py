@@ -31,7 +31,7 @@ from drake_mmimit.geometry import X_WEye, intrinsics
 from drake_mmimit.io import write_json_atomic, write_text_atomic
 from drake_mmimit.kinematics import project
 from drake_mmimit.layout import hand_centre
-from drake_mmimit.pipelines.explore import sample_primitives
+from drake_mmimit.pipelines.explore import babbling_scenario, sample_primitives
 from drake_mmimit.scenario import Scenario
 from drake_mmimit.senses import AddSenses
 from drake_mmimit.station import MakeStation
@@ -104,6 +104,7 @@ def main() -> None:
         ("cylinders, 4 ms, 15 Hz", True, 0.004, 1 / 15, False),
         ("cylinders, 4 ms, 15 Hz, noise", True, 0.004, 1 / 15, True),
         ("cylinders, 4 ms, 5 Hz, noise", True, 0.004, 0.2, True),
+        ("cylinders, 4 ms, babbling's 5 Hz 1 ms ahead, noise", True, 0.004, "babbling", True),
     ]
     if args.quick:
         settings = settings[1:]
@@ -115,7 +116,10 @@ def main() -> None:
             scenario.random_seed = seed
             scenario.eye.capsules_as_cylinders = cylinders
             scenario.plant_config.time_step = step
-            scenario.senses.tracker.period = period
+            if period == "babbling":  # the babbling's eye: exploration.tracker_period, 1 ms ahead
+                scenario = babbling_scenario(scenario)
+            else:
+                scenario.senses.tracker.period = period
             rows.append({"seed": seed, "setting": name, "render_ms": render_ms(scenario), **tracker_accuracy(scenario)})
             print(rows[-1])
     out = Path(args.out)

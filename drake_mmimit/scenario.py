@@ -188,16 +188,20 @@ class EyeConfig:
 
 @dataclass
 class TrackerConfig:
-    """HandTracker: its rate (the camera renders only on these ticks) and the flow core;
-    ``marker``: the FingertipTracker's colour range for the playing fingertip's marker."""
+    """HandTracker: its rate (the camera renders only on these ticks, at ``offset`` + k
+    ``period``) and the flow core; ``marker``: the FingertipTracker's colour range for the
+    playing fingertip's marker."""
 
     period: float = 1.0 / 15.0
+    offset: float = 0.0
     flow: FlowTrackerConfig = field(default_factory=FlowTrackerConfig)
     marker: MarkerConfig = field(default_factory=MarkerConfig)
 
     def validate(self, prefix: str = "senses.tracker.") -> None:
         if not self.period > 0:
             _fail(prefix, "period", "> 0 s", self.period)
+        if not 0 <= self.offset < self.period:
+            _fail(prefix, "offset", f"in [0, period = {self.period:g}) s", self.offset)
         self.flow.validate(f"{prefix}flow.")
         self.marker.validate(f"{prefix}marker.")
 
@@ -278,6 +282,21 @@ class SensesConfig:
         self.skin.validate(f"{prefix}skin.")
 
 
+#: how long before each babbling sample the eye's frame is taken at ``exploration.tracker_period`` (s)
+TRACKER_LEAD_S = 0.001
+
+
+def babbling_tracker_period(exploration: "ExplorationConfig") -> float:
+    """The trackers' period while babbling: the largest that is at most
+    ``tracker_period`` and divides both ``start`` and d/2 (so that a frame precedes each
+    sample), on a 1 us grid; 0 when ``tracker_period`` is 0 (the senses' rate)."""
+    if not exploration.tracker_period:
+        return 0.0
+    us = lambda t: int(round(t * 1e6))  # noqa: E731
+    grid = math.gcd(us(exploration.start), us(exploration.duration / 2))
+    return grid / math.ceil(grid / us(exploration.tracker_period)) / 1e6
+
+
 @dataclass
 class ExplorationConfig:
     """Babbling (paper sections II-A and III): primitive duration d, per-joint velocity
@@ -291,6 +310,16 @@ class ExplorationConfig:
     ``start``: the first t0, after the tracker has locked on to the hand. ``send_period``:
     how often the command is sent, at most; the wiring uses the largest divisor of d/2
     that is no longer (see :func:`drake_mmimit.exploration.wiring.send_period_for`).
+    ``tracker_period``: the eye's and the trackers' period while babbling, at most (the
+    largest that divides ``start`` and d/2, :func:`babbling_tracker_period`; 0: the senses'
+    ``senses.tracker.period``). Babbling records S only at the half-strokes' ends, so the
+    eye need not watch every 67 ms: at 0.2 s (5 Hz) the hand tracker's displacements follow
+    the projected hand's as well or better (``benchmarks/bench_tracker.py``) and babbling
+    renders a third of the frames. The trackers then tick :data:`TRACKER_LEAD_S` before
+    each sample (at the senses' rate they tick with it, and the recorder reads the frame
+    before it: 67 ms old at 15 Hz). Not the default: the fingertip's marker, when hidden,
+    is carried with the hand's centre of the tick before (0.2 s old at 5 Hz), and with
+    0.2 seed 0's imitation tests went wrong (#15's note).
     ``segment_primitives``: babbling runs in segments of this many primitives, each from
     the arm's start (0: one run), so that a long babbling can run on several processes
     (``drake-mmimit piano`` runs them side by side); primitive i is in segment i // this,
@@ -298,6 +327,7 @@ class ExplorationConfig:
     """
 
     duration: float = 2.0
+    tracker_period: float = 0.0
     segment_primitives: int = 25
     vmin_deg_s: list[float] = field(default_factory=lambda: [-5.0, -6.0, -5.0, -6.0, -8.0, -6.0, -8.0])
     vmax_deg_s: list[float] = field(default_factory=lambda: [10.0, 6.0, 8.0, 6.0, 8.0, 10.0, 8.0])
@@ -318,6 +348,8 @@ class ExplorationConfig:
             _fail(prefix, "send_period", f"in (0, d/2 = {self.duration / 2}] s", self.send_period)
         if not self.start >= 0:
             _fail(prefix, "start", ">= 0 s", self.start)
+        if not (self.tracker_period == 0 or self.tracker_period >= 10 * TRACKER_LEAD_S):
+            _fail(prefix, "tracker_period", f"0 (the senses') or >= {10 * TRACKER_LEAD_S:g} s", self.tracker_period)
         if not (isinstance(self.segment_primitives, int) and self.segment_primitives >= 0):
             _fail(prefix, "segment_primitives", "a whole number >= 0 (0: one run)", self.segment_primitives)
 

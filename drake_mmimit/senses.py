@@ -171,11 +171,12 @@ def AddSenses(
         builder.Connect(image, pixels.get_input_port())
         image = pixels.get_output_port()
     tracker = builder.AddNamedSystem(
-        "hand_tracker", HandTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.flow)
+        "hand_tracker", HandTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.flow, cfg.tracker.offset)
     )
     builder.Connect(image, tracker.GetInputPort("color_image"))
     fingertip = builder.AddNamedSystem(
-        "fingertip_tracker", FingertipTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.marker)
+        "fingertip_tracker",
+        FingertipTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.marker, cfg.tracker.offset),
     )
     builder.Connect(image, fingertip.GetInputPort("color_image"))
     builder.Connect(tracker.GetOutputPort("hand_position"), fingertip.GetInputPort("hand_position"))

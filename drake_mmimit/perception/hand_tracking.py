@@ -30,7 +30,9 @@ class HandTracker(LeafSystem):
     average of the feature points found by using the OpenCV optical flow algorithm",
     normalised "according to the frame dimensions"), ``num_features`` and ``valid``
     (1 when at least ``min_features`` features were tracked; when 0 the last position is
-    held). All four outputs are read from the one state the core carries. A wrong-sized
+    held). All four outputs are read from the one state the core carries. Its ticks are at
+    ``offset`` + k ``period`` (a reader ticking at k ``period`` reads the frame taken
+    ``period`` - ``offset`` before; see ``exploration.tracker_period``). A wrong-sized
     or wrong-typed image sets ``valid`` to 0 and keeps running.
 
     .. pydrake_system::
@@ -51,10 +53,19 @@ class HandTracker(LeafSystem):
     which decides where the fingertips are).
     """
 
-    def __init__(self, width: int, height: int, period: float = 1.0 / 15.0, config: FlowTrackerConfig | None = None):
+    def __init__(
+        self,
+        width: int,
+        height: int,
+        period: float = 1.0 / 15.0,
+        config: FlowTrackerConfig | None = None,
+        offset: float = 0.0,
+    ):
         super().__init__()
         if not period > 0:
             raise ConfigError(f"period: expected > 0 s, got {period!r}")
+        if not 0 <= offset < period:
+            raise ConfigError(f"offset: expected in [0, period = {period}) s, got {offset!r}")
         self._core = FlowTracker(width, height, config)
         self._size = np.array([width, height], float)
         self._period = float(period)
@@ -62,7 +73,7 @@ class HandTracker(LeafSystem):
         # The only state: the flow core's. It starts invalid at the image centre.
         initial = FlowTrackerState(centre=self._size / 2.0)
         self._track_state = self.DeclareAbstractState(AbstractValue.Make(initial))
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, 0.0, self._update)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, float(offset), self._update)
         ticket = {self.abstract_state_ticket(self._track_state)}
         self.DeclareVectorOutputPort("hand_position", 2, self._calc_position, prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("num_features", 1, self._calc_count, prerequisites_of_calc=ticket)
@@ -132,10 +143,19 @@ class FingertipTracker(LeafSystem):
         - fingertip_seen
     """
 
-    def __init__(self, width: int, height: int, period: float = 1.0 / 15.0, config: MarkerConfig | None = None):
+    def __init__(
+        self,
+        width: int,
+        height: int,
+        period: float = 1.0 / 15.0,
+        config: MarkerConfig | None = None,
+        offset: float = 0.0,
+    ):
         super().__init__()
         if not period > 0:
             raise ConfigError(f"period: expected > 0 s, got {period!r}")
+        if not 0 <= offset < period:
+            raise ConfigError(f"offset: expected in [0, period = {period}) s, got {offset!r}")
         self._config = config or MarkerConfig()
         self._config.validate()
         self._size = np.array([width, height], float)
@@ -143,7 +163,7 @@ class FingertipTracker(LeafSystem):
         self._hand = self.DeclareVectorInputPort("hand_position", 2)
         self._hand_valid = self.DeclareVectorInputPort("hand_valid", 1)
         self._marker = self.DeclareAbstractState(AbstractValue.Make(MarkerState(point=self._size / 2.0)))
-        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, float(offset), self._update)
         ticket = {self.abstract_state_ticket(self._marker)}
         self.DeclareVectorOutputPort("fingertip_position", 2, self._calc_position, prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("fingertip_valid", 1, self._calc_valid, prerequisites_of_calc=ticket)

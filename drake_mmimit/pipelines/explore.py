@@ -23,7 +23,7 @@ from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_at
 from drake_mmimit.pipelines.figures import figure_2, figure_4
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
-from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
+from drake_mmimit.scenario import TRACKER_LEAD_S, DumpScenario, LoadScenario, Scenario, babbling_tracker_period
 from drake_mmimit.seeding import derive_seed, rng_for
 from drake_mmimit.senses import ICUB_MODALITIES, ModalityNormalisation
 
@@ -89,6 +89,18 @@ def run_exploration(
     )
 
 
+def babbling_scenario(scenario: Scenario) -> Scenario:
+    """The scenario babbling runs: with ``exploration.tracker_period`` the trackers at that
+    period, each tick :data:`~drake_mmimit.scenario.TRACKER_LEAD_S` before a sample."""
+    period = babbling_tracker_period(scenario.exploration)
+    if not period:
+        return scenario
+    changed = copy.deepcopy(scenario)
+    changed.senses.tracker.period = period
+    changed.senses.tracker.offset = period - TRACKER_LEAD_S
+    return changed
+
+
 def babbling_segments(scenario: Scenario, n_primitives: int) -> list[tuple[int, int, int]]:
     """(segment k, first primitive, count) of each segment of a babbling of ``n_primitives``.
 
@@ -134,6 +146,8 @@ def _provenance(scenario: Scenario, n: int) -> dict:
 
 def _babble(scenario: Scenario, primitives: ActuationPrimitives, modalities, progress: bool, meshcat) -> ExplorationRun:
     """One babbling run of ``primitives`` on the scenario's station, from the arm's start."""
+    provenance = _provenance(scenario, primitives.N)
+    scenario = babbling_scenario(scenario)
     rig = StartRig(scenario, meshcat=meshcat)
     ports = rig.senses.modality_ports()
     validity = {m: p for m, p in rig.senses.validity_ports().items() if m in modalities}
@@ -166,7 +180,7 @@ def _babble(scenario: Scenario, primitives: ActuationPrimitives, modalities, pro
         joint_lower=lim[:, 0],
         joint_upper=lim[:, 1],
         normalisation=ModalityNormalisation(scenario),
-        provenance=_provenance(scenario, primitives.N),
+        provenance=provenance,
     )
 
 

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from golden import short_scenario
 
+from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.wiring import AddImitation  # noqa: F401  (the wiring under test)
 from drake_mmimit.pipelines.demonstrate import run_demonstration
 from drake_mmimit.pipelines.explore import run_exploration
@@ -48,11 +49,46 @@ def test_it_never_probes_while_a_key_should_be_held_and_respects_babblings_range
     # logged at k was commanded at tick k - 1, against the reference logged there.
     probing = dut.probing[1:]
     assert probing.any() and not np.any(probing & (touch_reference[:-1] > 0.5))
-    # Every probe's velocity lies within babbling's ranges.
-    q = dut.joint_positions
-    v = np.diff(q, axis=0) / np.diff(dut.times)[:, None]
-    vmax = np.deg2rad(np.maximum(np.abs(scenario.exploration.vmin_deg_s), scenario.exploration.vmax_deg_s))
-    assert np.all(np.abs(v[probing]) <= vmax * 1.25 + 1e-3)  # the servo's following error aside
+    del scenario
+
+
+def test_a_probes_velocity_lies_within_babblings_ranges_times_its_scale_with_the_held_joints_still():
+    from drake_mmimit.imitation.controller import RangeSearchImitationController
+    from drake_mmimit.settings import LearningSettings, SearchSettings
+
+    rng = np.random.default_rng(0)
+    J, n = 7, 30
+    blocks = {"proprioception": rng.normal(0, 0.03, (J, n)), "touch": rng.choice([-1.0, 0.0, 1.0], (1, n))}
+    dataset = SensorimotorDataset(
+        blocks=blocks,
+        A=rng.uniform(-0.1, 0.1, (J, n)),
+        joint_names=[f"j{k}" for k in range(J)],
+        joint_lower=-np.ones(J),
+        joint_upper=np.ones(J),
+        duration=2.0,
+    )
+    vmin, vmax = -np.linspace(0.05, 0.1, J), np.linspace(0.1, 0.2, J)
+    dut = RangeSearchImitationController(
+        dataset,
+        {"proprioception": [2], "touch": None},
+        SearchSettings(k_nearest=5),
+        learning=LearningSettings(enabled=True, scale=0.5),
+        velocity_range=(vmin, vmax),
+        held=[2],
+        seed=3,
+    )
+    learner = dut._learning
+    x = np.zeros(learner.size)
+    draws = []
+    for _ in range(200):
+        learner._new_velocity(x)
+        draws.append(x[learner.v].copy())
+    draws = np.array(draws)
+    assert np.all(draws >= 0.5 * vmin - 1e-12) and np.all(draws <= 0.5 * vmax + 1e-12)
+    assert np.all(draws[:, 2] == 0.0) and np.ptp(draws[:, 0]) > 0
+    again = np.zeros(learner.size)
+    learner._new_velocity(again)
+    assert np.array_equal(again[learner.v], draws[0])  # probe k's velocity is the seed's and k's
 
 
 def test_off_it_adds_nothing_and_says_so(small):

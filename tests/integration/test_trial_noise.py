@@ -13,10 +13,12 @@ from drake_mmimit.scenario import Scenario
 
 
 def as_before_trial_noise(scenario: Scenario) -> Scenario:
-    """The settings of the code the golden runs came from: a 2 ms plant step and one
-    babbling run (the 4 ms step and the segments came with #15, and are not noise)."""
+    """The settings of the code the golden runs came from: a 2 ms plant step, one babbling
+    run, its eye at 15 Hz (the 4 ms step, the segments and the babbling's 5 Hz eye came with
+    #15, and are not noise)."""
     scenario.plant_config.time_step = 0.002
     scenario.exploration.segment_primitives = 0
+    scenario.exploration.tracker_period = 0.0  # the babbling's eye at the senses' 15 Hz
     return scenario
 
 
