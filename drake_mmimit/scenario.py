@@ -266,9 +266,6 @@ class TrialNoiseConfig:
         if not 0 <= self.taxel_blink_probability < 0.5:
             _fail(prefix, "taxel_blink_probability", "in [0, 0.5) (0: none)", self.taxel_blink_probability)
 
-    def is_zero(self) -> bool:
-        return not any((self.pixel_std, self.encoder_std_deg, self.taxel_blink_probability, self.start_jitter_deg))
-
 
 @dataclass
 class SensesConfig:
