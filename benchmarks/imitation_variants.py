@@ -75,8 +75,10 @@ def _one(
     scenario.imitation.learning.enabled = learn
     if variant in BASELINES:
         scenario.imitation.controller = "diffik"
-        if variant == "diffik_fingertip":
-            scenario.imitation.modalities = ["proprioception", "fingertip", "touch"]
+        # The baseline aims with the imitated visual quantity: the hand's centre (the paper's
+        # modalities) for "diffik", the fingertip's marker for "diffik_fingertip".
+        visual = "fingertip" if variant == "diffik_fingertip" else "vision"
+        scenario.imitation.modalities = ["proprioception", visual, "touch"]
     else:
         preset = Variant(variant)
         scenario.imitation.search = preset.search
