@@ -118,8 +118,10 @@ class ImitationResult:
 
     @property
     def clean_success(self) -> bool:
-        """The notes played, immediate repeats merged, are exactly the demonstrated ones."""
-        return merged_repeats(self.notes_played) == list(self.notes_demonstrated)
+        """The notes played, immediate repeats merged, are exactly the demonstrated ones
+        (merged too: a melody's repeated note, E4 E4 E4, is one run of E4 on both sides; the
+        strict score counts its presses)."""
+        return merged_repeats(self.notes_played) == merged_repeats(self.notes_demonstrated)
 
     @property
     def wrong_notes(self) -> list[str]:
