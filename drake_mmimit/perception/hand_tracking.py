@@ -20,6 +20,14 @@ from drake_mmimit.perception.optical_flow import (
 )
 
 
+def _check_ticks(period: float, offset: float) -> None:
+    """A tracker's ticks, at ``offset`` + k ``period``: refused in one line when unusable."""
+    if not period > 0:
+        raise ConfigError(f"period: expected > 0 s, got {period!r}")
+    if not 0 <= offset < period:
+        raise ConfigError(f"offset: expected in [0, period = {period}) s, got {offset!r}")
+
+
 class HandTracker(LeafSystem):
     """Centre of the hand in the image, from OpenCV optical flow, normalised to [0, 1]^2.
 
@@ -62,10 +70,7 @@ class HandTracker(LeafSystem):
         offset: float = 0.0,
     ):
         super().__init__()
-        if not period > 0:
-            raise ConfigError(f"period: expected > 0 s, got {period!r}")
-        if not 0 <= offset < period:
-            raise ConfigError(f"offset: expected in [0, period = {period}) s, got {offset!r}")
+        _check_ticks(period, offset)
         self._core = FlowTracker(width, height, config)
         self._size = np.array([width, height], float)
         self._period = float(period)
@@ -152,10 +157,7 @@ class FingertipTracker(LeafSystem):
         offset: float = 0.0,
     ):
         super().__init__()
-        if not period > 0:
-            raise ConfigError(f"period: expected > 0 s, got {period!r}")
-        if not 0 <= offset < period:
-            raise ConfigError(f"offset: expected in [0, period = {period}) s, got {offset!r}")
+        _check_ticks(period, offset)
         self._config = config or MarkerConfig()
         self._config.validate()
         self._size = np.array([width, height], float)
