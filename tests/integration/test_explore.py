@@ -118,3 +118,45 @@ def test_a_saved_datasets_provenance_rebuilds_the_scenario_that_made_it(tmp_path
     # The normalisation is data a machine can compare: the vision block's image size.
     assert loaded.normalisation["vision"]["width"] == 240 and loaded.normalisation["vision"]["height"] == 180
     np.testing.assert_allclose(loaded.normalisation["proprioception"]["lower"], np.deg2rad(K.ARM_LIMITS_DEG[:, 0]))
+
+
+def _segment_scenario(segment: int) -> Scenario:
+    """Short primitives (d = 0.5 s), no trial noise, babbling in segments of ``segment``."""
+    scenario = Scenario().noiseless()
+    scenario.exploration.duration = 0.5
+    scenario.exploration.segment_primitives = segment
+    return scenario
+
+
+def test_babbling_in_segments_keeps_the_first_segment_and_only_the_return_drift_of_the_rest():
+    """#15: primitive i is in segment i // segment_primitives, each segment from the arm's
+    start. The first segment is the one-run babbling bit for bit; a later segment's first
+    primitive starts at the start posture where the one run starts it wherever the last
+    return stroke left the arm: its columns differ by that drift only (measured: 0.0008 of
+    a joint's range in proprioception at most; bounded here by 0.01); A is the same draw."""
+    whole = run_exploration(_segment_scenario(0), 4, progress=False)
+    parts = run_exploration(_segment_scenario(2), 4, progress=False)
+    assert np.array_equal(parts.dataset.A, whole.dataset.A)
+    for name in whole.dataset.modalities:
+        assert np.array_equal(parts.dataset.blocks[name][:, :2], whole.dataset.blocks[name][:, :2]), name
+    drift = np.abs(parts.dataset.blocks["proprioception"][:, 2:] - whole.dataset.blocks["proprioception"][:, 2:])
+    print(f"segment drift: proprioception {drift.max():.4f} of a joint's range")
+    assert drift.max() < 0.01
+    # The return strokes bring the arm back near where it started: the drift a segment drops.
+    q = whole.joint_positions
+    start = q[0]
+    assert np.rad2deg(np.abs(q[-1] - start)).max() < 3.0
+    segments = parts.dataset.provenance[0]["segments"]
+    assert [(g["first"], g["n"]) for g in segments] == [(0, 2), (2, 2)]
+    assert segments[0]["noise_seed"] == 0 and segments[1]["noise_seed"] != 0  # its own trial noise
+
+
+def test_segments_side_by_side_on_a_pool_give_the_serial_numbers_bit_for_bit():
+    from drake_mmimit.experiments.sweep import MakeExecutor
+
+    scenario = _segment_scenario(2)
+    scenario.noise.pixel_std = 2.0  # with noise: each segment draws its own, the same either way
+    serial = run_exploration(scenario, 4, progress=False).dataset
+    with MakeExecutor(workers=2) as pool:
+        pooled = run_exploration(scenario, 4, progress=False, executor=pool).dataset
+    assert pooled.equals(serial)
