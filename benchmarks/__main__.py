@@ -60,17 +60,26 @@ def _markdown(results: dict) -> str:
             "## 3. One range-search update against one DiffIK update, side by side",
             "",
             "| variant | DiffIK aims | N | range-search update (us) | DiffIK update (us) "
-            "| of which Drake's solve (us) | ratio |",
-            "|---|---|---|---|---|---|---|",
+            "| of which Drake's solve (us) | ratio | busy: range-search median / p90 / max (us) "
+            "| busy p90 / quiet median |",
+            "|---|---|---|---|---|---|---|---|---|",
         ]
         for r in results["diffik"]:
             ratio = r["ratio_range_over_diffik"]
             solve = r.get("diffik_solve_only_us", float("nan"))
+            busy = r.get("busy", {}).get("range_search")
+            spread = f"{busy['median_us']:.1f} / {busy['p90_us']:.1f} / {busy['max_us']:.0f}" if busy else "-"
+            tail = f"{r['busy_p90_over_quiet_median']:.2f}" if busy else "-"
             lines.append(
                 f"| {r.get('variant', 'jacobian')} | {r.get('diffik_aim', 'vision')} | {r['N']:,} | "
-                f"{r['range_search_us']:.1f} | {r['diffik_us']:.1f} | {solve:.1f} | {ratio:.2f} |"
+                f"{r['range_search_us']:.1f} | {r['diffik_us']:.1f} | {solve:.1f} | {ratio:.2f} | {spread} | {tail} |"
             )
-        lines += ["", "Target: ratio <= 0.5 at every N up to 10^4 (#15).", ""]
+        lines += [
+            "",
+            "Targets: ratio <= 0.5 at every N up to 10^4 (#15); with another process keeping a core busy, the "
+            "range-search update's p90 at most 2x its quiet median (#21).",
+            "",
+        ]
     if "piano" in results:
         r = results["piano"]
         phases = ", ".join(f"{k} {v:.2f}" for k, v in r["sim_s_per_wall_s"].items())

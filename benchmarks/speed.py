@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import cProfile
 import json
+import multiprocessing
 import pstats
 import subprocess
 import sys
@@ -164,15 +165,51 @@ def _controller(variant: str, n: int) -> RangeSearchImitationController:
     return RangeSearchImitationController(synthetic_dataset(n), rows, Variant(variant).search, validity=[visual])
 
 
-def time_update(controller, context, update, repeats: int) -> float:
-    """Median seconds of one discrete update callback of ``controller``."""
+def update_samples(controller, context, update, repeats: int) -> np.ndarray:
+    """Seconds of each of ``repeats`` calls of one discrete update callback of ``controller``."""
     state = context.get_discrete_state().Clone()
-    samples = []
-    for _ in range(repeats):
+    samples = np.empty(repeats)
+    for i in range(repeats):
         t = time.perf_counter()
         update(context, state)
-        samples.append(time.perf_counter() - t)
-    return float(np.median(samples))
+        samples[i] = time.perf_counter() - t
+    return samples
+
+
+def time_update(controller, context, update, repeats: int) -> float:
+    """Median seconds of one discrete update callback of ``controller``."""
+    return float(np.median(update_samples(controller, context, update, repeats)))
+
+
+def _spin(stop) -> None:
+    """A busy process: numpy work on one core until ``stop`` is set."""
+    a = np.random.default_rng(0).random((200, 200))
+    while not stop.is_set():
+        a = np.tanh(a @ a.T / 200.0)
+
+
+class BusyProcess:
+    """Another process keeping one core busy while the ``with`` block runs (#21: the
+    controller's update must have no tail when it shares the machine)."""
+
+    def __enter__(self):
+        context = multiprocessing.get_context("spawn")
+        self._stop = context.Event()
+        self._process = context.Process(target=_spin, args=(self._stop,), daemon=True)
+        self._process.start()
+        time.sleep(1.0)  # started and spinning
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._process.join(timeout=10)
+        if self._process.is_alive():
+            self._process.kill()
+
+
+def _spread(samples: np.ndarray) -> dict:
+    us = 1e6 * np.asarray(samples)
+    return {"median_us": float(np.median(us)), "p90_us": float(np.percentile(us, 90)), "max_us": float(us.max())}
 
 
 def bench_controller(Ns=(50, 1_000, 100_000, 1_000_000)) -> list[dict]:
@@ -229,20 +266,21 @@ def _diffik(visual: str):
     return diffik, context
 
 
-def _side_by_side(a, b, rounds: int = 7, repeats: int = 60) -> tuple[float, float]:
-    """Median seconds of one update of each of ``a`` and ``b`` ((system, context, update)
-    triples), measured in alternating rounds so that both see the same machine."""
+def _side_by_side(a, b, rounds: int = 7, repeats: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """Seconds of each update of ``a`` and of ``b`` ((system, context, update) triples),
+    measured in alternating rounds so that both see the same machine."""
     times_a, times_b = [], []
     for _ in range(rounds):
-        times_a.append(time_update(*a, repeats))
-        times_b.append(time_update(*b, repeats))
-    return float(np.median(times_a)), float(np.median(times_b))
+        times_a.append(update_samples(*a, repeats))
+        times_b.append(update_samples(*b, repeats))
+    return np.concatenate(times_a), np.concatenate(times_b)
 
 
-def bench_diffik(Ns=(50, 200, 1_000, 10_000)) -> list[dict]:
+def bench_diffik(Ns=(50, 200, 1_000, 10_000), busy: bool = True) -> list[dict]:
     """One range-search update against one update of the DiffIK baseline, side by side (the
     same rounds), for the default variant against the baseline aiming its fingertip, and
-    the former default against the baseline aiming the hand's centre."""
+    the former default against the baseline aiming the hand's centre; each update's median,
+    p90 and max, quiet and (``busy``) with another process keeping a core busy (#21)."""
     rows = []
     pairs = (("knn20_fingertip", "fingertip"), ("jacobian", "vision"))
     for variant, visual in pairs:
@@ -260,19 +298,26 @@ def bench_diffik(Ns=(50, 200, 1_000, 10_000)) -> list[dict]:
         for n in Ns:
             controller = _controller(variant, n)
             context = _controller_with_inputs(controller, np.random.default_rng(2))
-            ours, theirs = _side_by_side((controller, context, controller._solve), (diffik, dctx, diffik._tick))
-            rows.append(
-                {
-                    "variant": variant,
-                    "diffik_aim": visual,
-                    "N": n,
-                    "range_search_us": 1e6 * ours,
-                    "diffik_us": 1e6 * theirs,
-                    "diffik_solve_only_us": solve_us,
-                    "ratio_range_over_diffik": ours / theirs,
-                    "target_ratio": 0.5,
-                }
-            )
+            pair = ((controller, context, controller._solve), (diffik, dctx, diffik._tick))
+            ours, theirs = _side_by_side(*pair)
+            row = {
+                "variant": variant,
+                "diffik_aim": visual,
+                "N": n,
+                "range_search_us": 1e6 * float(np.median(ours)),
+                "diffik_us": 1e6 * float(np.median(theirs)),
+                "diffik_solve_only_us": solve_us,
+                "ratio_range_over_diffik": float(np.median(ours) / np.median(theirs)),
+                "target_ratio": 0.5,
+                "quiet": {"range_search": _spread(ours), "diffik": _spread(theirs)},
+            }
+            if busy:
+                with BusyProcess():
+                    ours_busy, theirs_busy = _side_by_side(*pair)
+                row["busy"] = {"range_search": _spread(ours_busy), "diffik": _spread(theirs_busy)}
+                row["busy_p90_over_quiet_median"] = row["busy"]["range_search"]["p90_us"] / row["range_search_us"]
+                row["target_busy_p90_over_quiet_median"] = 2.0
+            rows.append(row)
             print(rows[-1], flush=True)
     return rows
 

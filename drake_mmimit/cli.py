@@ -9,7 +9,6 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from pydrake.geometry import Meshcat
@@ -29,15 +28,9 @@ from drake_mmimit.pipelines.demonstrate import record_demonstration, run_demonst
 from drake_mmimit.pipelines.explore import babbling_segments, run_exploration, write_exploration
 from drake_mmimit.pipelines.imitate import imitate, write_imitation
 from drake_mmimit.pipelines.scene import run_scene
+from drake_mmimit.plumbing import package_version
 from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, ValidateScenario
 from drake_mmimit.settings import VARIANT_NAMES, Variant
-
-
-def _version() -> str:
-    try:
-        return version("drake-mmimit")
-    except PackageNotFoundError:  # run from a source tree that is not installed
-        return "unknown"
 
 
 def _scenario(path: str | None) -> Scenario:
@@ -117,6 +110,8 @@ def _cmd_explore(args) -> int:
 
 
 def _apply_imitation_options(scenario: Scenario, args) -> None:
+    if getattr(args, "controller", None):
+        scenario.imitation.controller = args.controller
     if args.variant is not None:
         preset = Variant(args.variant)
         scenario.imitation.search = preset.search
@@ -219,11 +214,18 @@ def _cmd_demonstrate(args) -> int:
     return 0
 
 
+def _needs_babbling(scenario: Scenario) -> bool:
+    """The range search plays from what babbling learned; the model-based baseline needs none."""
+    return scenario.imitation.controller != "diffik"
+
+
 def _cmd_imitate(args) -> int:
     scenario = _scenario(args.scenario)
     _apply_imitation_options(scenario, args)
     ValidateScenario(scenario)
-    dataset = SensorimotorDataset.load(args.dataset)
+    if args.dataset is None and _needs_babbling(scenario):
+        raise ConfigError("--dataset: expected a dataset.npz for the range-search controller (or --controller diffik)")
+    dataset = SensorimotorDataset.load(args.dataset) if args.dataset else None
     demonstration = Demonstration.load(args.demonstration)
     result = imitate(dataset, demonstration, scenario, meshcat=_live_meshcat(args))
     _print_imitation(write_imitation(result, args.out))
@@ -248,7 +250,10 @@ def _cmd_piano(args) -> int:
     else:
         with MakeExecutor(args.workers) as pool:
             dataset, demonstration = _explore_and_demonstrate(scenario, args, out, dataset, demonstration, pool, None)
-    print(f"3/3 imitation ({args.variant or 'default'} variant)")
+    if _needs_babbling(scenario):
+        print(f"3/3 imitation ({args.variant or 'default'} variant)")
+    else:
+        print("3/3 imitation by the model-based baseline (DiffIK with the plant's model; it needs no babbling)")
     result = imitate(dataset, demonstration, scenario, meshcat=meshcat)
     _print_imitation(write_imitation(result, out))
     print(f"piano took {time.perf_counter() - started:.0f} s wall in all")
@@ -265,7 +270,9 @@ def _explore_and_demonstrate(scenario, args, out: Path, dataset, demonstration, 
         pending = pool.submit(
             record_demonstration, scenario_yaml=DumpScenario(scenario), out=str(out / "demonstration")
         )
-    if dataset is None:
+    if dataset is None and not _needs_babbling(scenario):
+        print("1/3 exploration: none (the model-based baseline knows its arm from the plant's model)")
+    elif dataset is None:
         segments = len(babbling_segments(scenario, args.primitives))
         where = f", {segments} segments on {args.workers} workers" if pool is not None and segments > 1 else ""
         print(f"1/3 exploration: babbling {args.primitives} primitives (seed {scenario.random_seed}{where})")
@@ -287,8 +294,6 @@ def _experiment_scenario(args) -> Scenario:
     if args.seed is not None:
         scenario.random_seed = args.seed
     _apply_imitation_options(scenario, args)
-    if getattr(args, "controller", None):
-        scenario.imitation.controller = args.controller
     if getattr(args, "demonstration_per_repetition", False):
         scenario.demonstration.vary = True
     ValidateScenario(scenario)
@@ -379,7 +384,16 @@ MELODY = _option(
 )
 SEED = _option("--seed", type=int, default=None, help="the scenario's random_seed; default: scenario's")
 PRIMITIVES = _option("--primitives", type=_positive_int, default=50, help="N, primitives per exploration")
+CONTROLLER = _option(
+    "--controller",
+    choices=("range_search", "diffik"),
+    default=None,
+    help="who plays: the range search over what babbling learned (the paper's method), or the model-based "
+    "baseline, Drake's DifferentialInverseKinematics aimed with the same visual quantity as the run "
+    "(default: the scenario's imitation.controller, range_search)",
+)
 IMITATION = [
+    CONTROLLER,
     _option("--variant", choices=VARIANT_NAMES, default=None, help="solver variant (default: the scenario's)"),
     _option("--radius", type=_positive_float, default=None, help="range-search radius r (default: the variant's)"),
     _option("--lock-joint", action="store_true", help="also brake the held joint physically"),
@@ -397,7 +411,14 @@ IMITATION = [
     ),
 ]
 #: The experiments that take no imitation options still read them (as their defaults).
-NO_IMITATION_OPTIONS = {"variant": None, "radius": None, "lock_joint": False, "dead_skin": False, "learn": None}
+NO_IMITATION_OPTIONS = {
+    "controller": None,
+    "variant": None,
+    "radius": None,
+    "lock_joint": False,
+    "dead_skin": False,
+    "learn": None,
+}
 
 
 def _experiment_options(repetitions: int) -> list:
@@ -450,12 +471,6 @@ EXPERIMENTS = [
         [
             *_experiment_options(50),
             PRIMITIVES,
-            _option(
-                "--controller",
-                choices=("range_search", "diffik"),
-                default=None,
-                help="the controller (default: scenario's)",
-            ),
             *IMITATION,
         ],
         _cmd_experiment_success,
@@ -575,7 +590,11 @@ COMMANDS = [
         "Imitate (paper II-B) a demonstration.npz with a dataset.npz.\n"
         "Writes result.json, fig5_imitation.png, piano_roll.png, eye.mp4 and piano.html.",
         [
-            _option("--dataset", required=True, help="the dataset.npz (from explore or piano)"),
+            _option(
+                "--dataset",
+                default=None,
+                help="the dataset.npz (from explore or piano); needed by the range search, not by --controller diffik",
+            ),
             _option("--demonstration", required=True, help="the demonstration.npz (from demonstrate)"),
             *COMMON,
             *IMITATION,
@@ -637,7 +656,7 @@ def _add_commands(sub, commands: list[Command]) -> None:
 def build_parser() -> argparse.ArgumentParser:
     """The drake-mmimit parser, from the tables COMMANDS and EXPERIMENTS."""
     parser = argparse.ArgumentParser(prog="drake-mmimit", description=__doc__, formatter_class=_Formatter)
-    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     _add_commands(parser.add_subparsers(dest="command", required=True, metavar="COMMAND"), COMMANDS)
     return parser
 

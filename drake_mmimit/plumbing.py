@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.resources
 import logging
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from pydrake.multibody.parsing import Parser
@@ -21,6 +22,15 @@ ARM_URL = f"package://{PACKAGE_NAME}/icub_left_arm.sdf"
 KEYBOARD_URL = f"package://{PACKAGE_NAME}/piano_keyboard.sdf"
 TAXEL_TABLE = "icub_left_hand_taxels.csv"
 HAND_TEXTURE = "hand_skin.png"
+
+
+def package_version() -> str:
+    """This package's installed version ("unknown" when run from a source tree that is not
+    installed): what a run's result records it was made with."""
+    try:
+        return version("drake-mmimit")
+    except PackageNotFoundError:
+        return "unknown"
 
 
 def models_dir() -> Path:

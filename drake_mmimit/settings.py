@@ -158,6 +158,14 @@ VARIANT_NAMES = tuple(_presets())
 DEFAULT_VARIANT = "knn20_fingertip"
 
 
+def variant_name(search: SearchSettings, modalities: list[str]) -> str:
+    """The name of the variant these settings are, or "custom" when they are none of them."""
+    for name, preset in _presets().items():
+        if preset.search == search and list(preset.modalities) == list(modalities):
+            return name
+    return "custom"
+
+
 def Variant(name: str) -> ImitationPreset:
     """The named variant (a fresh copy)."""
     presets = _presets()

@@ -1,5 +1,6 @@
 """The deterministic runs of the code before trial noise existed (commit ef54969), kept as a
-fixture: with every noise setting at zero a repetition must equal them bit for bit (#15).
+fixture: with every noise setting at zero a repetition must equal them (#15), within
+:data:`TOLERANCE` (#21: the fixture was recorded on another machine).
 
 ``python -m tests.golden`` wrote ``tests/data/deterministic_runs.npz`` at that commit; the
 test ``test_trial_noise.py`` reruns :func:`golden_runs` and compares. What is compared: a
@@ -15,6 +16,31 @@ from pathlib import Path
 import numpy as np
 
 GOLDEN = Path(__file__).parent / "data" / "deterministic_runs.npz"
+
+#: How far a rerun may be from the fixture, in its own units (rad for the joint paths, the
+#: normalised spaces for S and the demonstration, s for times), absolute. The fixture was
+#: recorded on another machine: floating-point kernels (the SIMD paths of the linear algebra,
+#: libm) may change the last bits there, and 2 s of contact simulation carries them to
+#: 1.2e-14 rad (measured on two machines, #21). 1e-9 is five orders above that and far below
+#: anything the run could mean by a change: the encoder noise the trials add is 0.05 deg
+#: (8.7e-4 rad), a pixel of the eye is 3e-3 of the image. Bit-for-bit equality is tested
+#: within one machine (the same seed twice, ``test_trial_noise.py``).
+TOLERANCE = 1e-9
+
+
+def mismatches(got: dict[str, np.ndarray], expected: dict[str, np.ndarray], atol: float = TOLERANCE) -> dict:
+    """The arrays of ``got`` that differ from ``expected`` by more than ``atol`` anywhere (or
+    in shape, or are missing): name -> the largest difference (inf for a shape or a name)."""
+    out = {}
+    for name in sorted(set(got) | set(expected)):
+        a, b = got.get(name), expected.get(name)
+        if a is None or b is None or np.shape(a) != np.shape(b):
+            out[name] = float("inf")
+            continue
+        worst = float(np.max(np.abs(np.asarray(a, float) - np.asarray(b, float)), initial=0.0))
+        if not worst <= atol:
+            out[name] = worst
+    return out
 
 
 def short_scenario(scenario):

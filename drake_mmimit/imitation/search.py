@@ -33,6 +33,7 @@ from pykdtree.kdtree import KDTree
 from scipy.linalg.lapack import dgesdd
 from scipy.optimize import nnls
 from scipy.spatial import cKDTree
+from threadpoolctl import ThreadpoolController
 
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
@@ -50,6 +51,28 @@ def _pinv(a: np.ndarray, rcond: float) -> np.ndarray:
     s = np.divide(1, s, where=large, out=s)
     s[~large] = 0
     return np.matmul(vt.T, np.multiply(s[:, np.newaxis], u.T))
+
+
+#: The OpenMP threads of one k-nearest query by default (#21): one. A query of one point is a
+#: few microseconds of work; pykdtree's OpenMP team costs more than it saves, and under load
+#: (two experiment workers on two cores, each with its own team) its threads wait for each
+#: other: measured with another process busy, p90 24 ms against 17 us single-threaded.
+QUERY_THREADS = 1
+
+
+def limit_query_threads(threads: int = QUERY_THREADS) -> int:
+    """Sets how many OpenMP threads the kd-tree's k-nearest queries (pykdtree) use in the
+    calling thread (OpenMP's ``omp_set_num_threads``, through threadpoolctl), and returns how
+    many OpenMP runtimes it set. pykdtree's own runtime when its wheel bundles one (other
+    libraries' OpenMP is left alone), else every OpenMP runtime loaded. Call it from the thread
+    that runs the simulation (``RangeSearchImitation`` does, when it is built)."""
+    if int(threads) != threads or threads < 1:
+        raise ConfigError(f"query_threads: expected a whole number >= 1, got {threads!r}")
+    openmp = [c for c in ThreadpoolController().lib_controllers if c.user_api == "openmp"]
+    own = [c for c in openmp if "pykdtree" in (c.filepath or "")]
+    for runtime in own or openmp:
+        runtime.set_num_threads(int(threads))
+    return len(own or openmp)
 
 
 @dataclass(frozen=True)
@@ -90,7 +113,8 @@ class RangeSearchImitation:
     """The pure core of the imitation controller over one dataset (section II-B).
 
     ``scale`` converts a primitive's velocity to the command that makes its effect in one
-    control period: (d/2) / T_control.
+    control period: (d/2) / T_control. ``query_threads``: the OpenMP threads of a k-nearest
+    query (:func:`limit_query_threads`, set when this is built; default one).
     """
 
     def __init__(
@@ -99,6 +123,7 @@ class RangeSearchImitation:
         rows: ActiveRows | Mapping[str, Sequence[int] | None],
         settings: SearchSettings | None = None,
         scale: float = 1.0,
+        query_threads: int = QUERY_THREADS,
     ):
         self.settings = settings or SearchSettings()
         self.settings.validate()
@@ -136,6 +161,8 @@ class RangeSearchImitation:
         # The k nearest by pykdtree (its query costs 6 us where cKDTree's costs 13, measured:
         # the controller's update, #15), the radius by cKDTree (pykdtree has no ball query).
         k_nearest = self.settings.k_nearest > 0
+        if k_nearest:
+            limit_query_threads(query_threads)
         self._tree = KDTree(SW_T) if k_nearest else cKDTree(SW_T)
         self._query = np.empty((1, SW_T.shape[1]))  # the one query point, reused
         self._SW = SW_T.T  # rows x columns, a view

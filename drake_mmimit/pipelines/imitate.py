@@ -10,6 +10,7 @@ keyboard's note log; runs the demonstration's length; returns an :class:`Imitati
 """
 
 import copy
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,10 +34,11 @@ from drake_mmimit.perception.proprioception import normalise_joints
 from drake_mmimit.pipelines.demonstrate import annotate
 from drake_mmimit.pipelines.figures import figure_5, figure_piano_roll
 from drake_mmimit.pipelines.harness import BuildRun, LookAtKeyboard, Run, StartRig
-from drake_mmimit.plumbing import ARM_INSTANCE, KEYBOARD_INSTANCE
+from drake_mmimit.plumbing import ARM_INSTANCE, KEYBOARD_INSTANCE, package_version
 from drake_mmimit.scenario import DumpScenario, ImitationConfig, Scenario
 from drake_mmimit.score import DEFAULT_TOLERANCE_S, NoteSpan, StrictScore, spans_from_events, strict_score
 from drake_mmimit.seeding import derive_seed
+from drake_mmimit.settings import variant_name
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
 
@@ -100,6 +102,9 @@ class ImitationResult:
     learned_columns: int = 0
     learning_seconds: float = 0.0
     probing: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)  # (T,) a probe's tick
+    # How the run was made (#21): the package version, the seeds, the controller and variant,
+    # the trial noise and the whole scenario (LoadScenario(data=run["scenario_yaml"]) rebuilds it).
+    run: dict = field(default_factory=dict)
 
     @property
     def score(self) -> StrictScore:
@@ -192,6 +197,7 @@ class ImitationResult:
             "constrained_max_deviation_deg": self.constrained_deviation_deg,
             "variant": self.variant,
             "wall_seconds": self.wall_seconds,
+            "run": self.run,
         }
 
 
@@ -377,12 +383,30 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
             if "learning_ticks" in logged
             else np.zeros(len(q), bool)
         ),
+        run=_run_record(scenario, dataset, demonstration),
         provenance={
             "dataset_provenance": dataset.provenance if dataset is not None else None,
             "demonstration_provenance": {k: v for k, v in demonstration.provenance.items() if k != "scenario_yaml"},
             "scenario_yaml": DumpScenario(scenario),
         },
     )
+
+
+def _run_record(scenario: Scenario, dataset, demonstration) -> dict:
+    """How an imitation was made, for its result.json: enough to rebuild and rerun it."""
+    im = scenario.imitation
+    return {
+        "package_version": package_version(),
+        "random_seed": scenario.random_seed,
+        "dataset_seed": dataset.seed if dataset is not None else None,
+        "dataset_primitives": dataset.N if dataset is not None else None,
+        "demonstration_seed": demonstration.provenance.get("seed"),
+        "controller": im.controller,
+        "variant": variant_name(im.search, im.modalities) if im.controller == "range_search" else "diffik",
+        "modalities": list(im.modalities),
+        "trial_noise": dataclasses.asdict(scenario.noise),
+        "scenario_yaml": DumpScenario(scenario),
+    }
 
 
 def _attach_presses(result: ImitationResult, demonstration: Demonstration, events, forces, station, start) -> None:

@@ -1,9 +1,10 @@
 """Independent trials (#15): every trial's noise comes from its seed; with none, the runs
-are the deterministic ones of the code before trial noise (tests/golden.py)."""
+are the deterministic ones of the code before trial noise (tests/golden.py), within the
+fixture's stated tolerance on any machine (#21), and bit for bit within one."""
 
 import numpy as np
 import pytest
-from golden import GOLDEN, golden_runs, short_demonstration, short_scenario
+from golden import GOLDEN, TOLERANCE, golden_runs, mismatches, short_demonstration, short_scenario
 
 from drake_mmimit.geometry import arm_start_deg
 from drake_mmimit.pipelines.demonstrate import run_demonstration
@@ -22,12 +23,31 @@ def as_before_trial_noise(scenario: Scenario) -> Scenario:
     return scenario
 
 
-def test_with_every_noise_setting_at_zero_the_runs_equal_the_code_before_trial_noise_bit_for_bit():
+@pytest.fixture(scope="module")
+def golden_rerun() -> dict[str, np.ndarray]:
+    """The golden runs rerun on this machine, with every noise setting at zero."""
+    return golden_runs(as_before_trial_noise(Scenario().noiseless()))
+
+
+def test_with_every_noise_setting_at_zero_the_runs_equal_the_code_before_trial_noise_within_the_tolerance(
+    golden_rerun,
+):
     expected = dict(np.load(GOLDEN))
-    got = golden_runs(as_before_trial_noise(Scenario().noiseless()))
-    assert sorted(got) == sorted(expected)
-    differing = [k for k in expected if not np.array_equal(got[k], expected[k])]
-    assert not differing, f"differ from the golden runs: {differing}"
+    assert sorted(golden_rerun) == sorted(expected)
+    assert not mismatches(golden_rerun, expected), f"differ from the golden runs by more than {TOLERANCE}"
+
+
+@pytest.mark.parametrize("change, passes", [(1e-13, True), (1e-6, False)])
+def test_the_comparison_with_the_fixture_takes_last_bit_changes_and_refuses_real_ones(golden_rerun, change, passes):
+    """Another machine's last bits (1e-13) pass; a change a run could mean (1e-6) fails."""
+    changed = {
+        name: values + change * np.where(np.arange(values.size) % 2, 1.0, -1.0).reshape(values.shape)
+        for name, values in np.load(GOLDEN).items()
+    }
+    found = mismatches(golden_rerun, changed)
+    assert (not found) == passes, found
+    if not passes:  # every float array of the fixture is caught, not only the ones that already differed
+        assert set(found) == set(changed)
 
 
 @pytest.fixture(scope="module")
