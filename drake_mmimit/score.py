@@ -6,12 +6,18 @@ were played; it does not say when, or what else sounded. Here, strictest first:
 
 - **note-accurate**: each demonstrated press has a window, the teacher's key down widened by
   ``tolerance_s`` on each side (the robot may lag); every window sounds exactly its key,
-  once (a re-strike is an extra note), and nothing sounds outside every window. A note
-  belongs to the window its onset falls in.
+  once (a re-strike is an extra note), released by the window's end (a note held past it,
+  through the gap or to the run's end, is "held over": wrong, #22), and nothing sounds
+  outside every window. A note belongs to the window its onset falls in.
 - **per-tick key F1** (RoboPianist's key-press F1): at ticks ``tick_s`` apart, the keys down
   against the teacher's keys down, true/false positives and negatives pooled over the run;
   RoboPianist's per-tick mean (a tick silent on both sides scores 1) beside it. The mean is
   dominated by silence here and barely separates variants; the pooled F1 leads.
+
+- **clean success** (:func:`clean_success`): the notes played, immediate repeats merged, are
+  exactly the demonstrated ones, merged the same way; and the paper's lenient **success**
+  (:func:`lenient_success`, section III-A): the demonstrated notes occur in order among
+  those played, others allowed. Both read note names only, not when they sounded.
 
 The notes are :class:`NoteSpan` (key, on, off) on one clock: the imitation's, where the
 demonstration's first sample is t = 0.
@@ -34,7 +40,7 @@ DEFAULT_TICK_S = 0.01
 
 class NoteSpan(NamedTuple):
     """One note: its key name, and when it started and stopped sounding (s). ``off`` is
-    ``inf`` for a note still sounding at the end of the run."""
+    ``inf`` for a note still sounding at the end of the run (never released)."""
 
     key: str
     on: float
@@ -44,7 +50,8 @@ class NoteSpan(NamedTuple):
 def spans_from_events(events: Iterable, t_end: float = math.inf, t0: float = 0.0) -> list[NoteSpan]:
     """Note spans from note on/off events (objects with ``time``, ``note``, ``on``, as the
     keyboard's :class:`~drake_mmimit.keyboard.NoteEvent`), their times shifted by ``-t0``;
-    a note still on at the end gets ``off = t_end``. Ordered by onset."""
+    a note still on at the end gets ``off = t_end`` (default ``inf``: it was never
+    released). Ordered by onset."""
     open_at: dict[str, float] = {}
     spans = []
     for e in sorted(events, key=lambda e: float(e.time)):
@@ -69,9 +76,26 @@ class WindowResult:
     sounded: list[NoteSpan] = field(default_factory=list)
 
     @property
+    def held_over(self) -> bool:
+        """A note of this window still sounds at its end (held through the gap, into the
+        next window or to the run's end)."""
+        return any(s.off > self.end for s in self.sounded)
+
+    @property
     def right(self) -> bool:
-        """The window sounded exactly its key, once."""
-        return len(self.sounded) == 1 and self.sounded[0].key == self.key
+        """The window sounded exactly its key, once, and released it by its end."""
+        return len(self.sounded) == 1 and self.sounded[0].key == self.key and not self.held_over
+
+    def describe(self) -> str:
+        """What sounded, and why the window is wrong when it is."""
+        notes = " ".join(s.key for s in self.sounded) or "(nothing)"
+        if self.right:
+            return notes
+        if len(self.sounded) == 1 and self.sounded[0].key == self.key:
+            off = self.sounded[0].off
+            until = "the run's end" if math.isinf(off) else f"{off:.1f} s"
+            return f"{notes} (wrong: held over, until {until})"
+        return f"{notes} (wrong)"
 
     def to_dict(self) -> dict:
         return {
@@ -79,6 +103,8 @@ class WindowResult:
             "window_s": [round(self.start, 3), round(self.end, 3)],
             "sounded": [s.key for s in self.sounded],
             "onsets_s": [round(s.on, 3) for s in self.sounded],
+            "releases_s": [round(s.off, 3) if math.isfinite(s.off) else None for s in self.sounded],
+            "held_over": self.held_over,
             "right": self.right,
         }
 
@@ -136,8 +162,7 @@ class StrictScore:
     def verdict(self) -> str:
         """One line a user reads first: the verdict, then each window and the strays."""
         windows = "; ".join(
-            f"{w.key} at {w.start + self.tolerance_s:.1f}-{w.end - self.tolerance_s:.1f} s: "
-            f"{' '.join(s.key for s in w.sounded) or '(nothing)'}{'' if w.right else ' (wrong)'}"
+            f"{w.key} at {w.start + self.tolerance_s:.1f}-{w.end - self.tolerance_s:.1f} s: {w.describe()}"
             for w in self.windows
         )
         stray = " ".join(f"{s.key}@{s.on:.1f}s" for s in self.stray) or "none"
@@ -148,6 +173,39 @@ class StrictScore:
             f"{head} ({self.windows_right}/{len(self.windows)} windows right, +-{self.tolerance_s:g} s): "
             f"{windows}; stray notes: {stray}; key F1 {self.f1:.2f}"
         )
+
+
+def lenient_success_match(played: Sequence[str], demonstrated: Sequence[str]) -> tuple[bool, list[int]]:
+    """Whether ``demonstrated`` occurs in order within ``played`` (other notes allowed: the
+    paper's criterion, section III-A), and the indices of ``played`` that matched (earliest
+    match)."""
+    matched, k = [], 0
+    for i, note in enumerate(played):
+        if k < len(demonstrated) and note == demonstrated[k]:
+            matched.append(i)
+            k += 1
+    return k == len(demonstrated), matched
+
+
+def lenient_success(played: Sequence[str], demonstrated: Sequence[str]) -> bool:
+    """The paper's success (III-A): the demonstrated notes in order among those played."""
+    return lenient_success_match(played, demonstrated)[0]
+
+
+def merged_repeats(notes: Sequence[str]) -> list[str]:
+    """The notes with immediate repeats of one note merged (E4 E4 F4 -> E4 F4)."""
+    out: list[str] = []
+    for note in notes:
+        if not out or out[-1] != note:
+            out.append(note)
+    return out
+
+
+def clean_success(played: Sequence[str], demonstrated: Sequence[str]) -> bool:
+    """The notes played, immediate repeats merged, are exactly the demonstrated ones merged the
+    same way (a melody's repeated note, E4 E4 E4, is one run of E4 on both sides; the strict
+    score counts its presses)."""
+    return merged_repeats(played) == merged_repeats(demonstrated)
 
 
 def _check(demonstrated: Sequence[NoteSpan], tolerance_s: float, tick_s: float) -> None:

@@ -11,7 +11,6 @@ keyboard's note log; runs the demonstration's length; returns an :class:`Imitati
 
 import copy
 import dataclasses
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,26 +35,19 @@ from drake_mmimit.pipelines.figures import figure_5, figure_piano_roll
 from drake_mmimit.pipelines.harness import BuildRun, LookAtKeyboard, Run, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE, KEYBOARD_INSTANCE, package_version
 from drake_mmimit.scenario import DumpScenario, ImitationConfig, Scenario
-from drake_mmimit.score import DEFAULT_TOLERANCE_S, NoteSpan, StrictScore, spans_from_events, strict_score
+from drake_mmimit.score import (
+    DEFAULT_TOLERANCE_S,
+    NoteSpan,
+    StrictScore,
+    clean_success,
+    lenient_success,
+    lenient_success_match,
+    spans_from_events,
+    strict_score,
+)
 from drake_mmimit.seeding import derive_seed
 from drake_mmimit.settings import variant_name
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
-
-
-def demonstrated_notes_in_order(played: Sequence[str], demonstrated: Sequence[str]) -> tuple[bool, list[int]]:
-    """Whether ``demonstrated`` occurs in order within ``played`` (other notes allowed: the
-    paper's criterion), and the indices of ``played`` that matched (earliest match)."""
-    matched, k = [], 0
-    for i, note in enumerate(played):
-        if k < len(demonstrated) and note == demonstrated[k]:
-            matched.append(i)
-            k += 1
-    return k == len(demonstrated), matched
-
-
-def merged_repeats(notes: Sequence[str]) -> list[str]:
-    """The notes with immediate repeats of one note merged (E4 E4 F4 -> E4 F4)."""
-    return [n for i, n in enumerate(notes) if i == 0 or n != notes[i - 1]]
 
 
 @dataclass
@@ -119,19 +111,19 @@ class ImitationResult:
     @property
     def success(self) -> bool:
         """The demonstrated notes occur in order in the notes played (the paper's III-A)."""
-        return demonstrated_notes_in_order(self.notes_played, self.notes_demonstrated)[0]
+        return lenient_success(self.notes_played, self.notes_demonstrated)
 
     @property
     def clean_success(self) -> bool:
         """The notes played, immediate repeats merged, are exactly the demonstrated ones
         (merged too: a melody's repeated note, E4 E4 E4, is one run of E4 on both sides; the
         strict score counts its presses)."""
-        return merged_repeats(self.notes_played) == merged_repeats(self.notes_demonstrated)
+        return clean_success(self.notes_played, self.notes_demonstrated)
 
     @property
     def wrong_notes(self) -> list[str]:
         """The notes played that are not the in-order match of the demonstrated ones."""
-        _, matched = demonstrated_notes_in_order(self.notes_played, self.notes_demonstrated)
+        _, matched = lenient_success_match(self.notes_played, self.notes_demonstrated)
         return [n for i, n in enumerate(self.notes_played) if i not in matched]
 
     def errors(self) -> dict[str, float]:
@@ -412,9 +404,8 @@ def _run_record(scenario: Scenario, dataset, demonstration) -> dict:
 def _attach_presses(result: ImitationResult, demonstration: Demonstration, events, forces, station, start) -> None:
     """The teacher's presses and the robot's notes on the imitation's clock, and who pressed
     each note how hard (the station's ``keyboard.press_forces``, logged every monitor tick)."""
-    t_end = float(result.times[-1]) if len(result.times) else 0.0
     result.presses = demonstration.presses()
-    result.played = spans_from_events(events, t_end=t_end, t0=start)
+    result.played = spans_from_events(events, t0=start)  # a note still sounding at the end: off = inf
     names = station.GetSubsystemByName(f"{KEYBOARD_INSTANCE}.press_forces").presser_names
     result.press_forces = press_attribution(
         forces["time"] - start,
@@ -512,7 +503,7 @@ def write_imitation(result: ImitationResult, out: str | Path) -> dict:
         "reference": {m: v.tolist() for m, v in result.reference.items()},
         "neighbours": result.neighbours.tolist(),
         "teacher_presses": [list(p) for p in result.presses],
-        "robot_notes": [[n.key, n.on, n.off] for n in result.played],
+        "robot_notes": [[n.key, n.on, n.off if np.isfinite(n.off) else None] for n in result.played],
     }
     if result.inferred_touch is not None:
         series["inferred_touch"] = result.inferred_touch.tolist()

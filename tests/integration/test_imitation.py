@@ -13,7 +13,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.wiring import LIMIT_OVERSHOOT_DEG
 from drake_mmimit.pipelines.demonstrate import run_demonstration
 from drake_mmimit.pipelines.explore import run_exploration
-from drake_mmimit.pipelines.imitate import demonstrated_notes_in_order, imitate, merged_repeats, write_imitation
+from drake_mmimit.pipelines.imitate import imitate, write_imitation
 from drake_mmimit.scenario import Scenario
 from drake_mmimit.settings import Variant
 
@@ -42,12 +42,6 @@ def test_explore_50_touches_keys_and_never_leaves_the_joint_limits(explored):
     tol = np.deg2rad(LIMIT_OVERSHOOT_DEG)  # the servo's overshoot past a clamped command
     assert np.all(q >= lim[:, 0] - tol) and np.all(q <= lim[:, 1] + tol)
     assert explored.summary()["within_joint_limits"]
-
-
-def test_success_is_the_demonstrated_notes_in_order_and_clean_success_nothing_else():
-    assert demonstrated_notes_in_order(["E4", "F4", "F4", "A4", "G4"], ["F4", "G4"]) == (True, [1, 4])
-    assert not demonstrated_notes_in_order(["G4", "F4"], ["F4", "G4"])[0]
-    assert merged_repeats(["F4", "F4", "G4", "G4"]) == ["F4", "G4"]
 
 
 def test_imitation_holds_the_shoulder_yaw_within_5_degrees_and_writes_every_output(explored, demonstration, tmp_path):

@@ -6,7 +6,15 @@ from typing import NamedTuple
 import pytest
 
 from drake_mmimit.errors import ConfigError
-from drake_mmimit.score import NoteSpan, spans_from_events, strict_score
+from drake_mmimit.score import (
+    NoteSpan,
+    clean_success,
+    lenient_success,
+    lenient_success_match,
+    merged_repeats,
+    spans_from_events,
+    strict_score,
+)
 
 TEACHER = [NoteSpan("F4", 7.0, 10.5), NoteSpan("G4", 18.0, 21.5)]
 
@@ -101,3 +109,35 @@ def test_a_demonstration_without_presses_is_said_to_have_nothing_to_score():
     dut = strict_score([], [NoteSpan("F4", 1.0, 2.0)])
     assert dut.verdict().startswith("NOTHING TO SCORE") and "F4@1.0s" in dut.verdict()
     assert not dut.note_accurate  # the note it played is a stray
+
+
+def test_a_note_held_past_its_window_through_the_gap_and_the_next_window_is_wrong_and_said_held_over():
+    # The issue's case: F4 sounds from 7.2 s to 21 s, through the gap and G4's window.
+    played = [NoteSpan("F4", 7.2, 21.0)]
+    dut = strict_score(TEACHER, played)
+    assert not dut.note_accurate and dut.windows_right == 0
+    assert dut.windows[0].held_over and not dut.windows[0].right
+    assert "F4 (wrong: held over, until 21.0 s)" in dut.verdict()
+    assert dut.to_dict()["windows"][0]["releases_s"] == [21.0] and dut.to_dict()["windows"][0]["held_over"]
+
+
+def test_a_last_note_held_to_the_end_of_the_run_is_wrong():
+    played = [NoteSpan("F4", 7.2, 10.4), NoteSpan("G4", 18.3, math.inf)]
+    dut = strict_score(TEACHER, played, t_end=30.0)
+    assert not dut.note_accurate and dut.windows[0].right and not dut.windows[1].right
+    assert "G4 (wrong: held over, until the run's end)" in dut.verdict()
+    assert dut.to_dict()["windows"][1]["releases_s"] == [None]
+
+
+@pytest.mark.parametrize("release", [22.4, 22.5])
+def test_a_note_released_by_its_windows_end_is_right(release):
+    dut = strict_score(TEACHER, [NoteSpan("F4", 7.2, 10.4), NoteSpan("G4", 18.3, release)])
+    assert dut.note_accurate  # the window ends at 21.5 + 1 = 22.5 s
+
+
+def test_the_lenient_and_clean_criteria_read_note_names_only():
+    assert lenient_success_match(["E4", "F4", "F4", "A4", "G4"], ["F4", "G4"]) == (True, [1, 4])
+    assert not lenient_success(["G4", "F4"], ["F4", "G4"])
+    assert merged_repeats(["F4", "F4", "G4", "G4"]) == ["F4", "G4"]
+    assert clean_success(["F4", "F4", "G4"], ["F4", "G4"]) and not clean_success(["E4", "F4", "G4"], ["F4", "G4"])
+    assert clean_success(["E4", "D4", "E4", "E4"], ["E4", "D4", "E4", "E4", "E4"])  # a melody's repeat merged
