@@ -1,14 +1,18 @@
-"""Every solver variant of the imitation controller on the same datasets and demonstration.
+"""Variants of the imitation controller, and the DiffIK baseline, on the same datasets and
+demonstrations, over tasks across the keyboard (issue "The learned press", item 7).
 
-For each seed, a dataset explored with that seed (N primitives) is made once (or read from
-``--datasets``), and the one demonstration is played back by every variant; each result
-goes to ``OUT/<variant>/seed<k>.json`` as it finishes, so an interrupted sweep resumes.
-Writes ``OUT/variants.json`` and ``OUT/variants.md``: the strict score first (note-accurate
-runs, windows right, pooled per-tick key F1), the paper's lenient success and the clean one
-beside it, the peak press force, the largest force from anything but the playing fingertip,
-notes per run and the errors. ``diffik`` is the model-based baseline in the same table.
+A task is a piece the teacher plays (:data:`TASKS`: the paper's two keys, pairs at the
+octave's edges, black keys, a wide jump, melodies with repeated notes, one shipped and one
+not). For each seed, a dataset explored with that seed (N primitives) is made once (or read
+from ``--datasets``) and shared by every task; each task's demonstration is recorded once;
+each (task, variant, seed) result goes to ``OUT/<task>/<variant>/seed<k>.json`` as it
+finishes, so an interrupted sweep resumes. Writes ``OUT/variants.json`` and
+``OUT/variants.md``: per task and variant the strict score first (note-accurate runs, windows
+right, pooled per-tick key F1, stray notes), then the press forces (median and largest peak
+press), the paper's lenient success and the clean one beside it.
 
-    python benchmarks/imitation_variants.py --seeds 0-9 --variants paper return knn20 --out out/variants
+    python benchmarks/imitation_variants.py --tasks paper --seeds 0-9 --variants learned_press paper --out out/var
+    python benchmarks/imitation_variants.py --tasks low_edge high_edge black jump --seeds 10-12 --out out/pairs
 """
 
 from __future__ import annotations
@@ -25,11 +29,30 @@ from tqdm import tqdm
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_text_atomic
+from drake_mmimit.melody import MELODIES
 from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
 from drake_mmimit.pipelines.explore import run_exploration, write_exploration
 from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import LoadScenario, Scenario
 from drake_mmimit.settings import VARIANT_NAMES, Variant
+
+#: The tasks, by name: what the teacher plays. The paper's pair is where the variants were
+#: tuned; the others are across the octave, where they were not.
+TASKS = {
+    "paper": "F4 G4",
+    "low_edge": "C4 D4",  # white keys at the octave's low edge
+    "high_edge": "B4 C5",  # white keys at its high edge
+    "black": "C#4 D#4",  # two black keys
+    "black_high": "A#4 G#4",  # two black keys, high
+    "jump": "D4 A4",  # four white keys apart
+    "wide_jump": "C4 G4",  # a fifth apart, from the edge
+    "mary": MELODIES["mary"],  # shipped: repeated notes, C4 at the edge
+    "ode": "E4 E4 F4 G4 G4 F4 E4 D4",  # not shipped: "Ode to Joy", its first phrase
+    "twinkle": "C4 C4 G4 G4 A4 A4 G4",  # not shipped: "Twinkle, Twinkle", wide jumps
+}
+
+#: The model-based baseline, aimed with the hand's centre or the fingertip's marker.
+BASELINES = ("diffik", "diffik_fingertip")
 
 
 def _seeds(text: str) -> list[int]:
@@ -60,10 +83,26 @@ def _dataset(seed: int, n: int, folder: Path, scenario_file: str | None, first_o
     return str(path)
 
 
+def _task_scenario(task: str, seed: int, scenario_file: str | None) -> Scenario:
+    scenario = _scenario(seed, scenario_file)
+    if task != "scenario":  # "scenario": whatever the scenario file's demonstration says
+        scenario.demonstration.keys = TASKS[task].split()
+        scenario.demonstration.points = 0 if task != "paper" else scenario.demonstration.points
+    return scenario
+
+
+def _demonstration(task: str, folder: Path, scenario_file: str | None) -> str:
+    path = folder / task / "demonstration.npz"
+    if not path.is_file():
+        write_demonstration(run_demonstration(_task_scenario(task, 0, scenario_file), progress=False), path.parent)
+    return str(path)
+
+
 def _one(
+    task: str,
     variant: str,
     seed: int,
-    dataset: str,
+    dataset: str | None,
     demonstration: str,
     out: str,
     lock: bool,
@@ -71,7 +110,7 @@ def _one(
     scenario_file,
     learn: bool = False,
 ) -> dict:
-    scenario = _scenario(seed, scenario_file)
+    scenario = _task_scenario(task, seed, scenario_file)
     scenario.imitation.learning.enabled = learn
     if variant in BASELINES:
         scenario.imitation.controller = "diffik"
@@ -86,17 +125,12 @@ def _one(
     scenario.imitation.lock_constrained_joints = lock
     scenario.imitation.dead_skin = dead_skin
     scenario.imitation.infer_touch = dead_skin
-    result = imitate(
-        SensorimotorDataset.load(dataset), Demonstration.load(demonstration), scenario, progress=False, record=False
-    )
-    summary = {**result.summary(), "seed": seed, "variant_name": variant}
+    data = SensorimotorDataset.load(dataset) if variant not in BASELINES else None
+    result = imitate(data, Demonstration.load(demonstration), scenario, progress=False, record=False)
+    summary = {**result.summary(), "seed": seed, "variant_name": variant, "task": task}
+    summary.pop("run", None)  # the scenario's YAML, once per run, is in the run's own result.json
     write_json_atomic(out, summary)
     return summary
-
-
-# The model-based baseline, aimed with the hand's centre or the fingertip's marker, measured
-# beside the variants.
-BASELINES = ("diffik", "diffik_fingertip")
 
 
 def _pooled_f1(runs: list[dict]) -> float:
@@ -104,56 +138,69 @@ def _pooled_f1(runs: list[dict]) -> float:
     return 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else 1.0
 
 
-def table(results: dict[str, list[dict]]) -> tuple[list[dict], str]:
-    rows = []
-    for variant, runs in results.items():
-        runs = sorted(runs, key=lambda r: r["seed"])
-        px = [r["vision_error_px"]["median"] for r in runs]
-        forces = [r["press_forces"] for r in runs]
-        rows.append(
-            {
-                "variant": variant,
-                "runs": len(runs),
-                "note_accurate": sum(r["strict"]["note_accurate"] for r in runs),
-                "windows_right": sum(r["strict"]["windows_right"] for r in runs),
-                "windows": sum(len(r["strict"]["windows"]) for r in runs),
-                "pooled_tick_f1": _pooled_f1(runs),
-                "median_notes_per_run": float(np.median([len(r["notes_played"]) for r in runs])),
-                "median_peak_press_force_n": float(np.median([f["peak_press_force_n"] for f in forces])),
-                "median_largest_other_force_n": float(np.median([f["largest_other_force_n"] for f in forces])),
-                "success": sum(r["success"] for r in runs),
-                "clean_success": sum(r["clean_success"] for r in runs),
-                "median_vision_error_px": float(np.median(px)) if px else None,
-                "median_yaw_deviation_deg": float(np.median([max(r["constrained_max_deviation_deg"]) for r in runs])),
-                "void_searches": int(sum(r["void_searches"] for r in runs)),
-                "learning": runs[0].get("learning_while_playing", {}).get("mode", "off") if runs else "off",
-                "columns_added": int(sum(r.get("learning_while_playing", {}).get("columns_added", 0) for r in runs)),
-                "seconds_probing": float(
-                    sum(r.get("learning_while_playing", {}).get("seconds_probing", 0.0) for r in runs)
-                ),
-                "seeds_note_accurate": [r["seed"] for r in runs if r["strict"]["note_accurate"]],
-                "seeds_failed": [r["seed"] for r in runs if not r["success"]],
-            }
-        )
+def _row(task: str, variant: str, runs: list[dict]) -> dict:
+    runs = sorted(runs, key=lambda r: r["seed"])
+    px = [r["vision_error_px"]["median"] for r in runs]
+    forces = [r["press_forces"] for r in runs]
+    peaks = [f["peak_press_force_n"] for f in forces]
+    return {
+        "task": task,
+        "notes": TASKS.get(task, ""),
+        "variant": variant,
+        "runs": len(runs),
+        "note_accurate": sum(r["strict"]["note_accurate"] for r in runs),
+        "windows_right": sum(r["strict"]["windows_right"] for r in runs),
+        "windows": sum(len(r["strict"]["windows"]) for r in runs),
+        "held_over": sum(sum(w.get("held_over", False) for w in r["strict"]["windows"]) for r in runs),
+        "stray_notes": sum(len(r["strict"]["stray_notes"]) for r in runs),
+        "pooled_tick_f1": _pooled_f1(runs),
+        "median_notes_per_run": float(np.median([len(r["notes_played"]) for r in runs])),
+        "median_peak_press_force_n": float(np.median(peaks)),
+        "max_peak_press_force_n": float(np.max(peaks)),
+        "median_largest_other_force_n": float(np.median([f["largest_other_force_n"] for f in forces])),
+        "success": sum(r["success"] for r in runs),
+        "clean_success": sum(r["clean_success"] for r in runs),
+        "median_vision_error_px": float(np.median(px)) if px else None,
+        "median_yaw_deviation_deg": float(np.median([max(r["constrained_max_deviation_deg"]) for r in runs])),
+        "void_searches": int(sum(r["void_searches"] for r in runs)),
+        "learning": runs[0].get("learning_while_playing", {}).get("mode", "off") if runs else "off",
+        "columns_added": int(sum(r.get("learning_while_playing", {}).get("columns_added", 0) for r in runs)),
+        "seconds_probing": float(sum(r.get("learning_while_playing", {}).get("seconds_probing", 0.0) for r in runs)),
+        "seeds_note_accurate": [r["seed"] for r in runs if r["strict"]["note_accurate"]],
+        "seeds": [r["seed"] for r in runs],
+    }
+
+
+def table(results: dict[tuple[str, str], list[dict]]) -> tuple[list[dict], str]:
+    rows = [_row(task, variant, runs) for (task, variant), runs in results.items() if runs]
     md = [
-        "| variant | runs | note-accurate | windows right | pooled key F1 | lenient success | clean | notes/run "
-        "| peak press (N) | largest other force (N) | vision error (px) | held-joint dev (deg) | void searches "
-        "| learning while playing: columns added (s probing) |",
+        "| task | variant | note-accurate | windows right | held over | stray notes | pooled key F1 "
+        "| peak press, median (max) (N) | lenient success | clean | notes/run | fingertip error (px) "
+        "| held-joint dev (deg) | learning while playing: columns added (s probing) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         md.append(
-            f"| {r['variant']} | {r['runs']} | {r['note_accurate']}/{r['runs']} | "
-            f"{r['windows_right']}/{r['windows']} | "
-            f"{r['pooled_tick_f1']:.2f} | {r['success']}/{r['runs']} | {r['clean_success']}/{r['runs']} | "
-            f"{r['median_notes_per_run']:g} | {r['median_peak_press_force_n']:.1f} | "
-            f"{r['median_largest_other_force_n']:.1f} | {r['median_vision_error_px']:.2f} | "
-            f"{r['median_yaw_deviation_deg']:.2f} | {r['void_searches']} | "
+            f"| {r['task']} ({r['notes']}) | {r['variant']} | {r['note_accurate']}/{r['runs']} | "
+            f"{r['windows_right']}/{r['windows']} | {r['held_over']} | {r['stray_notes']} | "
+            f"{r['pooled_tick_f1']:.2f} | {r['median_peak_press_force_n']:.1f} ({r['max_peak_press_force_n']:.1f}) | "
+            f"{r['success']}/{r['runs']} | {r['clean_success']}/{r['runs']} | {r['median_notes_per_run']:g} | "
+            f"{r['median_vision_error_px']:.2f} | {r['median_yaw_deviation_deg']:.2f} | "
             + (f"{r['columns_added']} ({r['seconds_probing']:.0f} s) |" if r["learning"] == "on" else "off |")
         )
+    totals = {}
+    for r in rows:
+        t = totals.setdefault(r["variant"], [0, 0, 0, 0])
+        t[0] += r["note_accurate"]
+        t[1] += r["runs"]
+        t[2] += r["windows_right"]
+        t[3] += r["windows"]
+    md += ["", "| variant | note-accurate, all tasks | windows right, all tasks |", "|---|---|---|"]
+    md += [f"| {v} | {t[0]}/{t[1]} | {t[2]}/{t[3]} |" for v, t in totals.items()]
     md.append("")
     md.append(
-        "Medians over runs. note-accurate: each teacher press's window (+-1 s) sounds its key once, nothing else."
+        "Medians over runs. note-accurate: each teacher press's window (+-1 s) sounds its key once, released "
+        "by the window's end, and nothing else sounds."
     )
     return rows, "\n".join(md) + "\n"
 
@@ -161,6 +208,7 @@ def table(results: dict[str, list[dict]]) -> tuple[list[dict], str]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", default="0-9", help="seeds, e.g. 0-9 or 0,3,5")
+    parser.add_argument("--tasks", nargs="+", default=["paper"], choices=[*TASKS, "scenario"])
     parser.add_argument(
         "--variants", nargs="+", default=[*VARIANT_NAMES, *BASELINES], choices=[*VARIANT_NAMES, *BASELINES]
     )
@@ -169,7 +217,6 @@ def main() -> None:
     parser.add_argument(
         "--first-of", default=None, help="a folder of seed<k>/dataset.npz of more primitives: use their first N"
     )
-    parser.add_argument("--demonstration", default=None, help="demonstration.npz (default: made in OUT)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--lock-joint", action="store_true")
     parser.add_argument("--dead-skin", action="store_true")
@@ -180,41 +227,51 @@ def main() -> None:
     out = ensure_output_dir(args.out)
     seeds = _seeds(args.seeds)
     datasets = Path(args.datasets) if args.datasets else out / "datasets"
-    demonstration = args.demonstration
-    if demonstration is None:
-        demonstration = str(out / "demonstration" / "demonstration.npz")
-        if not Path(demonstration).is_file():
-            write_demonstration(run_demonstration(_scenario(0, args.scenario), progress=False), out / "demonstration")
+    searching = [v for v in args.variants if v not in BASELINES]
     with ProcessPoolExecutor(args.workers) as pool:
+        demos = {}
+        jobs = {pool.submit(_demonstration, t, out / "demonstrations", args.scenario): t for t in args.tasks}
         paths = {}
-        jobs = {pool.submit(_dataset, s, args.primitives, datasets, args.scenario, args.first_of): s for s in seeds}
-        for job in tqdm(as_completed(jobs), total=len(jobs), desc="datasets"):
-            paths[jobs[job]] = job.result()
-        results: dict[str, list[dict]] = {v: [] for v in args.variants}
+        if searching:
+            jobs |= {
+                pool.submit(_dataset, s, args.primitives, datasets, args.scenario, args.first_of): ("seed", s)
+                for s in seeds
+            }
+        for job in tqdm(as_completed(jobs), total=len(jobs), desc="demonstrations and datasets"):
+            key = jobs[job]
+            if isinstance(key, tuple):
+                paths[key[1]] = job.result()
+            else:
+                demos[key] = job.result()
+        results: dict[tuple[str, str], list[dict]] = {(t, v): [] for t in args.tasks for v in args.variants}
         jobs = {}
-        for variant in args.variants:
-            for seed in seeds:
-                path = out / variant / f"seed{seed}.json"
-                if path.is_file():
-                    results[variant].append(json.loads(path.read_text()))
-                    continue
-                job = pool.submit(
-                    _one,
-                    variant,
-                    seed,
-                    paths[seed],
-                    demonstration,
-                    str(path),
-                    args.lock_joint,
-                    args.dead_skin,
-                    args.scenario,
-                    args.learn and variant not in BASELINES,
-                )
-                jobs[job] = variant
+        for task in args.tasks:
+            for variant in args.variants:
+                for seed in seeds:
+                    path = out / task / variant / f"seed{seed}.json"
+                    if path.is_file():
+                        results[(task, variant)].append(json.loads(path.read_text()))
+                        continue
+                    job = pool.submit(
+                        _one,
+                        task,
+                        variant,
+                        seed,
+                        paths.get(seed),
+                        demos[task],
+                        str(path),
+                        args.lock_joint,
+                        args.dead_skin,
+                        args.scenario,
+                        args.learn and variant not in BASELINES,
+                    )
+                    jobs[job] = (task, variant)
         for job in tqdm(as_completed(jobs), total=len(jobs), desc="imitations"):
             results[jobs[job]].append(job.result())
     rows, md = table(results)
-    write_json_atomic(out / "variants.json", {"seeds": seeds, "primitives": args.primitives, "rows": rows})
+    write_json_atomic(
+        out / "variants.json", {"seeds": seeds, "tasks": args.tasks, "primitives": args.primitives, "rows": rows}
+    )
     write_text_atomic(out / "variants.md", md)
     print(md)
     print(f"wrote {out / 'variants.json'} and {out / 'variants.md'}")

@@ -6,9 +6,9 @@ ratios where absolute times drift (these machines are noisy).
    rendered at the tracker's rate, on the same episode.
 2. ``controller``: one ``RangeSearchImitationController`` update at N = 50 ... 10^6
    synthetic primitives of the real shapes, with the kd-tree and by brute force; build time
-   and memory; for the local-Jacobian variant (30 nearest, the default until issue #14; the
-   default now, knn20_fingertip, has as many rows and fewer neighbours) and the paper's
-   (r = 0.3, pinv).
+   and memory; for the default (learned_press: the 20 columns babbled nearest the posture, a
+   local sensorimotor Jacobian, the press phase), the former default (knn20_fingertip) and
+   the paper's (r = 0.3, pinv).
 3. ``diffik``: one range-search update against one Drake DifferentialInverseKinematics step
    (``DiffIKImitationController``) on the same arm and target, N = 50 ... 10^4.
 4. ``piano``: ``drake-mmimit piano`` with its defaults, wall time, and simulated seconds per
@@ -48,14 +48,16 @@ from drake_mmimit.imitation.diffik import DiffIKImitationController
 from drake_mmimit.imitation.search import RangeSearchImitation
 from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import Scenario
+from drake_mmimit.senses import ModalityNormalisation
 from drake_mmimit.settings import Variant
 from drake_mmimit.station import MakeStation
 
 #: the active rows of each measured variant: the held joint, the visual quantity, touch
 ROWS = {"proprioception": [2], "vision": None, "touch": None}
 FINGERTIP_ROWS = {"proprioception": [2], "fingertip": None, "touch": None}
-#: the variants measured: the default (knn20_fingertip), the former default, the paper's
-MEASURED = {"knn20_fingertip": FINGERTIP_ROWS, "jacobian": ROWS, "paper": ROWS}
+DEPTH_ROWS = {"proprioception": [2], "fingertip": None, "fingertip_depth": None, "touch": None}
+#: the variants measured: the default (learned_press), the former default, the paper's
+MEASURED = {"learned_press": DEPTH_ROWS, "knn20_fingertip": FINGERTIP_ROWS, "paper": ROWS}
 
 
 # ------------------------------------------------------------------------------ 1. loop
@@ -111,7 +113,8 @@ def bench_loop(dataset: SensorimotorDataset, demonstration, scenario: Scenario) 
 
 # ------------------------------------------------------------------------ 2. controller
 def synthetic_dataset(n: int, seed: int = 0) -> SensorimotorDataset:
-    """N primitives of the real shapes and spreads (iCub arm, 4 modalities), random."""
+    """N primitives of the real shapes and spreads (iCub arm, its modalities, where each
+    stroke started), random."""
     rng = np.random.default_rng(seed)
     touch = rng.choice([-1.0, 0.0, 1.0], size=(1, n), p=[0.04, 0.92, 0.04])
     blocks = {
@@ -120,7 +123,9 @@ def synthetic_dataset(n: int, seed: int = 0) -> SensorimotorDataset:
         "touch": touch,
         "orientation": rng.normal(0, 0.02, (1, n)),
         "fingertip": rng.normal(0, 0.04, (2, n)),
+        "fingertip_depth": rng.normal(0, 0.03, (1, n)),
     }
+    starts = {m: rng.uniform(0.2, 0.8, b.shape) for m, b in blocks.items()}
     A = rng.uniform(-0.17, 0.17, (7, n))
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
     return SensorimotorDataset(
@@ -130,39 +135,59 @@ def synthetic_dataset(n: int, seed: int = 0) -> SensorimotorDataset:
         joint_lower=lim[:, 0],
         joint_upper=lim[:, 1],
         duration=2.0,
+        normalisation=ModalityNormalisation(Scenario()),
         return_blocks={k: -b for k, b in blocks.items()},
         A_return=-A,
+        start_blocks=starts,
+        return_start_blocks={k: b + blocks[k] for k, b in starts.items()},
     )
 
 
 class BruteForce(RangeSearchImitation):
     """The same core with its kd-tree replaced by a scan of every column."""
 
-    def neighbours(self, e):
-        d = np.linalg.norm(self._SW - (self._w * e)[:, None], axis=0)
-        if self.settings.k_nearest > 0:
-            k = min(int(self.settings.k_nearest), self.N)
+    def __init__(self, dataset, rows, settings, scale):
+        super().__init__(dataset, rows, settings, scale)
+        if self.by_posture:  # the start postures the tree was built on, as a plain array
+            self._starts = self._tree.data.reshape(self.N, -1)
+
+    def neighbours(self, e, posture=None):
+        near = self.settings.neighbours
+        if self.by_posture:
+            d = np.linalg.norm(self._starts - np.asarray(posture)[None, :], axis=1)
+        else:
+            d = np.linalg.norm(self._SW - (self._w * e)[:, None], axis=0)
+        if near.k_nearest > 0:
+            k = min(int(near.k_nearest), self.N)
             return np.sort(np.argpartition(d, k - 1)[:k])
-        return np.flatnonzero(d <= self.settings.radius)
+        return np.flatnonzero(d <= near.radius)
 
 
 def _controller_with_inputs(controller, e_rng):
+    """A context of ``controller`` with every input fixed: the sensed values near 0.5, their
+    references a little away, every validity 1, no touch, nothing heard."""
     context = controller.CreateDefaultContext()
-    for name in controller.core.rows:
-        port = controller.GetInputPort(name)
-        port.FixValue(context, e_rng.normal(0, 0.01, port.size()))
-        controller.GetInputPort(f"{name}_reference").FixValue(
-            context, e_rng.normal(0, 0.02, controller.GetInputPort(f"{name}_reference").size())
-        )
-    visual = "fingertip" if "fingertip" in controller.core.rows else "vision"
-    controller.GetInputPort(f"{visual}_valid").FixValue(context, [1.0])
+    for k in range(controller.num_input_ports()):
+        port = controller.get_input_port(k)
+        name = port.get_name()
+        if name.endswith("_valid"):
+            value = np.ones(port.size())
+        elif name in ("touch", "touch_reference", "hearing"):
+            value = np.zeros(port.size())
+        elif name.endswith("_reference"):
+            value = 0.5 + e_rng.normal(0, 0.02, port.size())
+        else:
+            value = 0.5 + e_rng.normal(0, 0.01, port.size())
+        port.FixValue(context, value)
     return context
 
 
 def _controller(variant: str, n: int) -> RangeSearchImitationController:
     rows = MEASURED[variant]
     visual = "fingertip" if "fingertip" in rows else "vision"
-    return RangeSearchImitationController(synthetic_dataset(n), rows, Variant(variant).search, validity=[visual])
+    return RangeSearchImitationController(
+        synthetic_dataset(n), rows, Variant(variant).search, validity=[visual], hearing_size=13
+    )
 
 
 def update_samples(controller, context, update, repeats: int) -> np.ndarray:
@@ -222,18 +247,20 @@ def bench_controller(Ns=(50, 1_000, 100_000, 1_000_000)) -> list[dict]:
             dataset = synthetic_dataset(n)
             tracemalloc.start()
             t = time.perf_counter()
-            controller = RangeSearchImitationController(dataset, active, settings, validity=[visual])
+            controller = RangeSearchImitationController(dataset, active, settings, validity=[visual], hearing_size=13)
             build = time.perf_counter() - t
             _, peak = tracemalloc.get_traced_memory()
             tracemalloc.stop()
             context = _controller_with_inputs(controller, np.random.default_rng(1))
-            repeats = 200 if (settings.k_nearest > 0 or n <= 1000) else 5
+            repeats = 200 if (settings.neighbours.k_nearest > 0 or n <= 1000) else 5
             step = time_update(controller, context, controller._solve, repeats)
-            brute_core = BruteForce(dataset, active, settings, scale=controller.core._scale / settings.gain)
+            searched = {m: r for m, r in active.items() if m != "touch" or settings.press.mode != "phase"}
+            brute_core = BruteForce(dataset, searched, settings, scale=controller.core._scale / settings.solve.gain)
             controller.core, kd_core = brute_core, controller.core
             brute = time_update(controller, context, controller._solve, repeats)
             controller.core = kd_core
-            neighbours = len(kd_core.neighbours(controller.wanted_displacement(context)))
+            posture = controller.GetInputPort("proprioception").Eval(context)
+            neighbours = len(kd_core.neighbours(controller.wanted_displacement(context), posture))
             rows.append(
                 {
                     "variant": variant,
@@ -278,11 +305,11 @@ def _side_by_side(a, b, rounds: int = 7, repeats: int = 60) -> tuple[np.ndarray,
 
 def bench_diffik(Ns=(50, 200, 1_000, 10_000), busy: bool = True) -> list[dict]:
     """One range-search update against one update of the DiffIK baseline, side by side (the
-    same rounds), for the default variant against the baseline aiming its fingertip, and
-    the former default against the baseline aiming the hand's centre; each update's median,
+    same rounds), for the default variant and the former default against the baseline aiming
+    the fingertip; each update's median,
     p90 and max, quiet and (``busy``) with another process keeping a core busy (#21)."""
     rows = []
-    pairs = (("knn20_fingertip", "fingertip"), ("jacobian", "vision"))
+    pairs = (("learned_press", "fingertip"), ("knn20_fingertip", "fingertip"))
     for variant, visual in pairs:
         diffik, dctx = _diffik(visual)
         # Drake's solve alone, on the same task (our target and Jacobian computed beforehand).

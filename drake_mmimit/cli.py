@@ -117,7 +117,7 @@ def _apply_imitation_options(scenario: Scenario, args) -> None:
         scenario.imitation.search = preset.search
         scenario.imitation.modalities = preset.modalities
     if args.radius is not None:
-        scenario.imitation.search.radius = args.radius
+        scenario.imitation.search.neighbours.radius = args.radius
     if getattr(args, "lock_joint", False):
         scenario.imitation.lock_constrained_joints = True
     if getattr(args, "dead_skin", False):

@@ -34,7 +34,7 @@ from drake_mmimit.perception.marker import MarkerConfig
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
 from drake_mmimit.score import DEFAULT_TOLERANCE_S
-from drake_mmimit.settings import DEFAULT_VARIANT, LearningSettings, SearchSettings, Variant
+from drake_mmimit.settings import DEFAULT_VARIANT, LearningSettings, NeighbourSettings, SearchSettings, Variant
 
 __all__ = [
     "ArmConfig",
@@ -65,9 +65,11 @@ def _check_vector(prefix: str, name: str, values, size: int, what: str = "one pe
 
 # ---------------------------------------------------------------------------- the parts
 def _default_plant_config() -> MultibodyPlantConfig:
-    # 4 ms: 26% faster than 2 ms with the tracker's error unchanged (benchmarks/bench_tracker.py)
-    # and the strict score no worse on seeds 0-9 (benchmarks/imitation_variants.py; #15's note).
-    return MultibodyPlantConfig(time_step=0.004, discrete_contact_approximation="sap", contact_model="point")
+    # 5 ms: every periodic event of the run (servo 10 ms, keyboard 10 ms, skin 20 ms, eye 5 Hz a
+    # step before each tick) lies on its grid, so the simulator takes one step per plant step:
+    # 21% less CPU than 4 ms with its 5 ms servo (measured, #21); the strict scores of #22 were
+    # measured at 5 ms (2 ms until #14, 4 ms in #15).
+    return MultibodyPlantConfig(time_step=0.005, discrete_contact_approximation="sap", contact_model="point")
 
 
 def _default_camera_config() -> CameraConfig:
@@ -92,6 +94,13 @@ class ArmConfig:
     our choice: palm down with the fingertips about 3 cm above the octave's middle.
     ``kp``/``kd`` are the joint servos' gains (N m/rad, N m s/rad). The arm's gravity is
     compensated, as the iCub's joint controllers do. ``locked_joints`` name joints held at their start angle (broken).
+    ``max_following_error_deg``: how far the servo's position reference may run ahead of the
+    measured joint (the velocity interface clamps it): a bounded press (issue "The learned
+    press"). It stands for the iCub's joint controllers, whose PID output is saturated in
+    firmware: with the reference held within 1 deg of a finger the key's stop holds, a joint
+    pushes with at most kp x 1 deg (0.52 N m at the shoulder, about 1.7 N at the fingertip)
+    where 10 deg let the learned controller press at 10-45 N. Both controllers run on this arm;
+    in free motion the reference follows within it (the servo tracks the commanded velocity).
     """
 
     home_deg: list[float] = field(default_factory=lambda: [-14.0, 85.0, 59.0, 78.0, 1.0, -24.0, -19.0])
@@ -99,8 +108,8 @@ class ArmConfig:
     kd: list[float] = field(default_factory=lambda: [3.0, 3.0, 2.0, 1.2, 0.1, 0.1, 0.1])
     velocity_limit_deg_s: float = K.VELOCITY_LIMIT_DEG_S
     command_timeout: float = K.COMMAND_TIMEOUT_S
-    servo_period: float = 0.005
-    max_following_error_deg: float = 10.0
+    servo_period: float = 0.01
+    max_following_error_deg: float = 1.0
     locked_joints: list[str] = field(default_factory=list)
     gravity_compensated: bool = True
 
@@ -186,22 +195,40 @@ class EyeConfig:
             _fail(prefix, "renderer_backend", "'', 'EGL' or 'GLX'", self.renderer_backend)
 
 
+#: how long before each sample (babbling's, the demonstration's) or control tick the eye's
+#: frame is taken when the eye ticks at their rate (s): one 5 ms plant step
+TRACKER_LEAD_S = 0.005
+
+
 @dataclass
 class TrackerConfig:
     """HandTracker: its rate (the camera renders only on these ticks, at ``offset`` + k
-    ``period``) and the flow core; ``marker``: the FingertipTracker's colour range for the
-    playing fingertip's marker."""
+    ``period``) and the flow core. The default: the controller's 5 Hz, each frame a plant step
+    (:data:`TRACKER_LEAD_S`) before its tick (``imitation.start_s`` + k ``imitation.period``)
+    and before the demonstration's samples (the paper samples at about 5 Hz, section III-B):
+    the controller acts on a frame 5 ms old where at 15 Hz it acted on one 67 ms old, and the
+    eye renders a third of the frames (the imitation ran 1.85 times as fast, #21; the hand
+    tracker's displacements follow the projected hand at 5 Hz as well as at 15, #15's
+    ``benchmarks/bench_tracker.py``). ``marker``: the FingertipTracker's colour range for the
+    playing fingertip's marker; ``depth_range_m``: (near, far), the depths the fingertip's
+    depth is normalised by, (z - near) / (far - near) (our choice: 0.2-0.6 m, the arm's reach
+    seen from the eye, so that 1 cm of depth is 0.025, about as much as the 6-7 px it moves the
+    marker in the image at the keyboard)."""
 
-    period: float = 1.0 / 15.0
-    offset: float = 0.0
+    period: float = 0.2
+    offset: float = 0.2 - TRACKER_LEAD_S
     flow: FlowTrackerConfig = field(default_factory=FlowTrackerConfig)
     marker: MarkerConfig = field(default_factory=MarkerConfig)
+    depth_range_m: list[float] = field(default_factory=lambda: [0.2, 0.6])
 
     def validate(self, prefix: str = "senses.tracker.") -> None:
         if not self.period > 0:
             _fail(prefix, "period", "> 0 s", self.period)
         if not 0 <= self.offset < self.period:
             _fail(prefix, "offset", f"in [0, period = {self.period:g}) s", self.offset)
+        near_far = self.depth_range_m
+        if len(near_far) != 2 or not all(np.isfinite(near_far)) or not 0 <= near_far[0] < near_far[1]:
+            _fail(prefix, "depth_range_m", "[near, far] m with 0 <= near < far", near_far)
         self.flow.validate(f"{prefix}flow.")
         self.marker.validate(f"{prefix}marker.")
 
@@ -251,15 +278,25 @@ class TrialNoiseConfig:
     ``start_jitter_deg``: the arm starts at ``arm.home_deg`` plus a uniform draw in
     +-this on each joint (within its limits), as when the arm is homed by position control
     before each trial. Our choice, 1.0 deg: about 5 mm at the fingertip.
+    ``depth_std_mm``: Gaussian noise on each reading of the fingertip's depth, new at every
+    tick. The iCub sees depth by stereo: at the keyboard (0.39 m) its eyes (68 mm apart,
+    f = 257 px) give 45 px of disparity, and a disparity matched to 0.1 px is 0.9 mm of depth;
+    our choice, 1.0 mm (the single RgbdSensor's depth is exact).
     """
 
     pixel_std: float = 2.0
     encoder_std_deg: float = 0.05
     taxel_blink_probability: float = 0.01
     start_jitter_deg: float = 1.0
+    depth_std_mm: float = 1.0
 
     def validate(self, prefix: str = "noise.") -> None:
-        for name, top in (("pixel_std", 64.0), ("encoder_std_deg", 5.0), ("start_jitter_deg", 10.0)):
+        for name, top in (
+            ("pixel_std", 64.0),
+            ("encoder_std_deg", 5.0),
+            ("start_jitter_deg", 10.0),
+            ("depth_std_mm", 20.0),
+        ):
             value = getattr(self, name)
             if not (np.isfinite(value) and 0 <= value <= top):
                 _fail(prefix, name, f"in [0, {top:g}] (0: none)", value)
@@ -279,19 +316,22 @@ class SensesConfig:
         self.skin.validate(f"{prefix}skin.")
 
 
-#: how long before each babbling sample the eye's frame is taken at ``exploration.tracker_period`` (s)
-TRACKER_LEAD_S = 0.001
-
-
 def babbling_tracker_period(exploration: "ExplorationConfig") -> float:
-    """The trackers' period while babbling: the largest that is at most
-    ``tracker_period`` and divides both ``start`` and d/2 (so that a frame precedes each
-    sample), on a 1 us grid; 0 when ``tracker_period`` is 0 (the senses' rate)."""
+    """The trackers' period while babbling: the largest that is at most ``tracker_period``
+    and divides d/2 (so that a frame precedes each sample, :func:`babbling_tracker_offset`),
+    on a 1 us grid; 0 when ``tracker_period`` is 0 (the senses' rate)."""
     if not exploration.tracker_period:
         return 0.0
     us = lambda t: int(round(t * 1e6))  # noqa: E731
-    grid = math.gcd(us(exploration.start), us(exploration.duration / 2))
-    return grid / math.ceil(grid / us(exploration.tracker_period)) / 1e6
+    half = us(exploration.duration / 2)
+    return half / math.ceil(half / us(exploration.tracker_period)) / 1e6
+
+
+def babbling_tracker_offset(exploration: "ExplorationConfig") -> float:
+    """The trackers' first tick while babbling: :data:`TRACKER_LEAD_S` before the first
+    sample (``start``), less whole periods."""
+    period = babbling_tracker_period(exploration)
+    return round((exploration.start - TRACKER_LEAD_S) % period, 9)
 
 
 @dataclass
@@ -308,24 +348,39 @@ class ExplorationConfig:
     how often the command is sent, at most; the wiring uses the largest divisor of d/2
     that is no longer (see :func:`drake_mmimit.exploration.wiring.send_period_for`).
     ``tracker_period``: the eye's and the trackers' period while babbling, at most (the
-    largest that divides ``start`` and d/2, :func:`babbling_tracker_period`; 0: the senses'
-    ``senses.tracker.period``). Babbling records S only at the half-strokes' ends, so the
-    eye need not watch every 67 ms: at 0.2 s (5 Hz) the hand tracker's displacements follow
-    the projected hand's as well or better (``benchmarks/bench_tracker.py``) and babbling
-    renders a third of the frames. The trackers then tick :data:`TRACKER_LEAD_S` before
-    each sample (at the senses' rate they tick with it, and the recorder reads the frame
-    before it: 67 ms old at 15 Hz). Not the default: the fingertip's marker, when hidden,
-    is carried with the hand's centre of the tick before (0.2 s old at 5 Hz), and with
-    0.2 seed 0's imitation tests went wrong (#15's note).
+    largest that divides d/2, :func:`babbling_tracker_period`; 0: the senses'
+    ``senses.tracker.period``), each frame :data:`TRACKER_LEAD_S` before a sample. Babbling
+    records S only at the half-strokes' ends: our default, 1.0 s, renders one frame per
+    sample (babbling ran in 20-23 s for 100 s where it took 38 s at 15 Hz, #21), and the
+    learned press played the same on datasets babbled with it as with a 5 Hz eye (#22's note).
+    (Before #21 a hidden fingertip marker was carried with the hand centre of the frame before,
+    a whole period old at a slow eye; it is now carried with that of its own frame.)
     ``segment_primitives``: babbling runs in segments of this many primitives, each from
     the arm's start (0: one run), so that a long babbling can run on several processes
     (``drake-mmimit piano`` runs them side by side); primitive i is in segment i // this,
     whatever N is (see :func:`drake_mmimit.pipelines.explore.babbling_segments`).
+    ``segment_offsets_deg``: where each segment starts, as joint offsets (deg, one per arm
+    joint) from ``arm.home_deg``, segment k at offset k modulo their number (empty: every
+    segment at home): the experimenter homes the arm at a few postures before babbling, so
+    that N = 50 primitives cover the octave and not a patch of it around one posture (issue
+    "The learned press": from home alone, 37 x 44 px of the ~130 px the octave spans). Our
+    choice, derived with numpy forward kinematics like the home pose: home, then the playing
+    pad 6 cm towards C4 and towards C5, then 3 cm each way, at home's height and hand
+    orientation, the shoulder yaw (the joint the imitation holds) at home.
     """
 
     duration: float = 2.0
-    tracker_period: float = 0.0
-    segment_primitives: int = 25
+    tracker_period: float = 1.0
+    segment_primitives: int = 10
+    segment_offsets_deg: list[list[float]] = field(
+        default_factory=lambda: [
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [3.6, 1.9, 0.0, -11.8, -3.4, -2.8, -3.0],
+            [-4.5, -5.2, 0.0, 18.8, 11.9, 7.1, 23.5],
+            [2.1, 1.4, 0.0, -6.2, -2.6, -1.7, -3.0],
+            [-1.5, -1.1, 0.0, 10.8, 5.8, 2.2, 12.5],
+        ]
+    )
     vmin_deg_s: list[float] = field(default_factory=lambda: [-5.0, -6.0, -5.0, -6.0, -8.0, -6.0, -8.0])
     vmax_deg_s: list[float] = field(default_factory=lambda: [10.0, 6.0, 8.0, 6.0, 8.0, 10.0, 8.0])
     start: float = 0.2
@@ -349,6 +404,10 @@ class ExplorationConfig:
             _fail(prefix, "tracker_period", f"0 (the senses') or >= {10 * TRACKER_LEAD_S:g} s", self.tracker_period)
         if not (isinstance(self.segment_primitives, int) and self.segment_primitives >= 0):
             _fail(prefix, "segment_primitives", "a whole number >= 0 (0: one run)", self.segment_primitives)
+        for k, offsets in enumerate(self.segment_offsets_deg):
+            _check_vector(prefix, f"segment_offsets_deg[{k}]", offsets, num_joints)
+            if not all(np.isfinite(offsets)) or max(abs(o) for o in offsets) > 60.0:
+                _fail(prefix, f"segment_offsets_deg[{k}]", "finite offsets within +-60 deg of home", offsets)
 
 
 #: the rest recorded after the teacher's last lift when ``demonstration.points`` is 0 (s)
@@ -506,21 +565,25 @@ class ImitationConfig:
     lock_constrained_joints: bool = False
     dead_skin: bool = False
     infer_touch: bool = False
-    inference: SearchSettings = field(default_factory=lambda: SearchSettings(k_nearest=10, include_return=True))
+    inference: SearchSettings = field(
+        default_factory=lambda: SearchSettings(NeighbourSettings(k_nearest=10, include_return=True))
+    )
     score_tolerance_s: float = DEFAULT_TOLERANCE_S
     learning: LearningSettings = field(default_factory=LearningSettings)
 
     def validate(self, prefix: str = "imitation.") -> None:
-        allowed = ("proprioception", "vision", "touch", "orientation", "fingertip")
+        allowed = ("proprioception", "vision", "touch", "orientation", "fingertip", "fingertip_depth")
         if not self.modalities or any(m not in allowed for m in self.modalities):
             _fail(prefix, "modalities", f"some of {list(allowed)}", self.modalities)
-        if ("vision" in self.modalities) == ("fingertip" in self.modalities):
+        if "vision" not in self.modalities and "fingertip" not in self.modalities:
             _fail(
                 prefix,
                 "modalities",
-                "one visual modality among them, vision (the hand's centre) or fingertip (its marker)",
+                "a visual modality among them, vision (the hand's centre) or fingertip (its marker), or both",
                 self.modalities,
             )
+        if "fingertip_depth" in self.modalities and "fingertip" not in self.modalities:
+            _fail(prefix, "modalities", "fingertip beside fingertip_depth (the depth is the marker's)", self.modalities)
         for name in self.constrained_joints:
             if name not in K.ARM_JOINT_NAMES:
                 _fail(prefix, "constrained_joints", f"names from {list(K.ARM_JOINT_NAMES)}", name)
@@ -539,6 +602,22 @@ class ImitationConfig:
             _fail(prefix, "start_s", ">= 0 s", self.start_s)
         if not (np.isfinite(self.score_tolerance_s) and self.score_tolerance_s >= 0):
             _fail(prefix, "score_tolerance_s", ">= 0 s", self.score_tolerance_s)
+        if self.learning.enabled and self.controller == "range_search" and self.search.neighbours.near == "posture":
+            _fail(
+                prefix,
+                "learning.enabled",
+                "false with search.neighbours.near 'posture' (learning while playing searches by the wanted change; "
+                "use a variant such as knn20_fingertip)",
+                True,
+            )
+        phased = self.controller == "range_search" and self.search.press.mode == "phase"
+        if phased and not {"fingertip", "fingertip_depth", "touch"} <= set(self.modalities):
+            _fail(
+                prefix,
+                "modalities",
+                "fingertip, fingertip_depth and touch with search.press.mode 'phase'",
+                self.modalities,
+            )
         if self.infer_touch and not self.dead_skin:
             _fail(prefix, "infer_touch", "only with dead_skin (inference stands in for a missing sense)", True)
 
@@ -563,7 +642,7 @@ class Scenario:
     def noiseless(self) -> "Scenario":
         """This scenario with every trial-noise setting at 0 (in place; returns it)."""
         self.noise = TrialNoiseConfig(
-            pixel_std=0.0, encoder_std_deg=0.0, taxel_blink_probability=0.0, start_jitter_deg=0.0
+            pixel_std=0.0, encoder_std_deg=0.0, taxel_blink_probability=0.0, start_jitter_deg=0.0, depth_std_mm=0.0
         )
         return self
 
@@ -601,6 +680,17 @@ def ValidateScenario(scenario: Scenario) -> None:
         raise
     except ConfigError as e:
         raise ScenarioError(str(e)) from None
+    # Across parts: every babbling segment starts within the joint limits.
+    lim = K.ARM_LIMITS_DEG
+    for k, offsets in enumerate(scenario.exploration.segment_offsets_deg):
+        start = np.asarray(scenario.arm.home_deg) + np.asarray(offsets)
+        outside = [j for j in range(len(start)) if not lim[j, 0] <= start[j] <= lim[j, 1]]
+        if outside:
+            j = outside[0]
+            raise ScenarioError(
+                f"exploration.segment_offsets_deg[{k}][{j}]: expected arm.home_deg + it within "
+                f"{K.ARM_JOINT_NAMES[j]}'s limits [{lim[j, 0]}, {lim[j, 1]}] deg, got {start[j]:g}"
+            )
     # Across parts: the camera must look at the keyboard (its centre in front and in the image).
     cam = scenario.eye.camera
     u, v = project(X_WEye(scenario), keyboard_centre(scenario), *intrinsics(scenario))

@@ -37,6 +37,7 @@ ICUB_MODALITIES: dict[str, int] = {
     "touch": 1,
     "orientation": 1,
     "fingertip": 2,
+    "fingertip_depth": 1,
 }
 
 #: How the iCub's fingertip collision geometries are named in our model: ``<part>_tip_collision``.
@@ -82,6 +83,12 @@ def ModalityNormalisation(scenario: Scenario) -> dict[str, dict]:
             "width": int(cam.width),
             "height": int(cam.height),
         },
+        "fingertip_depth": {
+            "kind": "depth",
+            "formula": "(z - near) / (far - near), z the eye's depth (m, its axis) at the fingertip marker's pixels",
+            "near": float(scenario.senses.tracker.depth_range_m[0]),
+            "far": float(scenario.senses.tracker.depth_range_m[1]),
+        },
         "touch": {
             "kind": "binary",
             "formula": "mean of the taxels, filtered over window samples, > threshold",
@@ -111,6 +118,7 @@ class Senses:
             "touch": self.tactile_binarizer.GetOutputPort("touch"),
             "orientation": self.hand_tracker.GetOutputPort("hand_orientation"),
             "fingertip": self.fingertip_tracker.GetOutputPort("fingertip_position"),
+            "fingertip_depth": self.fingertip_tracker.GetOutputPort("fingertip_depth"),
         }
 
     def validity_ports(self) -> dict[str, OutputPort]:
@@ -120,6 +128,7 @@ class Senses:
             "vision": valid,
             "orientation": valid,
             "fingertip": self.fingertip_tracker.GetOutputPort("fingertip_valid"),
+            "fingertip_depth": self.fingertip_tracker.GetOutputPort("fingertip_valid"),
         }
 
 
@@ -176,9 +185,19 @@ def AddSenses(
     builder.Connect(image, tracker.GetInputPort("color_image"))
     fingertip = builder.AddNamedSystem(
         "fingertip_tracker",
-        FingertipTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.marker, cfg.tracker.offset),
+        FingertipTracker(
+            cam.width,
+            cam.height,
+            cfg.tracker.period,
+            cfg.tracker.marker,
+            cfg.tracker.offset,
+            depth_range=tuple(cfg.tracker.depth_range_m),
+            depth_noise_std=noise.depth_std_mm / 1000.0,
+            seed=derive_seed(scenario.random_seed, "eye.depth_noise"),
+        ),
     )
     builder.Connect(image, fingertip.GetInputPort("color_image"))
+    builder.Connect(station.GetOutputPort("camera.depth_image"), fingertip.GetInputPort("depth_image"))
     builder.Connect(tracker.GetOutputPort("hand_position"), fingertip.GetInputPort("hand_position"))
     builder.Connect(tracker.GetOutputPort("valid"), fingertip.GetInputPort("hand_valid"))
 
@@ -232,4 +251,5 @@ def AddSenses(
         builder.ExportOutput(proprioception.GetOutputPort("proprioception"), "proprioception")
         builder.ExportOutput(fingertip.GetOutputPort("fingertip_position"), "fingertip_position")
         builder.ExportOutput(fingertip.GetOutputPort("fingertip_valid"), "fingertip_valid")
+        builder.ExportOutput(fingertip.GetOutputPort("fingertip_depth"), "fingertip_depth")
     return Senses(tracker, skin, binarizer, proprioception, fingertip)

@@ -1,9 +1,9 @@
-"""The imitation's settings as data (paper section II-B): how the range search finds
-neighbours and how it combines them (:class:`SearchSettings`), and the named variants
-measured side by side on the same datasets and demonstration
-(``benchmarks/imitation_variants.py``; the numbers are in the closing notes of issues #8
-and #14). ``paper`` is the paper's variant: the paper's three modalities, first
-half-strokes only, a radius of 0.3, w = pinv(S~) e.
+"""The imitation's settings as data (paper section II-B): which neighbours the range search
+finds, how it combines them and how a press is made (:class:`SearchSettings`, by stage), and
+the named variants measured side by side on the same datasets and demonstrations
+(``benchmarks/imitation_variants.py``; the numbers are in the closing notes of issues #8,
+#14 and #22). ``paper`` is the paper's variant: the paper's three modalities, first
+half-strokes only, a radius of 0.3, w = pinv(S~) e, touch as a row.
 
 Plain data with its own checks, below both the scenario (whose imitation defaults these
 are) and the pure search that uses them; pure numpy.
@@ -54,42 +54,69 @@ class LearningSettings:
             raise ConfigError(f"{prefix}scale: expected in (0, 1] (of babbling's ranges), got {self.scale!r}")
 
 
-@dataclass
-class SearchSettings:
-    """How neighbours are found and combined (defaults: the paper's variant, section II-B).
+NEAR = ("displacement", "posture")
+PRESS_MODES = ("row", "phase")
+PRESS_DIRECTIONS = ("teacher", "babbling")
 
-    ``radius``: r of the range search, in the normalised units of S. ``k_nearest`` > 0
-    takes the k nearest columns instead (then ``radius`` is unused). ``include_return``
-    adds each primitive's return stroke (-v_i and its effect) as a column. ``row_weights``
-    maps a modality to the weight of its rows in the search and the solve (default 1).
-    ``solver``: "pinv" (w = pinv(S~) e by SVD), "nnls" (w >= 0) or "jacobian" (v = M+ e
-    with M = S~ A~' (A~ A~' + ridge I)^-1). ``gain`` scales the command (1: reach the
-    wanted displacement in one control period). ``posture_gain`` (1/s, jacobian only): the
-    null-space pull towards the start posture. ``hold_in_contact``: while touch is sensed
-    and its reference says the key should be down, the controller holds still (a key
-    pressed where it should be is not corrected sideways).
+
+@dataclass
+class NeighbourSettings:
+    """Which neighbours (stage 1 of the search, paper section II-B).
+
+    ``radius``: r of the range search, in the normalised units of S; ``k_nearest`` > 0 takes
+    the k nearest columns instead (then ``radius`` is unused). ``near``: what a column must be
+    near: "displacement", its change near the wanted one (the paper's), or "posture", its
+    stroke babbled near the current posture (the columns' start postures, recorded by the
+    dataset: the local sensorimotor map there, wherever the wanted change points).
+    ``include_return`` adds each primitive's return stroke (-v_i and its effect) as a column.
+    ``row_weights`` maps a modality to the weight of its rows in the search and the solve
+    (default 1).
     """
 
     radius: float = 0.3
     k_nearest: int = 0
+    near: str = "displacement"
     include_return: bool = False
     row_weights: dict[str, float] = field(default_factory=dict)
-    solver: str = "pinv"
-    gain: float = 1.0
-    rcond: float = 1e-6
-    ridge: float = 1e-4
-    posture_gain: float = 0.0
-    hold_in_contact: bool = False
 
     def validate(self, prefix: str = "") -> None:
         if not (np.isfinite(self.radius) and self.radius > 0):
             raise ConfigError(f"{prefix}radius: expected a number > 0, got {self.radius!r}")
         if int(self.k_nearest) != self.k_nearest or self.k_nearest < 0:
             raise ConfigError(f"{prefix}k_nearest: expected a whole number >= 0, got {self.k_nearest!r}")
+        if self.near not in NEAR:
+            raise ConfigError(f"{prefix}near: expected one of {list(NEAR)}, got {self.near!r}")
+        if self.near == "posture" and self.k_nearest < 1:
+            raise ConfigError(
+                f"{prefix}k_nearest: expected >= 1 with near 'posture' (a radius in posture is not "
+                f"in the wanted change's units), got {self.k_nearest!r}"
+            )
+        for name, weight in self.row_weights.items():
+            if not (np.isfinite(weight) and weight > 0):
+                raise ConfigError(f"{prefix}row_weights[{name!r}]: expected a number > 0, got {weight!r}")
+
+
+@dataclass
+class SolveSettings:
+    """Which solve (stage 2): ``solver`` "pinv" (w = pinv(S~) e by SVD, v* = A~ w: the
+    paper's), "nnls" (w >= 0) or "jacobian" (the neighbours fit a local linear model S~ = M A~
+    with a ``ridge``, and v* = M+ e: the least joint motion that makes the wanted change).
+    ``gain`` scales the command (1: reach the wanted displacement in one control period).
+    ``posture_gain`` (1/s, jacobian only): the null-space pull towards the start posture."""
+
+    solver: str = "pinv"
+    gain: float = 1.0
+    rcond: float = 1e-6
+    ridge: float = 1e-4
+    posture_gain: float = 0.0
+
+    def validate(self, prefix: str = "") -> None:
         if self.solver not in SOLVERS:
             raise ConfigError(f"{prefix}solver: expected one of {list(SOLVERS)}, got {self.solver!r}")
         if not (np.isfinite(self.gain) and self.gain > 0):
             raise ConfigError(f"{prefix}gain: expected a number > 0, got {self.gain!r}")
+        if not (np.isfinite(self.rcond) and 0 < self.rcond < 1):
+            raise ConfigError(f"{prefix}rcond: expected a number in (0, 1), got {self.rcond!r}")
         if not (np.isfinite(self.ridge) and self.ridge >= 0):
             raise ConfigError(f"{prefix}ridge: expected a number >= 0, got {self.ridge!r}")
         if not (np.isfinite(self.posture_gain) and self.posture_gain >= 0):
@@ -98,15 +125,82 @@ class SearchSettings:
             raise ConfigError(
                 f"{prefix}posture_gain: expected 0 unless solver is 'jacobian', got {self.posture_gain!r}"
             )
-        for name, weight in self.row_weights.items():
-            if not (np.isfinite(weight) and weight > 0):
-                raise ConfigError(f"{prefix}row_weights[{name!r}]: expected a number > 0, got {weight!r}")
+
+
+@dataclass
+class PressSettings:
+    """How a press is made (stage 3). ``mode`` "row": touch is one more row of the wanted
+    displacement, searched and solved like the others (the paper's: e_T = p~* - p~);
+    ``hold_in_contact`` then holds still while touch is sensed where its reference wants it.
+    "phase": the press is a phase of its own (:mod:`drake_mmimit.imitation.press`), made from
+    the touch reference, the sensed touch and the key heard: follow the visual references
+    (image point and depth), descend along the press direction (``direction`` "teacher": the
+    way the teacher's references moved over the last ``lookback_s`` before its key sounded,
+    when they went deeper; "babbling": the mean change of the strokes that made touch, less
+    that of the strokes that lost it; the teacher's falls back on babbling's), at most
+    ``approach_mm_s`` of depth until touch, then ``descent_mm_s`` until the key is heard; hold
+    while it is wanted; lift at ``lift_mm_s`` until touch and sound are gone. A descent waits
+    while the fingertip is more than ``lateral_tolerance_px`` off its reference across the press
+    direction (and lifts to come again when it touched down twice that far off); it gives up
+    and lifts when ``overshoot_mm`` deeper than the reference's depth with nothing heard. A
+    touch counts only within ``contact_band_mm`` above the reference's depth (a touch sensed
+    far above where the teacher's fingertip is is a wrong reading), and a lift ends above the
+    reference's depth when nothing is heard."""
+
+    mode: str = "row"
+    hold_in_contact: bool = False
+    direction: str = "teacher"
+    lookback_s: float = 0.6
+    approach_mm_s: float = 40.0
+    descent_mm_s: float = 15.0
+    lift_mm_s: float = 25.0
+    lateral_tolerance_px: float = 3.0
+    overshoot_mm: float = 6.0
+    contact_band_mm: float = 12.0
+
+    def validate(self, prefix: str = "") -> None:
+        if self.mode not in PRESS_MODES:
+            raise ConfigError(f"{prefix}mode: expected one of {list(PRESS_MODES)}, got {self.mode!r}")
+        if self.hold_in_contact and self.mode != "row":
+            raise ConfigError(f"{prefix}hold_in_contact: expected false with mode 'phase' (the phase holds itself)")
+        if self.direction not in PRESS_DIRECTIONS:
+            raise ConfigError(f"{prefix}direction: expected one of {list(PRESS_DIRECTIONS)}, got {self.direction!r}")
+        limits = (
+            ("approach_mm_s", 200.0),
+            ("descent_mm_s", 200.0),
+            ("lift_mm_s", 200.0),
+            ("lookback_s", 5.0),
+            ("lateral_tolerance_px", 50.0),
+            ("overshoot_mm", 50.0),
+            ("contact_band_mm", 100.0),
+        )
+        for name, top in limits:
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0 < value <= top):
+                raise ConfigError(f"{prefix}{name}: expected a number in (0, {top:g}], got {value!r}")
+
+
+@dataclass
+class SearchSettings:
+    """How the range search plays (paper section II-B), by stage: which ``neighbours``, which
+    ``solve``, how a ``press`` is made. The defaults are the paper's variant: a radius of 0.3
+    around the wanted change over the first half-strokes, w = pinv(S~) e, touch as a row."""
+
+    neighbours: NeighbourSettings = field(default_factory=NeighbourSettings)
+    solve: SolveSettings = field(default_factory=SolveSettings)
+    press: PressSettings = field(default_factory=PressSettings)
+
+    def validate(self, prefix: str = "") -> None:
+        self.neighbours.validate(f"{prefix}neighbours.")
+        self.solve.validate(f"{prefix}solve.")
+        self.press.validate(f"{prefix}press.")
 
 
 PAPER_MODALITIES = ["proprioception", "vision", "touch"]
-WITH_ORIENTATION = [*PAPER_MODALITIES, "orientation"]
 #: The playing fingertip's marker in place of the hand's centre as the imitated visual quantity.
 FINGERTIP_MODALITIES = ["proprioception", "fingertip", "touch"]
+#: The fingertip's marker and its depth from the eye.
+DEPTH_MODALITIES = ["proprioception", "fingertip", "fingertip_depth", "touch"]
 
 
 @dataclass
@@ -117,45 +211,49 @@ class ImitationPreset:
     modalities: list[str] = field(default_factory=lambda: list(PAPER_MODALITIES))
 
 
-def _jacobian(**kwargs) -> SearchSettings:
-    return SearchSettings(k_nearest=30, include_return=True, row_weights={"touch": 0.25}, solver="jacobian", **kwargs)
+def _knn20(**kwargs) -> NeighbourSettings:
+    return NeighbourSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25}, **kwargs)
 
 
 def _presets() -> dict[str, ImitationPreset]:
+    """The named variants (the few that teach something; the rest measured and retired in the
+    closing notes of #8, #14 and #22)."""
+    learned = NeighbourSettings(k_nearest=20, near="posture", include_return=True)
     return {
-        "paper": ImitationPreset(SearchSettings(radius=0.3)),
-        "return": ImitationPreset(SearchSettings(radius=0.3, include_return=True)),
-        "knn20": ImitationPreset(SearchSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25})),
-        "knn20_orientation": ImitationPreset(
-            SearchSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25}), list(WITH_ORIENTATION)
+        # The paper's: a radius of 0.3 around the wanted change, first half-strokes, pinv, the
+        # hand's centre, touch as a row.
+        "paper": ImitationPreset(SearchSettings()),
+        # The 20 nearest changes with the return strokes, touch weighted 0.25, the fingertip's
+        # marker: the default of #14 to #17 (1/10 note-accurate, presses of 10-45 N).
+        "knn20_fingertip": ImitationPreset(SearchSettings(_knn20()), list(FINGERTIP_MODALITIES)),
+        # The learned press (#22): the 20 columns babbled nearest the posture fit the local
+        # sensorimotor map, the least joint motion makes the wanted change of the fingertip's
+        # image point and depth, and the press is a phase of its own.
+        "learned_press": ImitationPreset(
+            SearchSettings(learned, SolveSettings(solver="jacobian"), PressSettings(mode="phase")),
+            list(DEPTH_MODALITIES),
         ),
-        "nnls": ImitationPreset(SearchSettings(radius=0.3, include_return=True, solver="nnls")),
-        "jacobian": ImitationPreset(_jacobian()),
-        "jacobian_posture": ImitationPreset(_jacobian(posture_gain=1.0)),
-        "jacobian_orientation": ImitationPreset(_jacobian(), list(WITH_ORIENTATION)),
-        "jacobian_posture_orientation": ImitationPreset(_jacobian(posture_gain=1.0), list(WITH_ORIENTATION)),
-        "jacobian_hold": ImitationPreset(_jacobian(hold_in_contact=True)),
-        "fingertip": ImitationPreset(_jacobian(), list(FINGERTIP_MODALITIES)),
-        "fingertip_hold": ImitationPreset(_jacobian(hold_in_contact=True), list(FINGERTIP_MODALITIES)),
-        "knn20_fingertip": ImitationPreset(
-            SearchSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25}), list(FINGERTIP_MODALITIES)
+        # The same press, its neighbours by the wanted change (the paper's search).
+        "press_by_change": ImitationPreset(
+            SearchSettings(_knn20(), SolveSettings(solver="jacobian"), PressSettings(mode="phase")),
+            list(DEPTH_MODALITIES),
         ),
-        "knn20_fingertip_hold": ImitationPreset(
-            SearchSettings(k_nearest=20, include_return=True, row_weights={"touch": 0.25}, hold_in_contact=True),
-            list(FINGERTIP_MODALITIES),
+        # The learned map without the press phase: touch a row of the search again.
+        "posture_map": ImitationPreset(
+            SearchSettings(
+                NeighbourSettings(k_nearest=20, near="posture", include_return=True, row_weights={"touch": 0.25}),
+                SolveSettings(solver="jacobian"),
+            ),
+            list(DEPTH_MODALITIES),
         ),
     }
 
 
 VARIANT_NAMES = tuple(_presets())
 
-#: The default of ImitationConfig: the variant with the best strict score on the two-key task
-#: over exploration seeds 0-9 at N = 50 (benchmarks/imitation_variants.py, issue #14): the 20
-#: nearest columns (return strokes, touch weighted 0.25), w = pinv(S~) e, imitating the
-#: fingertip's marker in place of the hand's centre. It measured 1/10 note-accurate, 6/20
-#: windows right, pooled key F1 0.50; the former default, "jacobian" on the hand's centre,
-#: 0/10, 0/20, 0.21; "paper" 0/10, 1/20, 0.15.
-DEFAULT_VARIANT = "knn20_fingertip"
+#: The default of ImitationConfig: the variant with the best strict score measured over keys it
+#: was not tuned on (benchmarks/imitation_variants.py and key_pairs.py, issue #22).
+DEFAULT_VARIANT = "learned_press"
 
 
 def variant_name(search: SearchSettings, modalities: list[str]) -> str:

@@ -1,9 +1,13 @@
 """The deterministic runs of the code before trial noise existed (commit ef54969), kept as a
 fixture: with every noise setting at zero a repetition must equal them (#15), within
-:data:`TOLERANCE` (#21: the fixture was recorded on another machine).
+:data:`TOLERANCE` (#21: a fixture may be recorded on another machine).
 
-``python -m tests.golden`` wrote ``tests/data/deterministic_runs.npz`` at that commit; the
-test ``test_trial_noise.py`` reruns :func:`golden_runs` and compares. What is compared: a
+``python -m tests.golden`` wrote ``tests/data/deterministic_runs.npz`` at that commit (716d420);
+it was written again in #21, with the settings of that code (:func:`as_before_trial_noise`),
+when the fingertip marker's carry was mended (a hidden marker now moves with the hand's centre
+of its own frame): of its arrays only the range search's joint path changed, by 1.7e-3 rad at
+most (its controller read a carried marker at t = 0.73 s), every other one bit for bit the
+same. The test ``test_trial_noise.py`` reruns :func:`golden_runs` and compares. What is compared: a
 two-primitive babbling (seed 3: its S, A and returns), a one-key demonstration, and 2 s of
 imitation of it by the range search (over that babbling) and by the DiffIK baseline (their
 joint trajectories and the controller's commands, every tick)."""
@@ -43,6 +47,30 @@ def mismatches(got: dict[str, np.ndarray], expected: dict[str, np.ndarray], atol
     return out
 
 
+#: The modalities the fixture's babbling recorded (the fingertip's depth came with #22).
+FIXTURE_MODALITIES = ("proprioception", "vision", "touch", "orientation", "fingertip")
+
+
+def as_before_trial_noise(scenario):
+    """The settings of the code the golden runs came from: a 2 ms plant step, one babbling
+    run, its eye at 15 Hz (the 4 ms step, the segments and the babbling's 5 Hz eye came with
+    #15, and are not noise); the servo's reference 10 deg ahead at most, babbling from home
+    and the imitation of #14's default, knn20_fingertip (#22 bounded the servo to 1 deg, spread
+    babbling over five postures and made the learned press the default)."""
+    scenario.plant_config.time_step = 0.002
+    scenario.exploration.segment_primitives = 0
+    scenario.exploration.tracker_period = 0.0  # the babbling's eye at the senses' rate
+    scenario.senses.tracker.period, scenario.senses.tracker.offset = 1.0 / 15.0, 0.0  # the eye at 15 Hz (#21: 5 Hz)
+    scenario.arm.servo_period = 0.005  # #21: 10 ms, on the 5 ms step's grid
+    scenario.exploration.segment_offsets_deg = []
+    scenario.arm.max_following_error_deg = 10.0
+    from drake_mmimit.settings import Variant
+
+    preset = Variant("knn20_fingertip")
+    scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
+    return scenario
+
+
 def short_scenario(scenario):
     """A one-key demonstration that is over in 4 s (E4), so the runs stay short."""
     d = scenario.demonstration
@@ -61,7 +89,7 @@ def golden_runs(scenario) -> dict[str, np.ndarray]:
     scenario = short_scenario(scenario)
     dataset = run_exploration(scenario, 2, progress=False).dataset
     demonstration = run_demonstration(scenario, progress=False).demonstration
-    out = {f"S_{m}": b for m, b in dataset.blocks.items()}
+    out = {f"S_{m}": b for m, b in dataset.blocks.items() if m in FIXTURE_MODALITIES}
     out["A"] = dataset.A
     out["demo_vision"] = demonstration.vision
     out["demo_fingertip"] = demonstration.fingertip
@@ -89,6 +117,7 @@ def short_demonstration(demonstration, seconds: float):
         orientation=cut(demonstration.orientation),
         fingertip=cut(demonstration.fingertip),
         fingertip_valid=cut(demonstration.fingertip_valid),
+        fingertip_depth=cut(demonstration.fingertip_depth),
         key_events=[(e.key, e.on, min(e.off, seconds)) for e in events],
         notes=[e.key for e in events],
     )
@@ -97,6 +126,6 @@ def short_demonstration(demonstration, seconds: float):
 if __name__ == "__main__":
     from drake_mmimit.scenario import Scenario
 
-    runs = golden_runs(Scenario())
+    runs = golden_runs(as_before_trial_noise(Scenario().noiseless()))
     np.savez_compressed(GOLDEN, **runs)
     print(f"wrote {GOLDEN}: " + ", ".join(f"{k}{v.shape}" for k, v in runs.items()), file=sys.stderr)

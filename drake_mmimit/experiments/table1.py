@@ -182,7 +182,7 @@ def run_table1(
     trials = []
     for n, r in dict.fromkeys((n, r) for _, n, r in rows):  # N = 50 and r = 0.3 once
         with_r = copy.deepcopy(scenario)
-        with_r.imitation.search.radius = r
+        with_r.imitation.search.neighbours.radius = r
         trials += run.trials(with_r, n, prefix=_trial_key(n, r, "")[: -len("seed")])
     results = run.imitate("table1", trials, executor, progress=progress)
     rows_spec, rows = rows, table_rows(results, seeds, rows)

@@ -1,7 +1,8 @@
 """SensorimotorDataset: the learned sensorimotor representation (paper Eq. 2-6).
 
 Pure numpy, no pydrake. Named modality blocks S_m (rows_m x N), the actuation primitives
-matrix A (J x N), the return-stroke samples beside them, and what is needed to use or
+matrix A (J x N), the return-stroke samples beside them, where each stroke started (the
+sensed state at its start: the posture a column was babbled at), and what is needed to use or
 compare them: joint names and limits, the normalisation of each modality as data (e.g.
 vision: ``{"kind": "image", "width": 320, "height": 240}``, see
 :func:`drake_mmimit.senses.ModalityNormalisation`), the primitive duration, and where they
@@ -24,7 +25,7 @@ from drake_mmimit.errors import DatasetError
 from drake_mmimit.io import write_atomic
 from drake_mmimit.npz import NpzFields, flag, flags, json_value, number, numbers, strings, whole_number
 
-SCHEMA_VERSION = 2  # 2: normalisation as data (a mapping per modality), not prose
+SCHEMA_VERSION = 3  # 2: normalisation as data (a mapping per modality), not prose; 3: where each stroke started
 
 
 @dataclass
@@ -41,6 +42,10 @@ class SensorimotorDataset:
     A_return: np.ndarray | None = None
     return_valid: np.ndarray | None = None
     provenance: list[dict] = field(default_factory=list)  # [{"seed":..., "scenario_yaml":..., "n":...}]
+    # The sensed state where each column's stroke started (rows x N, and rows x returns), per
+    # modality: empty when not recorded (a synthetic dataset); the recorder keeps them.
+    start_blocks: dict[str, np.ndarray] = field(default_factory=dict)
+    return_start_blocks: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self):
         self.A = _matrix(self.A, "A")
@@ -60,6 +65,12 @@ class SensorimotorDataset:
             raise DatasetError("provenance: expected a list of mappings")
         self.blocks = {k: np.atleast_2d(np.asarray(v, dtype=float)) for k, v in self.blocks.items()}
         self.return_blocks = {k: np.atleast_2d(np.asarray(v, dtype=float)) for k, v in self.return_blocks.items()}
+        if not isinstance(self.start_blocks, dict) or not isinstance(self.return_start_blocks, dict):
+            raise DatasetError("start_blocks/return_start_blocks: expected mappings of modality name -> matrix")
+        self.start_blocks = {k: np.atleast_2d(np.asarray(v, dtype=float)) for k, v in self.start_blocks.items()}
+        self.return_start_blocks = {
+            k: np.atleast_2d(np.asarray(v, dtype=float)) for k, v in self.return_start_blocks.items()
+        }
         self.joint_lower = np.asarray(self.joint_lower, dtype=float)
         self.joint_upper = np.asarray(self.joint_upper, dtype=float)
         self.joint_names = list(self.joint_names)
@@ -114,6 +125,18 @@ class SensorimotorDataset:
                 raise DatasetError(f"return_blocks[{name!r}]: expected shape {(self.blocks[name].shape[0], n_ret)}")
         if self.return_valid.shape != (n_ret,):
             raise DatasetError(f"return_valid: expected {n_ret} flags, got shape {self.return_valid.shape}")
+        if self.start_blocks and set(self.start_blocks) != set(self.blocks):
+            raise DatasetError(f"start_blocks: expected the modalities {self.modalities}")
+        for name, block in self.start_blocks.items():
+            if block.shape != self.blocks[name].shape:
+                raise DatasetError(f"start_blocks[{name!r}]: expected shape {self.blocks[name].shape}")
+        if self.return_start_blocks and (not self.start_blocks or set(self.return_start_blocks) != set(self.blocks)):
+            raise DatasetError(f"return_start_blocks: expected the modalities {self.modalities}, beside start_blocks")
+        for name, block in self.return_start_blocks.items():
+            if block.shape != (self.blocks[name].shape[0], n_ret):
+                raise DatasetError(
+                    f"return_start_blocks[{name!r}]: expected shape {(self.blocks[name].shape[0], n_ret)}"
+                )
         arrays = {
             "A": self.A,
             "A_return": self.A_return,
@@ -122,6 +145,8 @@ class SensorimotorDataset:
         }
         arrays.update({f"blocks[{k!r}]": v for k, v in self.blocks.items()})
         arrays.update({f"return_blocks[{k!r}]": v for k, v in self.return_blocks.items()})
+        arrays.update({f"start_blocks[{k!r}]": v for k, v in self.start_blocks.items()})
+        arrays.update({f"return_start_blocks[{k!r}]": v for k, v in self.return_start_blocks.items()})
         for name, array in arrays.items():
             if not np.all(np.isfinite(array)):
                 raise DatasetError(f"{name}: contains NaN or infinite values")
@@ -140,6 +165,24 @@ class SensorimotorDataset:
         if include_return and self.A_return.shape[1]:
             S = np.hstack([S, np.vstack([self.return_blocks[n] for n in names])])
         return S
+
+    @property
+    def has_starts(self) -> bool:
+        """Whether the dataset records where each stroke started (:meth:`starts`)."""
+        return bool(self.start_blocks)
+
+    def starts(self, modalities: Sequence[str] | None = None, include_return: bool = False) -> np.ndarray:
+        """Where each column's stroke started, stacked like :meth:`S` (the same columns)."""
+        if not self.has_starts:
+            raise DatasetError("start_blocks: the dataset does not record where its strokes started (babble again)")
+        names = self.modalities if modalities is None else list(modalities)
+        unknown = [n for n in names if n not in self.blocks]
+        if unknown:
+            raise DatasetError(f"modalities: unknown {unknown}, expected some of {self.modalities}")
+        S0 = np.vstack([self.start_blocks[n] for n in names])
+        if include_return and self.A_return.shape[1]:
+            S0 = np.hstack([S0, np.vstack([self.return_start_blocks[n] for n in names])])
+        return S0
 
     def actions(self, include_return: bool = False) -> np.ndarray:
         """A (Eq. 6), with the return strokes' -v appended when ``include_return``."""
@@ -173,6 +216,7 @@ class SensorimotorDataset:
             raise DatasetError(f"duration: cannot merge primitives of {other.duration} s into {self.duration} s")
         if bool(other.return_blocks) != bool(self.return_blocks):
             raise DatasetError("return_blocks: one dataset has return strokes and the other not")
+        starts = self.has_starts and other.has_starts  # kept only when both record them
         return SensorimotorDataset(
             blocks={n: np.hstack([self.blocks[n], other.blocks[n]]) for n in self.modalities},
             A=np.hstack([self.A, other.A]),
@@ -186,6 +230,15 @@ class SensorimotorDataset:
             A_return=np.hstack([self.A_return, other.A_return]),
             return_valid=np.r_[self.return_valid, other.return_valid],
             provenance=self.provenance + other.provenance,
+            start_blocks={n: np.hstack([self.start_blocks[n], other.start_blocks[n]]) for n in self.modalities}
+            if starts
+            else {},
+            return_start_blocks={
+                n: np.hstack([self.return_start_blocks[n], other.return_start_blocks[n]])
+                for n in self.return_start_blocks
+            }
+            if starts and self.return_start_blocks
+            else {},
         )
 
     def only_valid(self) -> SensorimotorDataset:
@@ -202,6 +255,8 @@ class SensorimotorDataset:
             return_blocks={n: b[:, keep_ret] for n, b in self.return_blocks.items()},
             A_return=self.A_return[:, keep_ret],
             provenance=self.provenance,
+            start_blocks={n: b[:, keep] for n, b in self.start_blocks.items()},
+            return_start_blocks={n: b[:, keep_ret] for n, b in self.return_start_blocks.items()},
         )
 
     def first(self, n: int) -> SensorimotorDataset:
@@ -226,6 +281,8 @@ class SensorimotorDataset:
             A_return=self.A_return[:, :r],
             return_valid=self.return_valid[:r],
             provenance=provenance,
+            start_blocks={k: b[:, :n] for k, b in self.start_blocks.items()},
+            return_start_blocks={k: b[:, :r] for k, b in self.return_start_blocks.items()},
         )
 
     @staticmethod
@@ -257,6 +314,12 @@ class SensorimotorDataset:
             A_return=cat(lambda p: p.A_return),
             return_valid=cat(lambda p: p.return_valid),
             provenance=provenance,
+            start_blocks={m: cat(lambda p, m=m: p.start_blocks[m]) for m in head.start_blocks}
+            if all(p.has_starts for p in parts)
+            else {},
+            return_start_blocks={m: cat(lambda p, m=m: p.return_start_blocks[m]) for m in head.return_start_blocks}
+            if all(p.return_start_blocks for p in parts)
+            else {},
         )
 
     def equals(self, other: SensorimotorDataset) -> bool:
@@ -270,6 +333,8 @@ class SensorimotorDataset:
             and self.normalisation == other.normalisation
             and self.provenance == other.provenance
             and set(self.return_blocks) == set(other.return_blocks)
+            and set(self.start_blocks) == set(other.start_blocks)
+            and set(self.return_start_blocks) == set(other.return_start_blocks)
         )
         arrays = [
             (self.A, other.A),
@@ -282,6 +347,12 @@ class SensorimotorDataset:
         arrays += [(self.blocks[n], other.blocks[n]) for n in self.modalities if n in other.blocks]
         arrays += [
             (self.return_blocks[n], other.return_blocks[n]) for n in self.return_blocks if n in other.return_blocks
+        ]
+        arrays += [(self.start_blocks[n], other.start_blocks[n]) for n in self.start_blocks if n in other.start_blocks]
+        arrays += [
+            (self.return_start_blocks[n], other.return_start_blocks[n])
+            for n in self.return_start_blocks
+            if n in other.return_start_blocks
         ]
         return same and all(a.shape == b.shape and np.array_equal(a, b) for a, b in arrays)
 
@@ -302,11 +373,17 @@ class SensorimotorDataset:
             "normalisation_json": np.array(json.dumps(self.normalisation, sort_keys=True)),
             "provenance_json": np.array(json.dumps(self.provenance, sort_keys=True)),
             "has_return": np.array(bool(self.return_blocks)),
+            "has_starts": np.array(self.has_starts),
+            "has_return_starts": np.array(bool(self.return_start_blocks)),
         }
         for i, name in enumerate(self.modalities):
             arrays[f"block_{i}"] = self.blocks[name]
             if self.return_blocks:
                 arrays[f"return_block_{i}"] = self.return_blocks[name]
+            if self.has_starts:
+                arrays[f"start_block_{i}"] = self.start_blocks[name]
+            if self.return_start_blocks:
+                arrays[f"return_start_block_{i}"] = self.return_start_blocks[name]
         return write_atomic(path, lambda f: np.savez(f, **arrays), mode="wb")
 
     @staticmethod
@@ -318,9 +395,11 @@ class SensorimotorDataset:
             raise DatasetError(f.where + "schema_version missing (not a drake_mmimit dataset)")
         version = f.read("schema_version", whole_number)
         if version != SCHEMA_VERSION:
-            raise DatasetError(f.where + f"schema_version: expected {SCHEMA_VERSION}, got {version}")
+            why = " (written before datasets kept where each stroke started: babble again)" if version == 2 else ""
+            raise DatasetError(f.where + f"schema_version: expected {SCHEMA_VERSION}, got {version}{why}")
         names = f.read("modalities", strings)
         has_return = f.read("has_return", flag)
+        has_starts, has_return_starts = f.read("has_starts", flag), f.read("has_return_starts", flag)
         try:
             return SensorimotorDataset(
                 blocks={n: f.read(f"block_{i}", numbers) for i, n in enumerate(names)},
@@ -337,6 +416,12 @@ class SensorimotorDataset:
                 A_return=f.read("A_return", numbers),
                 return_valid=f.read("return_valid", flags),
                 provenance=f.read("provenance_json", json_value),
+                start_blocks={n: f.read(f"start_block_{i}", numbers) for i, n in enumerate(names)}
+                if has_starts
+                else {},
+                return_start_blocks={n: f.read(f"return_start_block_{i}", numbers) for i, n in enumerate(names)}
+                if has_return_starts
+                else {},
             )
         except DatasetError as e:
             raise f.error(e) from None

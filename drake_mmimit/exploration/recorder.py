@@ -18,8 +18,10 @@ class SensorimotorRecorder(LeafSystem):
     Column i of each S_m is s_m(t0_i + d/2) - s_m(t0_i) (Eq. 2-4) and column i of A is the
     command v_i in force over that half (Eq. 6). The return stroke is recorded too, as a
     second sample: s_m(t0_i + d) - s_m(t0_i + d/2) with -v_i (an improvement the design
-    invites; the paper's variant uses the first half only). A column is valid when every
-    ``<name>_valid`` input (for the modalities listed in ``validity``) was 1 at both ends.
+    invites; the paper's variant uses the first half only). Where each stroke started,
+    s_m(t0_i) and s_m(t0_i + d/2), is kept beside it (issue "The learned press": the posture a
+    column was babbled at). A column is valid when every ``<name>_valid`` input (for the
+    modalities listed in ``validity``) was 1 at both ends.
 
     .. pydrake_system::
 
@@ -65,7 +67,18 @@ class SensorimotorRecorder(LeafSystem):
         self._valid_inputs = [self.DeclareVectorInputPort(f"{v}_valid", 1) for v in validity]
         # Layout of the one state vector.
         sizes = dict(
-            v_latched=J, s_prev=M, ok_prev=1, S=M * N, A=J * N, S_ret=M * N, A_ret=J * N, ok=N, ok_ret=N, count=2
+            v_latched=J,
+            s_prev=M,
+            ok_prev=1,
+            S=M * N,
+            A=J * N,
+            S_ret=M * N,
+            A_ret=J * N,
+            ok=N,
+            ok_ret=N,
+            count=2,
+            S0=M * N,
+            S0_ret=M * N,
         )
         self._slices = {}
         offset = 0
@@ -103,12 +116,14 @@ class SensorimotorRecorder(LeafSystem):
         if k % 2 == 1:  # the middle of primitive i: the paper's sample
             i = k // 2
             x[sl["S"]].reshape(M, N)[:, i] = s - x[sl["s_prev"]]
+            x[sl["S0"]].reshape(M, N)[:, i] = x[sl["s_prev"]]
             x[sl["A"]].reshape(J, N)[:, i] = x[sl["v_latched"]]
             x[sl["ok"]][i] = ok_both
             x[sl["count"]][0] = i + 1
         elif k >= 2:  # the end of primitive i: the return stroke
             i = k // 2 - 1
             x[sl["S_ret"]].reshape(M, N)[:, i] = s - x[sl["s_prev"]]
+            x[sl["S0_ret"]].reshape(M, N)[:, i] = x[sl["s_prev"]]
             x[sl["A_ret"]].reshape(J, N)[:, i] = x[sl["v_latched"]]
             x[sl["ok_ret"]][i] = ok_both
             x[sl["count"]][1] = i + 1
@@ -117,18 +132,21 @@ class SensorimotorRecorder(LeafSystem):
 
     def recorded(self, context) -> dict:
         """The matrices recorded so far: S blocks (name -> rows x n), A, their return-stroke
-        counterparts and the validity of each column (n = primitives finished)."""
+        counterparts, where each stroke started (``start_blocks``, ``return_start_blocks``)
+        and the validity of each column (n = primitives finished)."""
         x = context.get_discrete_state(self._state).value()
         sl = self._slices
         M, J, N = self._M, self._J, self._N
         n, n_ret = (int(c) for c in x[sl["count"]])
         S = x[sl["S"]].reshape(M, N)[:, :n]
         S_ret = x[sl["S_ret"]].reshape(M, N)[:, :n_ret]
-        blocks = {}
-        blocks_ret = {}
+        S0, S0_ret = x[sl["S0"]].reshape(M, N)[:, :n], x[sl["S0_ret"]].reshape(M, N)[:, :n_ret]
+        blocks, blocks_ret, starts, starts_ret = {}, {}, {}, {}
         for name, a, b in zip(self.modality_names, self._rows[:-1], self._rows[1:], strict=True):
             blocks[name] = S[a:b].copy()
             blocks_ret[name] = S_ret[a:b].copy()
+            starts[name] = S0[a:b].copy()
+            starts_ret[name] = S0_ret[a:b].copy()
         return {
             "blocks": blocks,
             "A": x[sl["A"]].reshape(J, N)[:, :n].copy(),
@@ -136,6 +154,8 @@ class SensorimotorRecorder(LeafSystem):
             "return_blocks": blocks_ret,
             "A_return": x[sl["A_ret"]].reshape(J, N)[:, :n_ret].copy(),
             "return_valid": x[sl["ok_ret"]][:n_ret] > 0.5,
+            "start_blocks": starts,
+            "return_start_blocks": starts_ret,
         }
 
     def dataset(
@@ -165,5 +185,7 @@ class SensorimotorRecorder(LeafSystem):
             return_blocks=rec["return_blocks"],
             A_return=rec["A_return"],
             return_valid=rec["return_valid"],
+            start_blocks=rec["start_blocks"],
+            return_start_blocks=rec["return_start_blocks"],
             provenance=[dict(provenance or {})],
         )

@@ -10,6 +10,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.imitation import press
 from drake_mmimit.imitation.search import ActiveRows, RangeSearchImitation
 from drake_mmimit.settings import LearningSettings, SearchSettings
 
@@ -27,7 +28,15 @@ class RangeSearchImitationController(LeafSystem):
     streams it, so that a velocity interface with a 100 ms timeout keeps it. With the
     jacobian solver's ``posture_gain``, the posture at the first tick (all proprioception
     rows) is kept in state and the null-space pull aims at it. With ``hold_in_contact``, a
-    tick where touch is sensed and its reference is 1 commands zero (holds the key).
+    tick where touch is sensed and its reference is 1 commands zero (holds the key). With
+    neighbours near the posture, the search is over the columns babbled nearest the sensed
+    posture (every joint of the ``proprioception`` input).
+
+    With ``press.mode`` "phase" the press is a phase of its own
+    (:mod:`drake_mmimit.imitation.press`: follow, descend, hold, lift): touch is not a row of
+    the search; the phase is made from ``touch_reference``, the sensed ``touch`` and
+    ``hearing`` (the notes the robot hears sounding, one per key), along the press direction
+    learned from the dataset, and kept in the Context (``press_phase``).
 
     .. pydrake_system::
 
@@ -36,6 +45,7 @@ class RangeSearchImitationController(LeafSystem):
         - <modality> (the sensed value, one per active modality, in order)
         - <modality>_reference (its reference on the active rows)
         - <modality>_valid (for the modalities in ``validity``)
+        - hearing (with press.mode "phase")
         output_ports:
         - velocity
         - command_timestamp
@@ -44,6 +54,7 @@ class RangeSearchImitationController(LeafSystem):
         - skipped_ticks
         - learned_columns
         - learning_ticks
+        - press_phase
 
     With ``learning`` (:class:`~drake_mmimit.settings.LearningSettings`, enabled) it learns
     while playing (paper III-B): stuck or void, it babbles small probes around the posture
@@ -71,6 +82,7 @@ class RangeSearchImitationController(LeafSystem):
         velocity_range: tuple[Sequence[float], Sequence[float]] | None = None,
         held: Sequence[int] = (),
         seed: int = 0,
+        hearing_size: int = 1,
     ):
         super().__init__()
         if not (np.isfinite(period) and period > 0):
@@ -79,7 +91,13 @@ class RangeSearchImitationController(LeafSystem):
             raise ConfigError(f"send_period: expected in (0, period = {period}] s, got {send_period!r}")
         if not start >= 0:
             raise ConfigError(f"start: expected >= 0 s, got {start!r}")
-        self.core = RangeSearchImitation(dataset, ActiveRows(rows), settings, scale=(dataset.duration / 2) / period)
+        settings = settings or SearchSettings()
+        settings.validate()
+        self._phased = settings.press.mode == "phase"
+        # With the press a phase of its own, touch is no row of the search: it (with its
+        # reference and what the robot hears) makes the phase.
+        searched = {m: r for m, r in rows.items() if not (self._phased and m == "touch")}
+        self.core = RangeSearchImitation(dataset, ActiveRows(searched), settings, scale=(dataset.duration / 2) / period)
         unknown = [v for v in validity if v not in self.core.rows]
         if unknown:
             raise ConfigError(f"validity: {unknown} are not active modalities {list(self.core.rows)}")
@@ -90,29 +108,53 @@ class RangeSearchImitationController(LeafSystem):
         self._references = []
         for name, idx in self.core.rows.items():
             size = dataset.blocks[name].shape[0]
-            rows = slice(None) if list(idx) == list(range(size)) else np.array(idx)  # a slice copies nothing
-            self._sensed.append((self.DeclareVectorInputPort(name, size), rows, len(idx)))
+            rows_ = slice(None) if list(idx) == list(range(size)) else np.array(idx)  # a slice copies nothing
+            self._sensed.append((self.DeclareVectorInputPort(name, size), rows_, len(idx)))
             self._references.append(self.DeclareVectorInputPort(f"{name}_reference", len(idx)))
         self._valid = [self.DeclareVectorInputPort(f"{v}_valid", 1) for v in validity]
         self._e = np.zeros(self.core.M)
-        self._posture = self.core.settings.posture_gain > 0
-        if self._posture and ("proprioception" not in self.core.rows or dataset.blocks["proprioception"].shape[0] != J):
-            raise ConfigError("posture_gain: expected proprioception of every joint among the active modalities")
+        self._wanted = np.zeros(self.core.M)
         names = list(self.core.rows)
         self._proprioception = self._sensed[names.index("proprioception")][0] if "proprioception" in names else None
-        self._hold = self.core.settings.hold_in_contact
+        if self.core.by_posture and self._proprioception is None:
+            raise ConfigError("neighbours.near 'posture': expected proprioception among the active modalities")
+        self._posture = self.core.settings.solve.posture_gain > 0
+        if self._posture and ("proprioception" not in self.core.rows or dataset.blocks["proprioception"].shape[0] != J):
+            raise ConfigError("posture_gain: expected proprioception of every joint among the active modalities")
+        self._hold = self.core.settings.press.hold_in_contact
         if self._hold and "touch" not in names:
             raise ConfigError("hold_in_contact: expected touch among the active modalities")
         self._touch = (
             (self._sensed[names.index("touch")][0], self._references[names.index("touch")]) if self._hold else None
         )
-        # [v (J), stamp, neighbours, void searches, skipped ticks, start posture (J), posture kept]
-        self._state = self.DeclareDiscreteState(2 * J + 5)
+        if self._phased:
+            if "touch" not in rows:
+                raise ConfigError(
+                    "press.mode 'phase': expected touch among the modalities (its reference makes the press)"
+                )
+            self._touch = (self.DeclareVectorInputPort("touch", 1), self.DeclareVectorInputPort("touch_reference", 1))
+            self._hearing = self.DeclareVectorInputPort("hearing", hearing_size)
+            self._geometry = press.press_geometry(self.core.rows, dataset.normalisation)
+            self.press_direction = press.learn_press_direction(
+                dataset, self.core.rows, self._geometry, self.core.settings.neighbours.include_return
+            )
+            # The press's own state: the references of the last ticks (oldest first) and the
+            # direction of the press under way (with its mm scale).
+            M = self.core.M
+            self._lookback = max(2, int(round(self.core.settings.press.lookback_s / self._period)) + 1)
+            self._press_state = self.DeclareDiscreteState(self._lookback * M + M + 2)
+            self._r = np.zeros(M)
+        # [v (J), stamp, neighbours, void searches, skipped ticks, start posture (J), posture kept, phase]
+        self._state = self.DeclareDiscreteState(2 * J + 6)
         self._learning = None
         if learning is not None and learning.enabled:
             learning.validate("learning.")
             if velocity_range is None:
                 raise ConfigError("velocity_range: expected (vmin, vmax) in rad/s for learning while playing")
+            if self.core.by_posture:
+                raise ConfigError(
+                    "learning.enabled: learning while playing searches by the wanted change, not the posture"
+                )
             touch = self._references[names.index("touch")] if "touch" in names else None
             self._learning = _Learner(self.core, learning, velocity_range, held, seed, dataset.duration, period, touch)
             self._learned = self.DeclareDiscreteState(self._learning.size)
@@ -129,6 +171,8 @@ class RangeSearchImitationController(LeafSystem):
             self.DeclareVectorOutputPort(name, b - a, self._slice_output(a, b), prerequisites_of_calc=ticket)
         for name in ("learned_columns", "learning_ticks"):
             self.DeclareVectorOutputPort(name, 1, self._learning_output(name), prerequisites_of_calc=ticket)
+        phase = self._slice_output(2 * J + 5, 2 * J + 6)
+        self.DeclareVectorOutputPort("press_phase", 1, phase, prerequisites_of_calc=ticket)
 
     @property
     def period(self) -> float:
@@ -187,7 +231,13 @@ class RangeSearchImitationController(LeafSystem):
                 x[J + 4 : 2 * J + 4] = s
                 x[2 * J + 4] = 1.0
             posture_error = x[J + 4 : 2 * J + 4] - s
+        posture = self._proprioception.Eval(context) if self.core.by_posture else None
         e = self.wanted_displacement(context)
+        if self._phased:
+            e = self._press(context, x, discrete_state.get_mutable_vector(self._press_state).get_mutable_value(), e)
+            if e is None:  # hold still
+                x[:J] = 0.0
+                return
         if self._learning is not None:
             learned = discrete_state.get_mutable_vector(self._learned).get_mutable_value()
             probe = self._learning.probe_command(context, learned, self._sensed_rows(context))
@@ -197,11 +247,65 @@ class RangeSearchImitationController(LeafSystem):
             result = self.core.command(e, posture_error, extra=self._learning.columns(learned))
             self._learning.after_search(context, learned, e, result.void, self._sensed_rows(context))
         else:
-            result = self.core.command(e, posture_error)
+            result = self.core.command(e, posture_error, posture=posture)
         x[:J] = result.command
         x[J + 1] = result.neighbours
         if result.void:
             x[J + 2] += 1.0
+
+    def _press(self, context, x, y, e: np.ndarray) -> np.ndarray | None:
+        """The press phase's next phase (kept in ``x``; the press's own state in ``y``) and the
+        displacement it wants (None: hold still)."""
+        M, L = self.core.M, self._lookback
+        history = y[: L * M].reshape(L, M)
+        k = 0
+        for reference, (_, _, n) in zip(self._references, self._sensed, strict=True):
+            self._r[k : k + n] = reference.Eval(context)
+            k += n
+        if y[-1] < 0.5:  # the first tick: a history of this reference, babbling's direction
+            history[:] = self._r
+            y[L * M : L * M + M] = self.press_direction.vector
+            y[-2] = self.press_direction.per_mm
+            y[-1] = 1.0
+        else:
+            history[:-1] = history[1:]
+            history[-1] = self._r
+        settings = self.core.settings.press
+        direction = press.PressDirection(y[L * M : L * M + M], float(y[-2]), 0, 0)
+        sensed, reference = self._touch
+        heard = bool(np.any(self._hearing.Eval(context) > 0.5))
+        touching = sensed.Eval(context)[0] > 0.5
+        geometry = self._geometry
+        along = float(e @ direction.vector)
+        np.multiply(direction.vector, along, out=self._wanted)
+        np.subtract(e, self._wanted, out=self._wanted)
+        before = int(x[2 * self._J + 5])
+        phase = press.next_phase(
+            before,
+            touch_reference=reference.Eval(context)[0] > 0.5,
+            touching=touching,
+            heard=heard,
+            lateral_px=geometry.lateral_px(self._wanted),
+            overshoot_mm=-along / direction.per_mm,
+            settings=settings,
+        )
+        if phase == press.DESCEND and before == press.FOLLOW and settings.direction == "teacher":
+            # A press begins: the way the teacher came down onto its key.
+            direction = press.teacher_direction(history, geometry, self.press_direction)
+            y[L * M : L * M + M] = direction.vector
+            y[-2] = direction.per_mm
+        x[2 * self._J + 5] = phase
+        moves = press.wanted_displacement(
+            phase,
+            e,
+            touching=touching or heard,  # a key heard is under the fingertip, whatever touch says yet
+            direction=direction,
+            geometry=geometry,
+            settings=settings,
+            period=self._period,
+            out=self._wanted,
+        )
+        return self._wanted if moves else None
 
     def _send(self, context, discrete_state) -> None:
         x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
@@ -222,7 +326,7 @@ class _Learner:
         # A column learned from a stroke of h control ticks at velocity v moved the rows as
         # babbling's primitive of velocity v * (h T) / (d / 2) would in its half-stroke d/2.
         self.to_primitive = settings.half_stroke_ticks * period / (duration / 2)
-        self.returns = core.settings.include_return
+        self.returns = core.settings.neighbours.include_return
         names = ["mode", "tick", "probes_left", "probe", "best", "stall", "columns", "ticks"]
         self.at = {n: i for i, n in enumerate(names)}
         k = len(names)

@@ -48,7 +48,9 @@ class Demonstration:
     on, off), on the samples' clock (s from the first sample), as the keyboard heard them;
     when not given, one press per run of ``touch`` = 1, for each note in turn.
     ``fingertip`` (T, 2) the teacher's playing fingertip (its marker) in the image,
-    normalised like ``vision``, with ``fingertip_valid`` (T,) (optional).
+    normalised like ``vision``, with ``fingertip_valid`` (T,) (optional); ``fingertip_depth``
+    (T,) its depth from the eye, normalised like the dataset's ``fingertip_depth`` block
+    (optional; valid where ``fingertip_valid`` is).
     """
 
     times: np.ndarray
@@ -63,6 +65,7 @@ class Demonstration:
     key_events: list[NoteSpan] | None = None
     fingertip: np.ndarray | None = None
     fingertip_valid: np.ndarray | None = None
+    fingertip_depth: np.ndarray | None = None
 
     def __post_init__(self):
         self.times = np.asarray(self.times, float)
@@ -72,6 +75,8 @@ class Demonstration:
             self.fingertip = np.asarray(self.fingertip, float)
             valid = np.ones(len(self.fingertip), bool) if self.fingertip_valid is None else self.fingertip_valid
             self.fingertip_valid = np.asarray(valid, bool)
+        if self.fingertip_depth is not None:
+            self.fingertip_depth = np.asarray(self.fingertip_depth, float)
         self.vision = np.asarray(self.vision, float)
         self.touch = np.asarray(self.touch, float)
         self.notes = [str(n) for n in self.notes]
@@ -106,6 +111,11 @@ class Demonstration:
             raise DatasetError(
                 f"fingertip: expected shape ({T}, 2) with fingertip_valid ({T},), got {self.fingertip.shape}"
             )
+        if self.fingertip_depth is not None:
+            if self.fingertip is None or self.fingertip_depth.shape != (T,):
+                raise DatasetError(f"fingertip_depth: expected shape ({T},) beside the fingertip's image point")
+            if not np.all(np.isfinite(self.fingertip_depth[self.fingertip_valid])):
+                raise DatasetError("fingertip_depth: contains NaN or infinite values where the fingertip is valid")
         if self.touch.shape != (T,):
             raise DatasetError(f"touch: expected shape ({T},), got {self.touch.shape}")
         if self.vision_valid.shape != (T,):
@@ -189,9 +199,13 @@ class Demonstration:
             values = self.orientation[k0:][None, :]
         elif name == "fingertip" and self.fingertip is not None:
             values = self._held_before_first_valid(self.fingertip, self.fingertip_valid)[k0:].T
+        elif name == "fingertip_depth" and self.fingertip_depth is not None:
+            depth = self._held_before_first_valid(self.fingertip_depth[:, None], self.fingertip_valid)
+            values = depth[k0:].T
         else:
             raise DatasetError(
-                f"reference: expected 'vision', 'touch', or 'orientation' or 'fingertip' (if recorded), got {name!r}"
+                "reference: expected 'vision', 'touch', or 'orientation', 'fingertip' or 'fingertip_depth' "
+                f"(if recorded), got {name!r}"
             )
         breaks = np.r_[t, t[-1] + 1.0 / self.rate_hz]
         return breaks, np.hstack([values, values[:, -1:]])
@@ -230,6 +244,8 @@ class Demonstration:
         if self.fingertip is not None:
             arrays["fingertip"] = self.fingertip
             arrays["fingertip_valid"] = self.fingertip_valid
+        if self.fingertip_depth is not None:
+            arrays["fingertip_depth"] = self.fingertip_depth
         arrays["key_names"] = np.array([e.key for e in self.key_events], dtype=str).reshape(-1)
         arrays["key_on_s"] = np.array([e.on for e in self.key_events], float).reshape(-1)
         arrays["key_off_s"] = np.array([e.off for e in self.key_events], float).reshape(-1)
@@ -264,6 +280,7 @@ class Demonstration:
                 key_events=[NoteSpan(k, float(a), float(b)) for k, a, b in zip(names, on, off, strict=True)],
                 fingertip=f.read("fingertip", numbers) if "fingertip" in f else None,
                 fingertip_valid=f.read("fingertip_valid", flags) if "fingertip" in f else None,
+                fingertip_depth=f.read("fingertip_depth", numbers) if "fingertip_depth" in f else None,
             )
         except DatasetError as e:
             raise f.error(e) from None

@@ -16,7 +16,7 @@ from scipy.spatial import cKDTree
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.search import ActiveRows
-from drake_mmimit.settings import SearchSettings
+from drake_mmimit.settings import NeighbourSettings, SearchSettings
 
 
 class ModalityInferenceCore:
@@ -34,8 +34,12 @@ class ModalityInferenceCore:
         target: str,
         settings: SearchSettings | None = None,
     ):
-        self.settings = settings or SearchSettings(include_return=True)
+        self.settings = settings or SearchSettings(NeighbourSettings(include_return=True))
         self.settings.validate()
+        if self.settings.neighbours.near != "displacement":
+            raise ConfigError(
+                "inference.neighbours.near: expected 'displacement' (the change sensed is what is searched)"
+            )
         if target in source:
             raise ConfigError(f"target: {target!r} cannot be inferred from itself")
         rows = ActiveRows(source).resolve(dataset)
@@ -44,7 +48,7 @@ class ModalityInferenceCore:
         data = dataset.only_valid()
         S1 = np.vstack([data.blocks[m][r] for m, r in rows.items()])
         S2 = data.blocks[target]
-        if self.settings.include_return and data.A_return.shape[1]:
+        if self.settings.neighbours.include_return and data.A_return.shape[1]:
             S1 = np.hstack([S1, np.vstack([data.return_blocks[m][r] for m, r in rows.items()])])
             S2 = np.hstack([S2, data.return_blocks[target]])
         self.rows, self.target = rows, target
@@ -56,14 +60,15 @@ class ModalityInferenceCore:
         ds = np.asarray(ds_source, float)
         if ds.shape != (self.S1.shape[0],):
             raise ConfigError(f"ds_source: expected {self.S1.shape[0]} values, got shape {ds.shape}")
-        if self.settings.k_nearest > 0:
-            _, idx = self._tree.query(ds, k=min(int(self.settings.k_nearest), self.S1.shape[1]))
+        near = self.settings.neighbours
+        if near.k_nearest > 0:
+            _, idx = self._tree.query(ds, k=min(int(near.k_nearest), self.S1.shape[1]))
             idx = np.atleast_1d(idx)
         else:
-            idx = np.array(self._tree.query_ball_point(ds, self.settings.radius), dtype=int)
+            idx = np.array(self._tree.query_ball_point(ds, near.radius), dtype=int)
         if len(idx) == 0:
             return np.zeros(self.S2.shape[0]), 0
-        w = np.linalg.pinv(self.S1[:, idx], rcond=self.settings.rcond) @ ds
+        w = np.linalg.pinv(self.S1[:, idx], rcond=self.settings.solve.rcond) @ ds
         return self.S2[:, idx] @ w, len(idx)
 
 

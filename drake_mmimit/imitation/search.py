@@ -9,14 +9,16 @@ from the primitives' half-stroke d/2 to the control period. No neighbour within 
 "void search": the command is zero and the result says so.
 
 The paper's variant is ``SearchSettings()``: first half-strokes only, a radius, pinv.
-Named options beside it: the return strokes as more columns (``include_return``), the k
-nearest columns in place of a radius (``k_nearest``), weights on the rows of the search
-and the solve (``row_weights``), non-negative weights (``solver="nnls"``), and
-``solver="jacobian"``: the neighbours' columns fit a local linear model S~ = M A~ (a
-sensorimotor Jacobian learned from the primitives, no kinematic model) and the command is
-its minimum-norm joint velocity v* = M+ e, which moves the joints no sense measures as
-little as it can; ``posture_gain`` then pulls the joints back towards their start angles
-in the null space of M only (so the sensed rows do not feel it, to first order).
+Named options beside it (:mod:`drake_mmimit.settings`, by stage): which neighbours (the
+return strokes as more columns, ``include_return``; the k nearest columns in place of a
+radius, ``k_nearest``; weights on the rows, ``row_weights``; and ``near="posture"``: the
+columns whose strokes were babbled nearest the current posture, from the start postures the
+dataset records, in place of those whose change is nearest the wanted one), and which solve
+(non-negative weights, ``solver="nnls"``; ``solver="jacobian"``: the neighbours' columns fit
+a local linear model S~ = M A~, a sensorimotor Jacobian learned from the primitives, no
+kinematic model, and the command is its minimum-norm joint velocity v* = M+ e, which moves
+the joints no sense measures as little as it can; ``posture_gain`` then pulls the joints
+back towards their start angles in the null space of M only).
 
 Units: as the dataset's (the paper's normalised spaces). A note on the radius: in these
 units a touch column's change is 0 or +-1 while the other rows change by about 0.1 or
@@ -131,17 +133,25 @@ class RangeSearchImitation:
             raise ConfigError(f"scale: expected a number > 0, got {scale!r}")
         rows = rows if isinstance(rows, ActiveRows) else ActiveRows(rows)
         self.rows = rows.resolve(dataset)
-        unknown = [m for m in self.settings.row_weights if m not in self.rows]
+        near = self.settings.neighbours
+        unknown = [m for m in near.row_weights if m not in self.rows]
         if unknown:
             raise ConfigError(f"row_weights: {unknown} are not active modalities {list(self.rows)}")
         self.row_names = [f"{m}[{r}]" for m, rs in self.rows.items() for r in rs]
-        self._w = np.concatenate([np.full(len(r), self.settings.row_weights.get(m, 1.0)) for m, r in self.rows.items()])
+        self._w = np.concatenate([np.full(len(r), near.row_weights.get(m, 1.0)) for m, r in self.rows.items()])
         self.joint_span = dataset.joint_upper - dataset.joint_lower
+        self.by_posture = near.near == "posture"
+        if self.by_posture and not dataset.has_starts:
+            raise DatasetError(
+                "start_blocks: neighbours near the posture need the dataset's start postures (babble again)"
+            )
+        if self.by_posture and "proprioception" not in dataset.blocks:
+            raise DatasetError("proprioception: neighbours near the posture need the dataset's proprioception")
         # The searched columns (the valid primitives, then the valid returns) are written once,
         # weighted, into the (columns x rows) array the kd-tree is built on without a copy; A
         # gets the same columns. No other copy of S or A is made (#15: the build's memory).
         valid = dataset.valid
-        returns = dataset.return_valid if self.settings.include_return and dataset.A_return.shape[1] else None
+        returns = dataset.return_valid if near.include_return and dataset.A_return.shape[1] else None
         n1 = int(np.count_nonzero(valid))
         n = n1 + (int(np.count_nonzero(returns)) if returns is not None else 0)
         if n == 0:
@@ -160,13 +170,22 @@ class RangeSearchImitation:
             np.compress(returns, dataset.A_return, axis=1, out=self.A[:, n1:])
         # The k nearest by pykdtree (its query costs 6 us where cKDTree's costs 13, measured:
         # the controller's update, #15), the radius by cKDTree (pykdtree has no ball query).
-        k_nearest = self.settings.k_nearest > 0
+        k_nearest = near.k_nearest > 0
         if k_nearest:
             limit_query_threads(query_threads)
-        self._tree = KDTree(SW_T) if k_nearest else cKDTree(SW_T)
-        self._query = np.empty((1, SW_T.shape[1]))  # the one query point, reused
+        if self.by_posture:  # the tree is over where the columns' strokes started (all joints)
+            P = dataset.blocks["proprioception"].shape[0]
+            starts = np.empty((n, P))
+            np.compress(valid, dataset.start_blocks["proprioception"], axis=1, out=starts[:n1].T)
+            if returns is not None:
+                np.compress(returns, dataset.return_start_blocks["proprioception"], axis=1, out=starts[n1:].T)
+            self._tree = KDTree(starts)
+            self._query = np.empty((1, P))
+        else:
+            self._tree = KDTree(SW_T) if k_nearest else cKDTree(SW_T)
+            self._query = np.empty((1, SW_T.shape[1]))  # the one query point, reused
         self._SW = SW_T.T  # rows x columns, a view
-        self._scale = float(scale) * self.settings.gain
+        self._scale = float(scale) * self.settings.solve.gain
 
     @property
     def M(self) -> int:
@@ -180,15 +199,23 @@ class RangeSearchImitation:
     def J(self) -> int:
         return self.A.shape[0]
 
-    def neighbours(self, e: np.ndarray) -> np.ndarray:
-        """Indices of the columns of S near the wanted displacement ``e`` (sorted)."""
-        q = np.multiply(self._w, e, out=self._query[0])
-        if self.settings.k_nearest > 0:
-            k = min(int(self.settings.k_nearest), self.N)
+    def neighbours(self, e: np.ndarray, posture: np.ndarray | None = None) -> np.ndarray:
+        """Indices of the columns of S near the wanted displacement ``e`` (sorted), or with
+        neighbours near the posture, of those babbled nearest ``posture`` (the normalised
+        proprioception of every joint, (J,))."""
+        near = self.settings.neighbours
+        if self.by_posture:
+            if posture is None:
+                raise ConfigError("posture: expected the current posture (normalised, every joint) to search near")
+            self._query[0] = posture
+        else:
+            np.multiply(self._w, e, out=self._query[0])
+        if near.k_nearest > 0:
+            k = min(int(near.k_nearest), self.N)
             idx = self._tree.query(self._query, k=k)[1].reshape(-1).astype(np.intp)
             idx.sort()
             return idx
-        return np.array(sorted(self._tree.query_ball_point(q, self.settings.radius)), dtype=int)
+        return np.array(sorted(self._tree.query_ball_point(self._query[0], near.radius)), dtype=int)
 
     @property
     def weights(self) -> np.ndarray:
@@ -198,11 +225,14 @@ class RangeSearchImitation:
     def _neighbours_with(self, e: np.ndarray, SW_extra: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The neighbours among the dataset's columns and among ``SW_extra`` (weighted, M x L,
         the columns learned while playing, searched by a scan): (base, extra) sorted."""
+        near = self.settings.neighbours
+        if self.by_posture:
+            raise ConfigError("learning while playing: expected neighbours near the wanted change (not the posture)")
         q = self._w * e
         d_extra = np.linalg.norm(SW_extra - q[:, None], axis=0)
-        if self.settings.k_nearest <= 0:
-            return self.neighbours(e), np.flatnonzero(d_extra <= self.settings.radius)
-        k = min(int(self.settings.k_nearest), self.N + SW_extra.shape[1])
+        if near.k_nearest <= 0:
+            return self.neighbours(e), np.flatnonzero(d_extra <= near.radius)
+        k = min(int(near.k_nearest), self.N + SW_extra.shape[1])
         d_base, i_base = self._tree.query(q[None, :], k=min(k, self.N))
         d_all = np.concatenate([np.atleast_1d(d_base).reshape(-1), d_extra])
         keep = np.sort(np.argsort(d_all, kind="stable")[:k])
@@ -215,13 +245,15 @@ class RangeSearchImitation:
         e: Sequence[float],
         posture_error: Sequence[float] | None = None,
         extra: tuple[np.ndarray, np.ndarray] | None = None,
+        posture: Sequence[float] | None = None,
     ) -> SearchResult:
         """v* for the wanted displacement ``e`` = reference - state on the active rows.
 
         ``posture_error``: start posture - current posture, in the dataset's normalised
         proprioception (J,), used by the jacobian solver's null-space pull. ``extra``:
         columns learned while playing, (weighted S columns M x L, A columns J x L), searched
-        beside the dataset's (none: exactly the dataset's search)."""
+        beside the dataset's (none: exactly the dataset's search). ``posture``: the current
+        posture (normalised proprioception, (J,)), for neighbours near the posture."""
         e = np.asarray(e, float)
         if e.shape != (self.M,) or not np.isfinite(e).all():
             raise ConfigError(f"e: expected {self.M} finite values ({self.row_names}), got {e!r}")
@@ -230,24 +262,25 @@ class RangeSearchImitation:
             S_n = np.hstack([self._SW[:, base], extra[0][:, more]])
             A_n = np.hstack([self.A[:, base], extra[1][:, more]])
         else:
-            idx = self.neighbours(e)
+            idx = self.neighbours(e, None if posture is None else np.asarray(posture, float))
             S_n, A_n = self._SW[:, idx], None
         if S_n.shape[1] == 0:
             return SearchResult(np.zeros(self.J), 0, True, np.zeros(0))
         if A_n is None:
             A_n = self.A[:, idx]
         target = self._w * e
-        if self.settings.solver == "jacobian":
+        solve = self.settings.solve
+        if solve.solver == "jacobian":
             # The local sensorimotor Jacobian of the neighbours: S~ = M A~ (least squares).
-            M = S_n @ A_n.T @ np.linalg.inv(A_n @ A_n.T + self.settings.ridge * np.eye(self.J))
-            M_pinv = np.linalg.pinv(M, rcond=self.settings.rcond)
+            M = S_n @ A_n.T @ np.linalg.inv(A_n @ A_n.T + solve.ridge * np.eye(self.J))
+            M_pinv = _pinv(M, solve.rcond)
             v = self._scale * (M_pinv @ target)
-            if self.settings.posture_gain > 0 and posture_error is not None:
-                pull = self.settings.posture_gain * np.asarray(posture_error, float) * self.joint_span
+            if solve.posture_gain > 0 and posture_error is not None:
+                pull = solve.posture_gain * np.asarray(posture_error, float) * self.joint_span
                 v = v + (np.eye(self.J) - M_pinv @ M) @ pull
             return SearchResult(v, S_n.shape[1], False, M_pinv @ target)
-        if self.settings.solver == "nnls":
+        if solve.solver == "nnls":
             w, _ = nnls(S_n, target)
         else:
-            w = _pinv(S_n, self.settings.rcond) @ target
+            w = _pinv(S_n, solve.rcond) @ target
         return SearchResult(self._scale * (A_n @ w), S_n.shape[1], False, w)

@@ -35,7 +35,7 @@ from drake_mmimit.logs import PortLog
 from drake_mmimit.scenario import ImitationConfig
 
 #: The rows a demonstration can give a reference for (proprioception's comes from the held joints).
-DEMONSTRATED = ("vision", "fingertip", "touch", "orientation")
+DEMONSTRATED = ("vision", "fingertip", "fingertip_depth", "touch", "orientation")
 
 
 @dataclass
@@ -181,7 +181,9 @@ def AddImitation(
     every reference, the controller's neighbours and the inferred touch are logged at the
     control period, with ``log_ports`` beside them (:meth:`Imitation.read`). With
     ``settings.learning`` enabled the range search learns while playing, its probes within
-    ``velocity_range`` ((vmin, vmax) rad/s per joint: babbling's) drawn from ``seed``.
+    ``velocity_range`` ((vmin, vmax) rad/s per joint: babbling's) drawn from ``seed``. With the
+    press a phase of its own (``settings.search.press.mode`` "phase") the controller also hears:
+    ``extra_inputs["hearing"]``, the notes sounding (one value per key, 1 sounding).
     """
     validity_ports = dict(validity_ports or {})
     extra_inputs = dict(extra_inputs or {})
@@ -199,6 +201,8 @@ def AddImitation(
         _touch_source(builder, dataset, settings, modality_ports, start) if "touch" in rows else (None, None)
     )
     if controller is None:
+        if settings.search.press.mode == "phase" and "hearing" not in extra_inputs:
+            raise ConfigError("extra_inputs: expected 'hearing' (the notes the robot hears) for press.mode 'phase'")
         controller = RangeSearchImitationController(
             dataset,
             rows,
@@ -211,6 +215,7 @@ def AddImitation(
             velocity_range=velocity_range,
             held=held,
             seed=seed,
+            hearing_size=extra_inputs["hearing"].size() if "hearing" in extra_inputs else 1,
         )
     builder.AddNamedSystem("imitation_controller", controller)
     _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch)
@@ -222,6 +227,7 @@ def AddImitation(
     ports |= {f"{m}_reference": s.get_output_port() for m, s in references.items()}
     if isinstance(controller, RangeSearchImitationController):
         ports["neighbours"] = controller.GetOutputPort("num_neighbours")
+        ports["press_phase"] = controller.GetOutputPort("press_phase")
         if settings.learning.enabled:
             ports["learned_columns"] = controller.GetOutputPort("learned_columns")
             ports["learning_ticks"] = controller.GetOutputPort("learning_ticks")

@@ -3,13 +3,15 @@ FingertipTracker: the playing fingertip's marker beside it; PixelNoise: the eye'
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
-from pydrake.systems.sensors import ImageRgba8U
+from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
 from drake_mmimit.errors import ConfigError
-from drake_mmimit.perception.marker import MarkerConfig, MarkerState, step_marker
+from drake_mmimit.perception.marker import MarkerConfig, MarkerState, carried_point, step_marker
 from drake_mmimit.perception.noise import PixelNoiseTable, tick_rng
 from drake_mmimit.perception.optical_flow import (
     FlowTracker,
@@ -127,25 +129,36 @@ class HandTracker(LeafSystem):
 
 class FingertipTracker(LeafSystem):
     """The playing fingertip's place in the image, normalised to [0, 1]^2, from its colour
-    marker (:mod:`drake_mmimit.perception.marker`): a sense beside the hand's centre.
+    marker (:mod:`drake_mmimit.perception.marker`), and its depth from the eye: senses beside
+    the hand's centre.
 
     Every ``period`` s it reads ``color_image`` (at the HandTracker's ticks the camera
-    renders once for both) and finds the marker; when the marker is hidden, its place is
-    carried with ``hand_position`` (the HandTracker's, as published before this tick: one
-    tick behind) at the offset it was last seen at. ``fingertip_valid`` is 1 once the marker
-    has been seen (seen or carried since), ``fingertip_seen`` 1 when this tick saw it.
+    renders once for both) and finds the marker, and ``depth_image`` (when connected) for its
+    depth: the median of the eye's depth (m, along the optical axis) at the marker's pixels,
+    plus Gaussian noise of ``depth_noise_std`` m (the trial's, drawn from ``seed`` and the
+    tick), published normalised by ``depth_range`` (near, far) m as ``fingertip_depth`` =
+    (z - near) / (far - near). When the marker is hidden, its place is carried with
+    ``hand_position`` (the HandTracker's, read when this output is asked, so of the same frame)
+    at the offset it was last seen at, and its depth with the depth around the carried point at
+    the difference last seen. ``fingertip_valid`` is 1 once the marker has been seen (seen or
+    carried since), ``fingertip_seen`` 1 when this tick saw it.
 
     .. pydrake_system::
 
         name: FingertipTracker
         input_ports:
         - color_image
+        - depth_image
         - hand_position
         - hand_valid
         output_ports:
         - fingertip_position
         - fingertip_valid
         - fingertip_seen
+        - fingertip_depth
+
+    ``fingertip_position`` depends on ``hand_position`` directly (a carried marker moves with
+    the hand's centre), which is the HandTracker's state: no algebraic loop.
     """
 
     def __init__(
@@ -155,43 +168,75 @@ class FingertipTracker(LeafSystem):
         period: float = 1.0 / 15.0,
         config: MarkerConfig | None = None,
         offset: float = 0.0,
+        depth_range: tuple[float, float] = (0.2, 0.6),
+        depth_noise_std: float = 0.0,
+        seed: int = 0,
     ):
         super().__init__()
         _check_ticks(period, offset)
         self._config = config or MarkerConfig()
         self._config.validate()
+        near, far = (float(d) for d in depth_range)
+        if not (np.isfinite(near) and np.isfinite(far) and 0 <= near < far):
+            raise ConfigError(f"depth_range: expected 0 <= near < far (m), got {tuple(depth_range)!r}")
+        if not (np.isfinite(depth_noise_std) and depth_noise_std >= 0):
+            raise ConfigError(f"depth_noise_std: expected >= 0 m, got {depth_noise_std!r}")
+        self._near, self._span = near, far - near
+        self._noise, self._seed, self._period = float(depth_noise_std), int(seed), float(period)
         self._size = np.array([width, height], float)
         self._image = self.DeclareAbstractInputPort("color_image", AbstractValue.Make(ImageRgba8U(width, height)))
+        self._depth = self.DeclareAbstractInputPort("depth_image", AbstractValue.Make(ImageDepth32F(width, height)))
         self._hand = self.DeclareVectorInputPort("hand_position", 2)
         self._hand_valid = self.DeclareVectorInputPort("hand_valid", 1)
         self._marker = self.DeclareAbstractState(AbstractValue.Make(MarkerState(point=self._size / 2.0)))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, float(offset), self._update)
         ticket = {self.abstract_state_ticket(self._marker)}
-        self.DeclareVectorOutputPort("fingertip_position", 2, self._calc_position, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            "fingertip_position",
+            2,
+            self._calc_position,
+            prerequisites_of_calc={self.abstract_state_ticket(self._marker), self._hand.ticket()},
+        )
         self.DeclareVectorOutputPort("fingertip_valid", 1, self._calc_valid, prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("fingertip_seen", 1, self._calc_seen, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("fingertip_depth", 1, self._calc_depth, prerequisites_of_calc=ticket)
 
     def _state(self, context) -> MarkerState:
         return context.get_abstract_state(self._marker).get_value()
 
+    def _frame(self, port, context, channels: int) -> np.ndarray | None:
+        if not port.HasValue(context):
+            return None
+        frame = getattr(port.Eval(context), "data", None)
+        if frame is None or frame.shape[:2] != (int(self._size[1]), int(self._size[0])) or frame.shape[2] != channels:
+            return None
+        return frame
+
     def _update(self, context, state) -> EventStatus:
-        image = self._image.Eval(context)
-        frame = getattr(image, "data", None)
-        if frame is not None and frame.shape[:2] != (int(self._size[1]), int(self._size[0])):
-            frame = None
+        frame = self._frame(self._image, context, 4)
+        depth = self._frame(self._depth, context, 1)
         hand_px = self._hand.Eval(context) * self._size
-        new = step_marker(self._state(context), frame, hand_px, self._hand_valid.Eval(context)[0] > 0.5, self._config)
+        new = step_marker(
+            self._state(context), frame, hand_px, self._hand_valid.Eval(context)[0] > 0.5, self._config, depth
+        )
+        if self._noise > 0 and np.isfinite(new.depth):  # the trial's depth noise (a stereo match's error)
+            noise = tick_rng(self._seed, context.get_time(), self._period).standard_normal() * self._noise
+            new = dataclasses.replace(new, depth=new.depth + noise)
         state.get_mutable_abstract_state(self._marker).set_value(new)
         return EventStatus.Succeeded()
 
     def _calc_position(self, context, output) -> None:
-        output.SetFromVector(normalise(self._state(context).point, *self._size))
+        point = carried_point(self._state(context), self._hand.Eval(context) * self._size)
+        output.SetFromVector(normalise(point, *self._size))
 
     def _calc_valid(self, context, output) -> None:
         output.SetAtIndex(0, float(self._state(context).valid))
 
     def _calc_seen(self, context, output) -> None:
         output.SetAtIndex(0, float(self._state(context).seen))
+
+    def _calc_depth(self, context, output) -> None:
+        output.SetAtIndex(0, (self._state(context).depth - self._near) / self._span)
 
 
 class PixelNoise(LeafSystem):

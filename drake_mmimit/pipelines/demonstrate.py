@@ -88,10 +88,13 @@ def _recorded(scenario: Scenario, logged: dict, events) -> Demonstration:
         touch=(kept["sounding"].max(axis=1) > 0.5).astype(float),
         notes=notes_played(events),
         rate_hz=demo.rate_hz,
-        normalisation={m: ModalityNormalisation(scenario)[m] for m in ("vision", "orientation", "fingertip")},
+        normalisation={
+            m: ModalityNormalisation(scenario)[m] for m in ("vision", "orientation", "fingertip", "fingertip_depth")
+        },
         orientation=kept["orientation"][:, 0],
         fingertip=kept["fingertip"],
         fingertip_valid=kept["fingertip_valid"][:, 0] > 0.5,
+        fingertip_depth=kept["fingertip_depth"][:, 0],
         # The teacher's presses as the keyboard heard them, on the samples' clock.
         key_events=spans_from_events(events, t_end=float(times[-1]), t0=float(times[0])),
         provenance={
@@ -126,6 +129,7 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
             "orientation": tracker.GetOutputPort("hand_orientation"),
             "fingertip": senses.fingertip_tracker.GetOutputPort("fingertip_position"),
             "fingertip_valid": senses.fingertip_tracker.GetOutputPort("fingertip_valid"),
+            "fingertip_depth": senses.fingertip_tracker.GetOutputPort("fingertip_depth"),
             "sounding": station.GetOutputPort("keyboard.notes_sounding"),
         },
         1.0 / demo.rate_hz,

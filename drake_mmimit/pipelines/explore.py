@@ -23,7 +23,7 @@ from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_at
 from drake_mmimit.pipelines.figures import figure_2, figure_4
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
-from drake_mmimit.scenario import TRACKER_LEAD_S, DumpScenario, LoadScenario, Scenario, babbling_tracker_period
+from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, babbling_tracker_offset, babbling_tracker_period
 from drake_mmimit.seeding import derive_seed, rng_for
 from drake_mmimit.senses import ICUB_MODALITIES, ModalityNormalisation
 
@@ -63,7 +63,7 @@ def run_exploration(
     primitives = sample_primitives(scenario, n_primitives)
     segments = babbling_segments(scenario, n_primitives)
     if len(segments) == 1:
-        return _babble(scenario, primitives, modalities, progress, meshcat)
+        return _babble(segment_scenario(scenario, 0), primitives, modalities, progress, meshcat)
     started = time.perf_counter()
     parts = [(segment_scenario(scenario, k), _slice(primitives, first, n)) for k, first, n in segments]
     if executor is None or meshcat is not None:
@@ -97,7 +97,7 @@ def babbling_scenario(scenario: Scenario) -> Scenario:
         return scenario
     changed = copy.deepcopy(scenario)
     changed.senses.tracker.period = period
-    changed.senses.tracker.offset = period - TRACKER_LEAD_S
+    changed.senses.tracker.offset = babbling_tracker_offset(scenario.exploration)
     return changed
 
 
@@ -116,13 +116,20 @@ def babbling_segments(scenario: Scenario, n_primitives: int) -> list[tuple[int, 
 
 
 def segment_scenario(scenario: Scenario, k: int) -> Scenario:
-    """Segment ``k``'s scenario: segment 0 is the scenario itself; a later segment draws its
-    own trial noise (sensors and start jitter) from a seed of its own, derived from the
-    scenario's (its primitives are the scenario's, :func:`sample_primitives`)."""
-    if k == 0:
+    """Segment ``k``'s scenario: segment 0 is the scenario itself (at the first of
+    ``exploration.segment_offsets_deg``, home by default); a later segment starts at its
+    offset from home (k modulo their number) and draws its own trial noise (sensors and start
+    jitter) from a seed of its own, derived from the scenario's (its primitives are the
+    scenario's, :func:`sample_primitives`)."""
+    offsets = scenario.exploration.segment_offsets_deg
+    offset = np.asarray(offsets[k % len(offsets)], float) if offsets else np.zeros(len(scenario.arm.home_deg))
+    if k == 0 and not offset.any():
         return scenario
     segment = copy.deepcopy(scenario)
-    segment.random_seed = derive_seed(scenario.random_seed, f"babbling.segment{k}")
+    segment.arm.home_deg = (np.asarray(scenario.arm.home_deg, float) + offset).tolist()
+    segment.exploration.segment_offsets_deg = []  # one segment, at its own start
+    if k > 0:
+        segment.random_seed = derive_seed(scenario.random_seed, f"babbling.segment{k}")
     return segment
 
 

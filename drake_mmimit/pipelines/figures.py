@@ -157,11 +157,14 @@ def figure_4(run: ExplorationRun, demonstrated_px: np.ndarray | None = None) -> 
 
 def figure_5(result) -> bytes:
     """Like the paper's Fig. 5, for one imitation (an ImitationResult): the vision error over
-    time (px), and executed against reference for each modality: the hand's x and y in the
-    image, touch p~, and the held joint(s)."""
+    time (px), and executed against reference for each modality: the hand's (or fingertip's) x
+    and y in the image, the fingertip's depth when imitated, touch p~ (with the press's phase
+    shaded behind it when the press is a phase of its own), and the held joint(s)."""
     t = result.times
     size = np.asarray(result.image_size, float)
     panels = ["error", "vision_x", "vision_y"]
+    if "fingertip_depth" in result.reference:
+        panels.append("depth")
     if "touch" in result.reference:
         panels.append("touch")
     if "proprioception" in result.reference:
@@ -179,7 +182,16 @@ def figure_5(result) -> bytes:
             ax.set_ylabel(f"{'hand' if visual == 'vision' else 'fingertip'} {'xy'[k]} (px)")
             if k == 0:
                 ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+        elif panel == "depth":
+            mm = result.depth_mm_per_unit
+            near = result.depth_near_mm
+            ax.plot(t, near + mm * result.reference["fingertip_depth"][:, 0], color="k", lw=1.5, label="reference")
+            ax.plot(t, near + mm * result.executed["fingertip_depth"][:, 0], color="tab:blue", lw=1.2, label="executed")
+            ax.set_ylabel("fingertip depth\nfrom the eye (mm)")
+            ax.invert_yaxis()  # deeper (pressed) down, as the key goes
         elif panel == "touch":
+            if result.press_phase is not None and len(result.press_phase):
+                _shade_phases(ax, t, result.press_phase)
             ax.step(t, result.reference["touch"][:, 0], where="post", color="k", lw=1.5, label=f"reference {P_TILDE}*")
             true = result.true_touch if result.true_touch is not None else result.executed["touch"][:, 0]
             ax.step(t, true + 0.03, where="post", color="tab:blue", lw=1.2, label=f"executed {P_TILDE}")
@@ -210,6 +222,20 @@ def figure_5(result) -> bytes:
     )
     fig.tight_layout()
     return png(fig)
+
+
+#: The press's phases (drake_mmimit.imitation.press) as Fig. 5 shades them: follow unshaded.
+PHASE_COLOURS = {1: ("tab:orange", "descend"), 2: ("tab:green", "hold"), 3: ("tab:purple", "lift")}
+
+
+def _shade_phases(ax, t: np.ndarray, phase: np.ndarray) -> None:
+    """Bands behind a panel where the press was descending, holding or lifting."""
+    step = float(np.median(np.diff(t))) if len(t) > 1 else 0.2
+    for code, (colour, name) in PHASE_COLOURS.items():
+        on = np.asarray(phase) == code
+        edges = np.flatnonzero(np.diff(np.r_[0, on.astype(int), 0]))
+        for k, (a, b) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
+            ax.axvspan(t[a], t[b - 1] + step, color=colour, alpha=0.15, lw=0, label=name if k == 0 else None)
 
 
 GROUP_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]

@@ -94,6 +94,11 @@ class ImitationResult:
     learned_columns: int = 0
     learning_seconds: float = 0.0
     probing: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)  # (T,) a probe's tick
+    # (T,) the press's phase at each control tick (drake_mmimit.imitation.press: 0 follow, 1
+    # descend, 2 hold, 3 lift), when the press is a phase of its own; the depth's scale for figures.
+    press_phase: np.ndarray | None = field(default=None, repr=False)
+    depth_near_mm: float = 200.0
+    depth_mm_per_unit: float = 400.0
     # How the run was made (#21): the package version, the seeds, the controller and variant,
     # the trial noise and the whole scenario (LoadScenario(data=run["scenario_yaml"]) rebuilds it).
     run: dict = field(default_factory=dict)
@@ -224,7 +229,7 @@ def check_imitation_inputs(dataset: SensorimotorDataset | None, demonstration: D
             f"normalisation['vision']: the demonstration's image is {demonstration.image_size}, "
             f"the scenario's camera {cam.width}x{cam.height}"
         )
-    for name in ("orientation", "fingertip"):
+    for name in ("orientation", "fingertip", "fingertip_depth"):
         if name in im.modalities and getattr(demonstration, name) is None:
             raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
 
@@ -245,16 +250,8 @@ def _baseline(scenario: Scenario, senses) -> tuple[ImitationConfig, DiffIKImitat
 
 
 def _variant(im: ImitationConfig) -> dict:
-    s = im.search
     return {
-        "search": {
-            "radius": s.radius,
-            "k_nearest": s.k_nearest,
-            "include_return": s.include_return,
-            "row_weights": dict(s.row_weights),
-            "solver": s.solver,
-            "gain": s.gain,
-        },
+        "search": dataclasses.asdict(im.search),
         "modalities": list(im.modalities),
         "controller": im.controller,
         "lock_constrained_joints": im.lock_constrained_joints,
@@ -287,7 +284,12 @@ def imitate(
     station, senses = rig.station, rig.senses
     sensed = senses.modality_ports()
     joints = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")
-    settings, controller, extra = scenario.imitation, None, {}
+    # The range search hears the notes sounding (its press ends on the key heard).
+    settings, controller, extra = (
+        scenario.imitation,
+        None,
+        {"hearing": station.GetOutputPort("keyboard.notes_sounding")},
+    )
     if scenario.imitation.controller == "diffik":
         settings, controller, extra = _baseline(scenario, senses)
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
@@ -376,6 +378,14 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
             else np.zeros(len(q), bool)
         ),
         run=_run_record(scenario, dataset, demonstration),
+        press_phase=(
+            logged["press_phase"][:, 0].astype(int)
+            if imitation.searches and scenario.imitation.search.press.mode == "phase"
+            else None
+        ),
+        depth_near_mm=1000.0 * scenario.senses.tracker.depth_range_m[0],
+        depth_mm_per_unit=1000.0
+        * (scenario.senses.tracker.depth_range_m[1] - scenario.senses.tracker.depth_range_m[0]),
         provenance={
             "dataset_provenance": dataset.provenance if dataset is not None else None,
             "demonstration_provenance": {k: v for k, v in demonstration.provenance.items() if k != "scenario_yaml"},
@@ -505,6 +515,8 @@ def write_imitation(result: ImitationResult, out: str | Path) -> dict:
         "teacher_presses": [list(p) for p in result.presses],
         "robot_notes": [[n.key, n.on, n.off if np.isfinite(n.off) else None] for n in result.played],
     }
+    if result.press_phase is not None:
+        series["press_phase"] = result.press_phase.tolist()
     if result.inferred_touch is not None:
         series["inferred_touch"] = result.inferred_touch.tolist()
     write_json_atomic(out / "result.json", {**summary, "series": series})

@@ -54,17 +54,23 @@ def test_the_demonstration_moves_the_hand_across_the_image_and_saves_loads_and_w
     assert (tmp_path / "demonstration_eye.mp4").stat().st_size > 10_000
 
 
-def test_from_video_of_the_cameras_frames_gives_the_visual_reference_within_3px_median_5px_worst(demo_run, tmp_path):
+def test_from_video_of_the_cameras_frames_gives_the_visual_reference_within_3px_median_8px_worst(demo_run, tmp_path):
     d = demo_run.demonstration
-    video = write_video_atomic(tmp_path / "raw.mp4", demo_run.frames, fps=15.0)  # no overlays
-    dut = Demonstration.from_video(
-        video, touch=d.touch, notes=d.notes, rate=5.0, start=Scenario().demonstration.record_start_s
-    )
+    fps = 1.0 / float(np.median(np.diff(demo_run.frame_times)))  # the eye's rate (5 Hz, #21)
+    video = write_video_atomic(tmp_path / "raw.mp4", demo_run.frames, fps=fps)  # no overlays
+    # The video's first frame is the eye's first (a step before the first sample): its clock
+    # starts there.
+    start = Scenario().demonstration.record_start_s - float(demo_run.frame_times[0])
+    dut = Demonstration.from_video(video, touch=d.touch, notes=d.notes, rate=5.0, start=start)
     assert dut.T == d.T and dut.image_size == d.image_size
     error_px = np.abs((dut.vision - d.vision) * d.image_size).max(axis=1)
-    # H.264 smears the colour edges of the fingertip's blue marker (issue #14) inside the hand:
-    # measured 1.9 px typical and 4.8 px at worst (3.0 at worst before the marker).
-    assert np.median(error_px) <= 3.0 and error_px.max() <= 5.0, (np.median(error_px), error_px.max())
+    # H.264 smears the colour edges of the fingertip's blue marker (issue #14) inside the hand,
+    # and at the eye's 5 Hz (#21) the flow tracks three times the steps of 15 Hz on compressed
+    # frames: measured median 1.0 px, 95th percentile 5.6 px, worst 6.9 px (at 15 Hz: 1.9
+    # typical, 4.8 at worst).
+    spread = (np.median(error_px), np.percentile(error_px, 95), error_px.max())
+    print("from video: median {:.2f} px, 95th {:.2f}, max {:.2f}".format(*spread))
+    assert np.median(error_px) <= 3.0 and np.percentile(error_px, 95) <= 6.0 and error_px.max() <= 8.0
 
 
 def test_a_melody_with_a_black_key_and_a_repeated_note_is_demonstrated_press_for_press():

@@ -39,12 +39,19 @@ def test_explore_20_builds_S_and_A_of_the_papers_shapes_with_vision_signs_right(
     assert d.A.shape == (7, 20)
     assert np.array_equal(d.A, sample_primitives(scenario, 20).A)  # every column is the commanded v_i
     assert d.valid.all()
-    # Vision columns agree in sign with the palm's projected motion over each first half.
-    t = run.times
-    t0 = run.primitives.start_times
-    i0 = np.array([np.argmin(np.abs(t - s)) for s in t0])
-    i1 = np.array([np.argmin(np.abs(t - (s + d.duration / 2))) for s in t0])
-    palm = _projected_palm(scenario, np.vstack([run.joint_positions[i0], run.joint_positions[i1]]))
+    # Where each stroke started: the return starts where its primitive's first half ended,
+    # and (in one segment) the next primitive where the return ended.
+    for m in d.modalities:
+        assert np.allclose(d.start_blocks[m] + d.blocks[m], d.return_start_blocks[m], rtol=0, atol=1e-12), m
+        ends = d.return_start_blocks[m] + d.return_blocks[m]
+        first_of_segment = np.arange(20) % scenario.exploration.segment_primitives == 0
+        assert np.allclose(ends[:, :-1][:, ~first_of_segment[1:]], d.start_blocks[m][:, 1:][:, ~first_of_segment[1:]])
+    # Vision columns agree in sign with the palm's projected motion over each first half: from
+    # where the stroke started to where it ended (the proprioception the dataset recorded there).
+    span = d.joint_upper - d.joint_lower
+    q0 = (d.joint_lower[:, None] + d.start_blocks["proprioception"] * span[:, None]).T
+    q1 = q0 + (d.blocks["proprioception"] * span[:, None]).T
+    palm = _projected_palm(scenario, np.vstack([q0, q1]))
     moved = palm[20:] - palm[:20]  # px
     S_V = d.blocks["vision"].T * [scenario.eye.camera.width, scenario.eye.camera.height]
     checked = 0

@@ -76,7 +76,7 @@ def test_cli_piano_with_saved_files_prints_the_notes_and_writes_the_results(file
     # Issue #14, must-show 2: the strict verdict is printed first, with each window's notes;
     # the paper's lenient success (seed 0 plays F4 then G4 in order, issue #8) beside it.
     lines = printed.splitlines()
-    verdict = next(i for i, line in enumerate(lines) if "note-accurate (" in line)
+    verdict = next(i for i, line in enumerate(lines) if line.startswith(("NOTE-ACCURATE (", "NOT note-accurate (")))
     lenient = next(i for i, line in enumerate(lines) if "the paper's success" in line)
     assert verdict < lenient and "F4 at 7." in lines[verdict] and "G4 at 18." in lines[verdict]
     assert "(demonstrated notes in order, others allowed) " in lines[lenient]
@@ -132,15 +132,18 @@ def test_a_dataset_without_vision_is_refused_naming_the_field(explored, demonstr
         imitate(no_vision, demonstration, Scenario(), progress=False, record=False)
 
 
-def test_with_the_skin_dead_the_one_note_task_presses_a_key_and_inferred_touch_agrees(explored, tmp_path):
+def test_with_the_skin_dead_the_one_note_task_is_played_and_inferred_touch_agrees_where_the_press_moves(
+    explored, tmp_path
+):
     """Section III-C: one note, held in constant contact, the fingertip skin dead; the
     controller takes the touch inferred from proprioception in place of the missing sense.
-    The percentages of ticks with a touch error are reported beside the paper's. (Which key
-    sounds is the strict score's business: with the fingertip's marker in the scene, seed 0
-    presses E4, one key left of the teacher's F4, with every variant measured in issue #14.)"""
-    # The imitation without trial noise (the babbling has it): with it, seed 0's inferred
-    # touch agreed with the reference on 74% of ticks (measured, 4 ms step); the experiment
-    # (`drake-mmimit experiment inference`) reports it with noise over 10 seeds.
+    The percentages of ticks with a touch error are reported beside the paper's (14.8%, 4%).
+    The default's press ends on the key heard, so it plays the note with the skin dead; the
+    inference itself, from the arm's changes, agrees with the reference where the press moves
+    the arm as babbling did (#14's row press, knn20_fingertip: 89% of ticks, seed 0); the
+    default's slow press moves it too little to infer from (measured: 33% of ticks, seed 0)."""
+    # The imitation without trial noise (the babbling has it); the experiment (`drake-mmimit
+    # experiment inference`) reports it with noise over 10 seeds.
     scenario = Scenario().noiseless()
     scenario.demonstration.keys = ["F4"]
     scenario.demonstration.hold_s = 12.0
@@ -149,19 +152,18 @@ def test_with_the_skin_dead_the_one_note_task_presses_a_key_and_inferred_touch_a
     assert one_note.notes == ["F4"]
     scenario.imitation.dead_skin = True
     scenario.imitation.infer_touch = True
-    # On the hand-centre local Jacobian (the former default): seed 0's inferred touch agrees
-    # with the reference on 94% of ticks there; on the default knn20_fingertip, 86.5%.
-    preset = Variant("jacobian")
-    scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
     result = imitate(explored.dataset, one_note, scenario, progress=False, record=False)
     percent = result.touch_error_percent()
     summary = write_imitation(result, tmp_path)
-    print(
-        f"III-C touch error: executed {percent['executed']:.1f}% inferred {percent['inferred']:.1f}% (paper 14.8%, 4%)"
-    )
-    assert result.notes_played and result.score.windows[0].key == "F4"  # it pressed, with the skin dead
-    assert percent["inferred_agrees_with_reference"] >= 90.0, percent
-    assert summary["touch_error_percent"] == percent and result.true_touch is not None
+    print(f"III-C touch error, default: {percent} (paper 14.8%, 4%)")
+    assert result.note_accurate, result.score.verdict()  # it played F4, with the skin dead
+    assert percent["executed"] < 14.8 and summary["touch_error_percent"] == percent
+    assert result.true_touch is not None and result.inferred_touch is not None
+    preset = Variant("knn20_fingertip")
+    scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
+    rowed = imitate(explored.dataset, one_note, scenario, progress=False, record=False).touch_error_percent()
+    print(f"III-C touch error, knn20_fingertip: {rowed}")
+    assert rowed["inferred_agrees_with_reference"] >= 85.0, rowed
 
 
 def test_the_baseline_aimed_at_the_sensed_fingertip_plays_the_two_notes_note_accurately_and_gently(demonstration):
@@ -181,11 +183,11 @@ def test_the_baseline_aimed_at_the_sensed_fingertip_plays_the_two_notes_note_acc
 
 
 def test_the_fingertip_variant_imitates_the_marker_from_what_babbling_learned(explored, demonstration):
-    """The learned controller with the fingertip's marker in place of the hand's centre: the
-    dataset has the marker's block, the controller follows the teacher's marker."""
+    """The learned controller of #14-#17 with the fingertip's marker in place of the hand's
+    centre: the dataset has the marker's block, the controller follows the teacher's marker."""
     assert explored.dataset.blocks["fingertip"].shape == (2, 50)
     scenario = Scenario()
-    preset = Variant("fingertip")
+    preset = Variant("knn20_fingertip")
     scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
     result = imitate(explored.dataset, demonstration, scenario, progress=False, record=False)
     assert result.visual == "fingertip" and result.void_searches == 0

@@ -16,8 +16,12 @@ from drake_mmimit.pipelines.imitate import imitate
 def small():
     """Six primitives (too few to imitate well: the search gets stuck) and a 4 s demonstration."""
     from drake_mmimit.scenario import Scenario
+    from drake_mmimit.settings import Variant
 
     scenario = short_scenario(Scenario())
+    # Learning while playing searches by the wanted change: the default of #14-#17.
+    preset = Variant("knn20_fingertip")
+    scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
     dataset = run_exploration(scenario, 6, progress=False).dataset
     demonstration = run_demonstration(scenario, progress=False).demonstration
     return scenario, dataset, demonstration
@@ -32,7 +36,7 @@ def _run(small, enabled: bool, **learning):
 
 
 def test_stuck_the_robot_babbles_probes_and_adds_their_columns_counted_in_the_result(small):
-    dut = _run(small, True, stall_ticks=3, probes=2, half_stroke_ticks=2)
+    dut = _run(small, True, stall_ticks=2, probes=2, half_stroke_ticks=2)
     summary = dut.summary()
     learning = summary["learning_while_playing"]
     assert learning["mode"] == "on" and dut.learned_columns >= 2
@@ -54,7 +58,7 @@ def test_it_never_probes_while_a_key_should_be_held_and_respects_babblings_range
 
 def test_a_probes_velocity_lies_within_babblings_ranges_times_its_scale_with_the_held_joints_still():
     from drake_mmimit.imitation.controller import RangeSearchImitationController
-    from drake_mmimit.settings import LearningSettings, SearchSettings
+    from drake_mmimit.settings import LearningSettings, NeighbourSettings, SearchSettings
 
     rng = np.random.default_rng(0)
     J, n = 7, 30
@@ -71,7 +75,7 @@ def test_a_probes_velocity_lies_within_babblings_ranges_times_its_scale_with_the
     dut = RangeSearchImitationController(
         dataset,
         {"proprioception": [2], "touch": None},
-        SearchSettings(k_nearest=5),
+        SearchSettings(NeighbourSettings(k_nearest=5)),
         learning=LearningSettings(enabled=True, scale=0.5),
         velocity_range=(vmin, vmax),
         held=[2],

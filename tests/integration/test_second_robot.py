@@ -36,7 +36,7 @@ from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.pipelines.explore import write_exploration
 from drake_mmimit.plumbing import HAND_TEXTURE, models_dir
 from drake_mmimit.scenario import ImitationConfig
-from drake_mmimit.settings import SearchSettings
+from drake_mmimit.settings import NeighbourSettings, SearchSettings, SolveSettings
 
 LINK = 0.12
 
@@ -220,7 +220,7 @@ def test_the_controller_references_and_inference_run_unchanged_on_the_planar_arm
             dataset,
             {"proprioception": None},
             "vision",
-            SearchSettings(k_nearest=10, include_return=True),
+            SearchSettings(NeighbourSettings(k_nearest=10, include_return=True)),
             start=start,
             initial=run.signals["vision"][-1],  # where the hand was last seen
         )
@@ -236,7 +236,9 @@ def test_the_controller_references_and_inference_run_unchanged_on_the_planar_arm
         settings=ImitationConfig(
             modalities=["vision"],
             constrained_joints=[],
-            search=SearchSettings(k_nearest=20, include_return=True, solver="jacobian"),
+            search=SearchSettings(
+                NeighbourSettings(k_nearest=20, include_return=True), SolveSettings(solver="jacobian")
+            ),
             period=0.2,
             start_s=start,
         ),

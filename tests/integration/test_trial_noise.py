@@ -4,23 +4,21 @@ fixture's stated tolerance on any machine (#21), and bit for bit within one."""
 
 import numpy as np
 import pytest
-from golden import GOLDEN, TOLERANCE, golden_runs, mismatches, short_demonstration, short_scenario
+from golden import (
+    GOLDEN,
+    TOLERANCE,
+    as_before_trial_noise,
+    golden_runs,
+    mismatches,
+    short_demonstration,
+    short_scenario,
+)
 
 from drake_mmimit.geometry import arm_start_deg
 from drake_mmimit.pipelines.demonstrate import run_demonstration
 from drake_mmimit.pipelines.explore import run_exploration
 from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import Scenario
-
-
-def as_before_trial_noise(scenario: Scenario) -> Scenario:
-    """The settings of the code the golden runs came from: a 2 ms plant step, one babbling
-    run, its eye at 15 Hz (the 4 ms step, the segments and the babbling's 5 Hz eye came with
-    #15, and are not noise)."""
-    scenario.plant_config.time_step = 0.002
-    scenario.exploration.segment_primitives = 0
-    scenario.exploration.tracker_period = 0.0  # the babbling's eye at the senses' 15 Hz
-    return scenario
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from drake_mmimit.exploration.babbling import BabblingSource
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.imitation.controller import RangeSearchImitationController
-from drake_mmimit.settings import SearchSettings
+from drake_mmimit.settings import NeighbourSettings, PressSettings, SearchSettings
 
 M = np.array([[0.8, -0.3, 0.1], [0.2, 0.5, -0.4]])
 
@@ -41,7 +41,7 @@ def _loop(target, settings):
 
 def test_dut_brings_the_sensed_state_to_its_reference_in_a_few_ticks():
     target = [0.04, -0.03]
-    dut, context, sensed = _loop(target, SearchSettings(radius=0.05))
+    dut, context, sensed = _loop(target, SearchSettings(NeighbourSettings(radius=0.05)))
     np.testing.assert_allclose(sensed, target, atol=0.01 * np.linalg.norm(target))
     assert dut.GetOutputPort("void_searches").Eval(context)[0] == 0
     assert dut.GetOutputPort("num_neighbours").Eval(context)[0] > 0
@@ -49,7 +49,7 @@ def test_dut_brings_the_sensed_state_to_its_reference_in_a_few_ticks():
 
 
 def test_dut_counts_void_searches_and_commands_zero_when_nothing_is_near():
-    dut, context, sensed = _loop([3.0, 3.0], SearchSettings(radius=0.01))
+    dut, context, sensed = _loop([3.0, 3.0], SearchSettings(NeighbourSettings(radius=0.01)))
     np.testing.assert_allclose(sensed, 0.0)
     np.testing.assert_array_equal(dut.GetOutputPort("velocity").Eval(context), 0.0)
     assert dut.GetOutputPort("void_searches").Eval(context)[0] == 10  # every tick at 0, 0.2, ..., 1.8 s
@@ -75,7 +75,9 @@ def test_dut_holds_still_while_touch_is_sensed_where_its_reference_wants_it():
     )
     for hold, moving in ((True, False), (False, True)):
         dut = RangeSearchImitationController(
-            dataset, {"vision": None, "touch": None}, SearchSettings(k_nearest=20, hold_in_contact=hold)
+            dataset,
+            {"vision": None, "touch": None},
+            SearchSettings(NeighbourSettings(k_nearest=20), press=PressSettings(hold_in_contact=hold)),
         )
         context = dut.CreateDefaultContext()
         dut.GetInputPort("vision").FixValue(context, [0.0, 0.0])

@@ -18,6 +18,7 @@ from drake_mmimit.perception.hand_tracking import FingertipTracker, HandTracker
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.tactile import TactileBinarizer
 from drake_mmimit.scenario import Scenario
+from drake_mmimit.settings import Variant
 from drake_mmimit.station import MakeStation
 
 
@@ -69,9 +70,52 @@ def test_the_controllers_documented_ports_follow_its_modalities():
     )
     dut = RangeSearchImitationController(dataset, {"vision": None, "touch": None}, validity=["vision"])
     inputs, outputs = _ports(dut)
-    assert [p.split(" ")[0] for p in doc["input_ports"]] == ["<modality>", "<modality>_reference", "<modality>_valid"]
+    documented = [p.split(" ")[0] for p in doc["input_ports"]]
+    assert documented == ["<modality>", "<modality>_reference", "<modality>_valid", "hearing"]
     assert inputs == ["vision", "vision_reference", "touch", "touch_reference", "vision_valid"]
     assert doc["output_ports"] == outputs
+    # With the press a phase of its own, touch is no row of the search and the robot hears.
+    phased = RangeSearchImitationController(
+        _phase_dataset(),
+        {"proprioception": [1], "fingertip": None, "fingertip_depth": None, "touch": None},
+        Variant("learned_press").search,
+        validity=["fingertip"],
+        hearing_size=13,
+    )
+    inputs, outputs = _ports(phased)
+    assert inputs == [
+        "proprioception",
+        "proprioception_reference",
+        "fingertip",
+        "fingertip_reference",
+        "fingertip_depth",
+        "fingertip_depth_reference",
+        "fingertip_valid",
+        "touch",
+        "touch_reference",
+        "hearing",
+    ]
+    assert doc["output_ports"] == outputs
+
+
+def _phase_dataset() -> SensorimotorDataset:
+    rng = np.random.default_rng(0)
+    blocks = {
+        "proprioception": rng.normal(0, 0.03, (2, 30)),
+        "fingertip": rng.normal(0, 0.03, (2, 30)),
+        "fingertip_depth": rng.normal(0, 0.03, (1, 30)),
+        "touch": rng.choice([-1.0, 0.0, 1.0], (1, 30)),
+    }
+    return SensorimotorDataset(
+        blocks=blocks,
+        A=rng.normal(0, 0.1, (2, 30)),
+        joint_names=["a", "b"],
+        joint_lower=[-1, -1],
+        joint_upper=[1, 1],
+        duration=2.0,
+        normalisation={"fingertip": {"width": 320, "height": 240}, "fingertip_depth": {"near": 0.2, "far": 0.6}},
+        start_blocks={m: rng.random(b.shape) for m, b in blocks.items()},
+    )
 
 
 def test_the_recorders_documented_ports_follow_its_modalities():

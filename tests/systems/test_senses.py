@@ -250,6 +250,7 @@ def test_the_tracked_fingertip_marker_sits_on_the_projected_marker_while_babblin
     point = _log(builder, dut.GetOutputPort("fingertip_position"), 2, period)
     seen = _log(builder, dut.GetOutputPort("fingertip_seen"), 1, period)
     valid = _log(builder, dut.GetOutputPort("fingertip_valid"), 1, period)
+    depth = _log(builder, dut.GetOutputPort("fingertip_depth"), 1, period)
     joints = _log(builder, station.GetOutputPort("icub.position_measured"), 7, period)
     simulator = Simulator(builder.Build())
     simulator.AdvanceTo(10.2)
@@ -265,9 +266,27 @@ def test_the_tracked_fingertip_marker_sits_on_the_projected_marker_while_babblin
             for q in joints.FindLog(context).data().T
         ]
     )
-    # The log samples at the tracker's tick, before its update: compare with the joints one tick earlier.
-    error = np.linalg.norm(tracked[1:] - projected[:-1], axis=1)
+    # The log samples a plant step after each of the tracker's ticks (TRACKER_LEAD_S before it):
+    # the joints logged with it moved the marker by under 0.1 px since the frame.
+    error = np.linalg.norm(tracked[1:] - projected[1:], axis=1)
     print(f"marker seen on {100 * seen_now.mean():.0f}% of ticks; error median {np.median(error[seen_now[1:]]):.2f} px")
     assert seen_now.mean() > 0.8 and known[2:].all()
     assert np.median(error[seen_now[1:]]) < 2.0
     assert np.median(error[known[1:]]) < 4.0  # carried with the hand when hidden
+    # The fingertip's depth (#22) against the marker's depth along the eye's axis, in mm: the
+    # trial's 1 mm of noise and the bead's surface (3 mm of radius) in front of its centre.
+    near, far = scenario.senses.tracker.depth_range_m
+    sensed_mm = 1000 * (near + (far - near) * depth.FindLog(context).data()[0])
+    X = X_WEye(scenario)
+    true_mm = np.array(
+        [1000 * (X[:3, 2] @ ((palm_pose(q) @ marker)[:3] - X[:3, 3])) for q in joints.FindLog(context).data().T]
+    )
+    depth_error = sensed_mm[1:] - true_mm[1:]
+    print(
+        f"depth error seen: median {np.median(depth_error[seen_now[1:]]):.2f} mm, "
+        f"|.| 90th {np.percentile(np.abs(depth_error[seen_now[1:]]), 90):.2f}; carried: "
+        f"median {np.median(depth_error[~seen_now[1:] & known[1:]]) if (~seen_now[1:] & known[1:]).any() else 0:.2f} mm"
+    )
+    seen_error = depth_error[seen_now[1:]]
+    assert -6.0 < np.median(seen_error) < 0.0  # the bead's near surface, its centre 3 mm behind
+    assert np.percentile(np.abs(seen_error - np.median(seen_error)), 90) < 2.5  # the noise and the bead's pixels

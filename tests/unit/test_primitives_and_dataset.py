@@ -31,6 +31,12 @@ def _dataset(n=6, seed=0):
         },
         A_return=rng.normal(size=(3, n)),
         provenance=[{"seed": seed, "n": n}],
+        start_blocks={"proprioception": rng.random((3, n)), "vision": rng.random((2, n)), "touch": np.zeros((1, n))},
+        return_start_blocks={
+            "proprioception": rng.random((3, n)),
+            "vision": rng.random((2, n)),
+            "touch": np.zeros((1, n)),
+        },
     )
 
 
@@ -94,6 +100,21 @@ def test_save_then_load_gives_an_equal_dataset(tmp_path):
         assert "A" in npz.files
 
 
+def test_where_each_stroke_started_is_kept_through_saving_slicing_and_joining(tmp_path):
+    d = _dataset(n=6)
+    assert d.starts(["vision"]).shape == (2, 6) and d.starts(include_return=True).shape == (6, 12)
+    assert np.array_equal(d.first(4).starts(include_return=True)[:, :4], d.starts()[:, :4])
+    both = SensorimotorDataset.concatenate([d.first(3), d.first(6)], provenance=[{}])
+    assert np.array_equal(both.starts()[:, 3:], d.starts()) and both.has_starts
+    assert np.array_equal(d.merge(d).starts()[:, 6:], d.starts())
+    assert SensorimotorDataset.load(d.save(tmp_path / "d.npz")).equals(d)
+    bare = _dataset()
+    bare.start_blocks, bare.return_start_blocks = {}, {}
+    with pytest.raises(DatasetError, match="start_blocks: the dataset does not record"):
+        bare.starts()
+    assert not d.merge(bare).has_starts  # kept only when both record them
+
+
 def test_a_truncated_file_gives_a_clear_error(tmp_path):
     path = _dataset().save(tmp_path / "d.npz")
     data = path.read_bytes()
@@ -106,7 +127,11 @@ def test_another_schema_version_gives_a_clear_error(tmp_path):
     path, arrays = _saved_arrays(tmp_path)
     arrays["schema_version"] = np.array(99)
     np.savez(path, **arrays)
-    with pytest.raises(DatasetError, match="schema_version: expected 2, got 99"):
+    with pytest.raises(DatasetError, match="schema_version: expected 3, got 99"):
+        SensorimotorDataset.load(path)
+    arrays["schema_version"] = np.array(2)
+    np.savez(path, **arrays)
+    with pytest.raises(DatasetError, match="expected 3, got 2 .written before datasets kept where each stroke"):
         SensorimotorDataset.load(path)
 
 

@@ -6,7 +6,7 @@ import pytest
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.search import RangeSearchImitation
-from drake_mmimit.settings import SearchSettings
+from drake_mmimit.settings import NeighbourSettings, SearchSettings, SolveSettings
 
 
 def _linear_dataset(n=300, seed=0):
@@ -31,10 +31,10 @@ def _linear_dataset(n=300, seed=0):
 @pytest.mark.parametrize(
     "settings",
     [
-        SearchSettings(radius=0.05),
-        SearchSettings(radius=0.05, include_return=True),
-        SearchSettings(k_nearest=20),
-        SearchSettings(radius=0.05, row_weights={"proprioception": 2.0}),
+        SearchSettings(NeighbourSettings(radius=0.05)),
+        SearchSettings(NeighbourSettings(radius=0.05, include_return=True)),
+        SearchSettings(NeighbourSettings(k_nearest=20)),
+        SearchSettings(NeighbourSettings(radius=0.05, row_weights={"proprioception": 2.0})),
     ],
     ids=["paper", "return", "knn", "weighted"],
 )
@@ -52,7 +52,7 @@ def test_the_core_drives_a_linear_system_to_its_target_within_one_percent_in_a_f
 
 def test_a_search_with_no_neighbour_commands_zero_and_is_void():
     _, dataset = _linear_dataset()
-    dut = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(radius=0.01))
+    dut = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(NeighbourSettings(radius=0.01)))
     result = dut.command([5.0, 5.0])  # far beyond anything explored
     assert result.void and result.neighbours == 0
     np.testing.assert_array_equal(result.command, np.zeros(3))
@@ -60,15 +60,17 @@ def test_a_search_with_no_neighbour_commands_zero_and_is_void():
 
 def test_the_command_is_scaled_from_the_half_stroke_to_the_control_period():
     _, dataset = _linear_dataset()
-    one = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(radius=0.05), scale=1.0)
-    five = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(radius=0.05), scale=5.0)
+    one = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(NeighbourSettings(radius=0.05)), scale=1.0)
+    five = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(NeighbourSettings(radius=0.05)), scale=5.0)
     e = [0.02, -0.01]
     np.testing.assert_allclose(five.command(e).command, 5.0 * one.command(e).command)
 
 
 def test_non_negative_weights_are_non_negative():
     _, dataset = _linear_dataset()
-    dut = RangeSearchImitation(dataset, {"vision": None}, SearchSettings(radius=0.08, solver="nnls"))
+    dut = RangeSearchImitation(
+        dataset, {"vision": None}, SearchSettings(NeighbourSettings(radius=0.08), SolveSettings(solver="nnls"))
+    )
     result = dut.command([0.03, 0.02])
     assert result.neighbours > 0 and np.all(result.weights >= 0)
 
@@ -76,12 +78,12 @@ def test_non_negative_weights_are_non_negative():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"settings": SearchSettings(radius=0.0)}, "radius: expected a number > 0"),
-        ({"settings": SearchSettings(radius=float("nan"))}, "radius: expected a number > 0"),
-        ({"settings": SearchSettings(solver="lasso")}, "solver: expected one of"),
+        ({"settings": SearchSettings(NeighbourSettings(radius=0.0))}, "radius: expected a number > 0"),
+        ({"settings": SearchSettings(NeighbourSettings(radius=float("nan")))}, "radius: expected a number > 0"),
+        ({"settings": SearchSettings(solve=SolveSettings(solver="lasso"))}, "solver: expected one of"),
         ({"rows": {"touch": None}}, "the dataset has no 'touch'"),
         ({"rows": {"vision": [5]}}, "rows['vision']: expected indices in [0, 2)"),
-        ({"settings": SearchSettings(row_weights={"touch": 1.0})}, "row_weights"),
+        ({"settings": SearchSettings(NeighbourSettings(row_weights={"touch": 1.0}))}, "row_weights"),
     ],
 )
 def test_bad_settings_are_refused_with_one_line_naming_the_field(kwargs, message):
@@ -95,8 +97,14 @@ def test_bad_settings_are_refused_with_one_line_naming_the_field(kwargs, message
 def test_the_posture_pull_moves_only_what_the_sensed_rows_do_not_feel():
     M, dataset = _linear_dataset()
     rows = {"vision": None}  # 2 sensed rows of a 3-joint arm: one direction unfelt
-    plain = RangeSearchImitation(dataset, rows, SearchSettings(k_nearest=40, solver="jacobian"))
-    pulled = RangeSearchImitation(dataset, rows, SearchSettings(k_nearest=40, solver="jacobian", posture_gain=1.0))
+    plain = RangeSearchImitation(
+        dataset, rows, SearchSettings(NeighbourSettings(k_nearest=40), SolveSettings(solver="jacobian"))
+    )
+    pulled = RangeSearchImitation(
+        dataset,
+        rows,
+        SearchSettings(NeighbourSettings(k_nearest=40), SolveSettings(solver="jacobian", posture_gain=1.0)),
+    )
     e = np.array([0.02, -0.01])
     extra = pulled.command(e, posture_error=[0.1, -0.2, 0.3]).command - plain.command(e).command
     assert np.linalg.norm(extra) > 1e-3  # the pull does move the joints
@@ -117,7 +125,11 @@ def test_the_solve_s_pseudo_inverse_is_numpys_bit_for_bit():
             assert np.array_equal(_pinv(a, 1e-15), np.linalg.pinv(a, rcond=1e-15))
 
 
-@pytest.mark.parametrize("settings", [SearchSettings(k_nearest=5), SearchSettings(radius=0.05)], ids=["knn", "radius"])
+@pytest.mark.parametrize(
+    "settings",
+    [SearchSettings(NeighbourSettings(k_nearest=5)), SearchSettings(NeighbourSettings(radius=0.05))],
+    ids=["knn", "radius"],
+)
 def test_columns_learned_while_playing_are_searched_beside_the_datasets_as_one_set(settings):
     """The extra columns (#17) are found exactly as if they were the dataset's last ones."""
     M, dataset = _linear_dataset(n=40)

@@ -101,6 +101,7 @@ LAYERS = {
         "exploration.primitives",
         "exploration.dataset",
         "imitation.search",
+        "imitation.press",
         "imitation.demonstration",
     ],
     "scenario": ["scenario"],
