@@ -65,11 +65,13 @@ def _check_vector(prefix: str, name: str, values, size: int, what: str = "one pe
 
 # ---------------------------------------------------------------------------- the parts
 def _default_plant_config() -> MultibodyPlantConfig:
-    # 5 ms: every periodic event of the run (servo 10 ms, keyboard 10 ms, skin 20 ms, eye 5 Hz a
-    # step before each tick) lies on its grid, so the simulator takes one step per plant step:
-    # 21% less CPU than 4 ms with its 5 ms servo (measured, #21); the strict scores of #22 were
-    # measured at 5 ms (2 ms until #14, 4 ms in #15).
-    return MultibodyPlantConfig(time_step=0.005, discrete_contact_approximation="sap", contact_model="point")
+    # 10 ms (#21): half the physics' CPU of 5 ms (0.062 against 0.12 s a simulated second,
+    # measured) and every periodic event of a run (servo and keyboard 10 ms, skin 20 ms, the
+    # eye at 5 Hz a step before each tick) on its grid; babbling ran in 16-18 s for 100 s
+    # where it took 20-23 s at 5 ms, and the learned press played the paper's pair, two black
+    # keys and the octave's top edge note-accurately on seeds 0-4 on it as at 5 ms (#22's
+    # note). 2 ms until #14, 4 ms in #15.
+    return MultibodyPlantConfig(time_step=0.01, discrete_contact_approximation="sap", contact_model="point")
 
 
 def _default_camera_config() -> CameraConfig:
@@ -196,8 +198,8 @@ class EyeConfig:
 
 
 #: how long before each sample (babbling's, the demonstration's) or control tick the eye's
-#: frame is taken when the eye ticks at their rate (s): one 5 ms plant step
-TRACKER_LEAD_S = 0.005
+#: frame is taken when the eye ticks at their rate (s): one plant step
+TRACKER_LEAD_S = 0.01
 
 
 @dataclass
@@ -206,7 +208,7 @@ class TrackerConfig:
     ``period``) and the flow core. The default: the controller's 5 Hz, each frame a plant step
     (:data:`TRACKER_LEAD_S`) before its tick (``imitation.start_s`` + k ``imitation.period``)
     and before the demonstration's samples (the paper samples at about 5 Hz, section III-B):
-    the controller acts on a frame 5 ms old where at 15 Hz it acted on one 67 ms old, and the
+    the controller acts on a frame 10 ms old where at 15 Hz it acted on one 67 ms old, and the
     eye renders a third of the frames (the imitation ran 1.85 times as fast, #21; the hand
     tracker's displacements follow the projected hand at 5 Hz as well as at 15, #15's
     ``benchmarks/bench_tracker.py``). ``marker``: the FingertipTracker's colour range for the

@@ -19,11 +19,16 @@ from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.exploration.wiring import AddExploration, ExplorationRun
+from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
+from drake_mmimit.imitation.demonstration import key_top_point
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic
+from drake_mmimit.kinematics import palm_pose, project
+from drake_mmimit.layout import NOTE_NAMES, fingertip_marker_point
 from drake_mmimit.pipelines.figures import figure_2, figure_4
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
 from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, babbling_tracker_offset, babbling_tracker_period
+from drake_mmimit.scripted import pad_point_in_hand
 from drake_mmimit.seeding import derive_seed, rng_for
 from drake_mmimit.senses import ICUB_MODALITIES, ModalityNormalisation
 
@@ -196,6 +201,17 @@ def explore(scenario: Scenario, n_primitives: int, **kwargs) -> SensorimotorData
     return run_exploration(scenario, n_primitives, **kwargs).dataset
 
 
+def keys_in_image(scenario: Scenario) -> dict[str, np.ndarray]:
+    """Where the playing fingertip's marker is in the eye's image (px) when its pad presses
+    each key where the teacher does, the hand at its home orientation (the marker sits on the
+    fingertip's back, above the pad): for drawing what of the keyboard babbling covered."""
+    X, fx_fy_cx_cy = X_WEye(scenario), intrinsics(scenario)
+    X_k = X_WKeyboard(scenario).GetAsMatrix4()
+    R_home = palm_pose(np.deg2rad(scenario.arm.home_deg))[:3, :3]
+    above_pad = R_home @ (fingertip_marker_point() - pad_point_in_hand())
+    return {note: project(X, key_top_point(note, X_k) + above_pad, *fx_fy_cx_cy) for note in NOTE_NAMES}
+
+
 def write_exploration(run: ExplorationRun, out: str | Path, demonstrated_px: np.ndarray | None = None) -> dict:
     """Writes dataset.npz, fig2_exploration.png, fig4_visual_trajectories.png (when the run
     saw vision; with ``demonstrated_px`` (T, 2) drawn in black) and exploration.json into
@@ -206,8 +222,11 @@ def write_exploration(run: ExplorationRun, out: str | Path, demonstrated_px: np.
         "figure_2": str(write_bytes_atomic(out / "fig2_exploration.png", figure_2(run))),
     }
     if "vision" in run.signals and run.image_size is not None:
+        made = run.dataset.provenance[0] if run.dataset.provenance else {}
+        # The keyboard's keys where the iCub's scenario puts them (another robot: none drawn).
+        keys = keys_in_image(LoadScenario(data=made["scenario_yaml"])) if "scenario_yaml" in made else None
         files["figure_4"] = str(
-            write_bytes_atomic(out / "fig4_visual_trajectories.png", figure_4(run, demonstrated_px))
+            write_bytes_atomic(out / "fig4_visual_trajectories.png", figure_4(run, demonstrated_px, keys))
         )
     files["summary"] = str(out / "exploration.json")
     summary = {**run.summary(), "seed": run.dataset.seed, "files": files}

@@ -17,6 +17,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from mpl_toolkits.axes_grid1.inset_locator import inset_axes, mark_inset
+from scipy.spatial import ConvexHull
 
 from drake_mmimit.exploration.wiring import ExplorationRun
 
@@ -101,24 +102,38 @@ def figure_2(run: ExplorationRun) -> bytes:
     return png(fig)
 
 
-def figure_4(run: ExplorationRun, demonstrated_px: np.ndarray | None = None) -> bytes:
+def _signal_px(run: ExplorationRun, name: str) -> np.ndarray | None:
+    if name not in run.signals or run.image_size is None:
+        return None
+    xy = run.signals[name] * np.asarray(run.image_size, float)
+    xy[~run.valid(name)] = np.nan  # the tracker held its last value: do not draw it
+    return xy
+
+
+def figure_4(
+    run: ExplorationRun, demonstrated_px: np.ndarray | None = None, keys_px: dict[str, np.ndarray] | None = None
+) -> bytes:
     """Like the paper's Fig. 4: the explored visual trajectories (the hand's centre in the
     image during each primitive) over the last eye image, coloured by primitive, with the
     start (o) and end (x) of each, a zoom on the explored region, and (when given, (T, 2)
-    px) the demonstrated trajectory in black."""
+    px) the demonstrated trajectory in black. When the run saw the playing fingertip's marker,
+    a second panel draws its trajectories, the region they cover (their convex hull) and, with
+    ``keys_px`` (note -> its key's pressing point in the image, px), the keys: what of the
+    keyboard babbling covered (#22)."""
     vision = _vision_px(run)
     if vision is None:
         raise ValueError("figure_4: the run recorded no vision (or no image size)")
+    fingertip = _signal_px(run, "fingertip")
     width, height = run.image_size
     N = run.primitives.N
     cmap = matplotlib.colormaps["viridis"]
-    fig, ax = _subplots(figsize=(8.4, 5.6))
-    if run.final_image is not None:
-        ax.imshow(run.final_image, alpha=0.5, extent=(0, width, height, 0))
+    panels = 2 if fingertip is not None else 1
+    fig, axes = _subplots(1, panels, figsize=(8.4 * panels, 5.6))
+    axes = np.atleast_1d(axes)
 
-    def draw(target, marker_size):
+    def draw(target, xy_all, marker_size, demonstrated=demonstrated_px):
         for i in range(N):
-            xy = vision[run.primitive_index == i]
+            xy = xy_all[run.primitive_index == i]
             xy = xy[np.all(np.isfinite(xy), axis=1)]
             if len(xy) < 2:
                 continue
@@ -126,17 +141,18 @@ def figure_4(run: ExplorationRun, demonstrated_px: np.ndarray | None = None) -> 
             target.plot(xy[:, 0], xy[:, 1], color=colour, lw=1.3, alpha=0.85)
             target.plot(*xy[0], "o", color=colour, ms=marker_size, mfc="none")
             target.plot(*xy[-1], "x", color=colour, ms=marker_size)
-        if demonstrated_px is not None:
-            target.plot(demonstrated_px[:, 0], demonstrated_px[:, 1], "k-", lw=2.0, label="demonstrated")
+        if demonstrated is not None:
+            target.plot(demonstrated[:, 0], demonstrated[:, 1], "k-", lw=2.0, label="demonstrated")
 
-    draw(ax, 4)
+    ax = axes[0]
+    if run.final_image is not None:
+        ax.imshow(run.final_image, alpha=0.5, extent=(0, width, height, 0))
+    draw(ax, vision, 4)
     if demonstrated_px is not None:
         ax.legend(loc="upper left", fontsize=8)
     ax.set(xlim=(0, width), ylim=(height, 0), xlabel="image x (px)", ylabel="image y (px)")
-    ax.set_title(f"Explored visual trajectories (like the paper's Fig. 4), N = {N}: o start, x end")
+    ax.set_title(f"Explored visual trajectories (like the paper's Fig. 4), N = {N}: o start, x end", fontsize=10)
     ax.set_aspect("equal")
-    scalar = ScalarMappable(cmap=cmap, norm=Normalize(0, max(1, N - 1)))
-    fig.colorbar(scalar, ax=ax, fraction=0.035, pad=0.02, label="primitive i")
     finite = vision[np.all(np.isfinite(vision), axis=1)]
     if demonstrated_px is not None:
         finite = np.vstack([finite, demonstrated_px[np.all(np.isfinite(demonstrated_px), axis=1)]])
@@ -146,12 +162,47 @@ def figure_4(run: ExplorationRun, demonstrated_px: np.ndarray | None = None) -> 
         zoom = inset_axes(ax, width="42%", height="42%", loc="lower right", borderpad=1.0)
         if run.final_image is not None:
             zoom.imshow(run.final_image, alpha=0.5, extent=(0, width, height, 0))
-        draw(zoom, 5)
+        draw(zoom, vision, 5)
         zoom.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] + half, centre[1] - half))
         zoom.set_aspect("equal")
         zoom.tick_params(labelsize=7)
-        zoom.set_title(f"zoom: {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} px explored", fontsize=8)
+        zoom.set_title(f"zoom: {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} px explored (hand centre)", fontsize=8)
         mark_inset(ax, zoom, loc1=2, loc2=4, fc="none", ec="0.3", lw=0.8)
+    if fingertip is not None:
+        ax = axes[1]
+        if run.final_image is not None:
+            ax.imshow(run.final_image, alpha=0.35, extent=(0, width, height, 0))
+        draw(ax, fingertip, 4, demonstrated=None)
+        points = fingertip[np.all(np.isfinite(fingertip), axis=1)]
+        title = "the playing fingertip's marker"
+        if len(points) >= 3:
+            hull = ConvexHull(points)
+            ring = points[np.r_[hull.vertices, hull.vertices[:1]]]
+            ax.fill(ring[:, 0], ring[:, 1], color="tab:orange", alpha=0.15, label="babbled region")
+            ax.plot(ring[:, 0], ring[:, 1], color="tab:orange", lw=1.5)
+            lo, hi = points.min(axis=0), points.max(axis=0)
+            title += f": {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} px explored"
+        if keys_px:
+            xs = [float(p[0]) for p in keys_px.values()]
+            title += f"; the octave's keys span x {min(xs):.0f}-{max(xs):.0f} px"
+            for name, (x, y) in keys_px.items():
+                black = "#" in name
+                ax.plot(x, y, "s" if black else "o", color="k" if black else "w", mec="k", ms=5, zorder=6)
+                ax.annotate(
+                    name,
+                    (x, y),
+                    xytext=(0, -9 if black else 7),
+                    textcoords="offset points",
+                    ha="center",
+                    fontsize=7,
+                    zorder=6,
+                )
+        ax.set(xlim=(0, width), ylim=(height, 0), xlabel="image x (px)", ylabel="image y (px)")
+        ax.set_title(title, fontsize=10)
+        ax.set_aspect("equal")
+        ax.legend(loc="upper left", fontsize=8)
+    scalar = ScalarMappable(cmap=cmap, norm=Normalize(0, max(1, N - 1)))
+    fig.colorbar(scalar, ax=list(axes), fraction=0.02, pad=0.02, label="primitive i")
     return png(fig)
 
 
