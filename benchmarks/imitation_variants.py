@@ -47,6 +47,7 @@ TASKS = {
     "jump": "D4 A4",  # four white keys apart
     "wide_jump": "C4 G4",  # a fifth apart, from the edge
     "mary": MELODIES["mary"],  # shipped: repeated notes, C4 at the edge
+    "scale": MELODIES["scale"],  # shipped: every white key, C4 to C5
     "ode": "E4 E4 F4 G4 G4 F4 E4 D4",  # not shipped: "Ode to Joy", its first phrase
     "twinkle": "C4 C4 G4 G4 A4 A4 G4",  # not shipped: "Twinkle, Twinkle", wide jumps
 }
@@ -116,12 +117,14 @@ def _one(
         scenario.imitation.controller = "diffik"
         # The baseline aims with the imitated visual quantity: the hand's centre (the paper's
         # modalities) for "diffik", the fingertip's marker for "diffik_fingertip".
-        visual = "fingertip" if variant == "diffik_fingertip" else "vision"
-        scenario.imitation.modalities = ["proprioception", visual, "touch"]
+        # The fingertip's marker followed in the image and in depth (#23).
+        visual = ["fingertip", "fingertip_depth"] if variant == "diffik_fingertip" else ["vision"]
+        scenario.imitation.modalities = ["proprioception", *visual, "touch"]
     else:
         preset = Variant(variant)
         scenario.imitation.search = preset.search
         scenario.imitation.modalities = preset.modalities
+        scenario.imitation.lookahead = preset.lookahead
     scenario.imitation.lock_constrained_joints = lock
     scenario.imitation.dead_skin = dead_skin
     scenario.imitation.infer_touch = dead_skin
@@ -131,6 +134,14 @@ def _one(
     summary.pop("run", None)  # the scenario's YAML, once per run, is in the run's own result.json
     write_json_atomic(out, summary)
     return summary
+
+
+def _median(values: list[float]) -> float | None:
+    return float(np.median(values)) if values else None
+
+
+def _signed(value: float | None) -> str:
+    return "-" if value is None else f"{value:+.2f}"
 
 
 def _pooled_f1(runs: list[dict]) -> float:
@@ -149,6 +160,9 @@ def _row(task: str, variant: str, runs: list[dict]) -> dict:
         "variant": variant,
         "runs": len(runs),
         "note_accurate": sum(r["strict"]["note_accurate"] for r in runs),
+        "on_the_beat": sum(r["strict"].get("on_the_beat", False) for r in runs),
+        "median_onset_error_s": _median([e for r in runs for e in r["strict"].get("onset_errors_s", [])]),
+        "median_release_error_s": _median([e for r in runs for e in r["strict"].get("release_errors_s", [])]),
         "windows_right": sum(r["strict"]["windows_right"] for r in runs),
         "windows": sum(len(r["strict"]["windows"]) for r in runs),
         "held_over": sum(sum(w.get("held_over", False) for w in r["strict"]["windows"]) for r in runs),
@@ -174,14 +188,17 @@ def _row(task: str, variant: str, runs: list[dict]) -> dict:
 def table(results: dict[tuple[str, str], list[dict]]) -> tuple[list[dict], str]:
     rows = [_row(task, variant, runs) for (task, variant), runs in results.items() if runs]
     md = [
-        "| task | variant | note-accurate | windows right | held over | stray notes | pooled key F1 "
+        "| task | variant | note-accurate | on the beat | onset error, median (s) | release error, median (s) "
+        "| windows right | held over | stray notes | pooled key F1 "
         "| peak press, median (max) (N) | lenient success | clean | notes/run | fingertip error (px) "
         "| held-joint dev (deg) | learning while playing: columns added (s probing) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         md.append(
             f"| {r['task']} ({r['notes']}) | {r['variant']} | {r['note_accurate']}/{r['runs']} | "
+            f"{r['on_the_beat']}/{r['runs']} | {_signed(r['median_onset_error_s'])} | "
+            f"{_signed(r['median_release_error_s'])} | "
             f"{r['windows_right']}/{r['windows']} | {r['held_over']} | {r['stray_notes']} | "
             f"{r['pooled_tick_f1']:.2f} | {r['median_peak_press_force_n']:.1f} ({r['max_peak_press_force_n']:.1f}) | "
             f"{r['success']}/{r['runs']} | {r['clean_success']}/{r['runs']} | {r['median_notes_per_run']:g} | "
@@ -200,7 +217,8 @@ def table(results: dict[tuple[str, str], list[dict]]) -> tuple[list[dict], str]:
     md.append("")
     md.append(
         "Medians over runs. note-accurate: each teacher press's window (+-1 s) sounds its key once, released "
-        "by the window's end, and nothing else sounds."
+        "by the window's end, and nothing else sounds; on the beat: note-accurate with every onset within 0.25 s "
+        "of the teacher's; onset and release errors: the robot's less the teacher's, over every window's note."
     )
     return rows, "\n".join(md) + "\n"
 

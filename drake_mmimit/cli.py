@@ -116,6 +116,7 @@ def _apply_imitation_options(scenario: Scenario, args) -> None:
         preset = Variant(args.variant)
         scenario.imitation.search = preset.search
         scenario.imitation.modalities = preset.modalities
+        scenario.imitation.lookahead = preset.lookahead
     if args.radius is not None:
         scenario.imitation.search.neighbours.radius = args.radius
     if getattr(args, "lock_joint", False):

@@ -33,8 +33,15 @@ from drake_mmimit.melody import MelodyNote, parse_melody
 from drake_mmimit.perception.marker import MarkerConfig
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
-from drake_mmimit.score import DEFAULT_TOLERANCE_S
-from drake_mmimit.settings import DEFAULT_VARIANT, LearningSettings, NeighbourSettings, SearchSettings, Variant
+from drake_mmimit.score import DEFAULT_BEAT_TOLERANCE_S, DEFAULT_TOLERANCE_S
+from drake_mmimit.settings import (
+    DEFAULT_VARIANT,
+    LOOKAHEADS,
+    LearningSettings,
+    NeighbourSettings,
+    SearchSettings,
+    Variant,
+)
 
 __all__ = [
     "ArmConfig",
@@ -555,6 +562,11 @@ class ImitationConfig:
     (the robot may lag; :mod:`drake_mmimit.score`). ``learning``: learning while playing
     (paper III-B, off by default; :class:`~drake_mmimit.settings.LearningSettings`): stuck
     or void, the range search babbles small probes and adds their columns.
+    ``lookahead`` (#23): "learned" reads the references a lead ahead, the range search's one
+    control period plus the arm's response lag learned from its babbling, the baseline's one
+    period plus the time its pad takes to descend (:mod:`drake_mmimit.imitation.timing`); "off"
+    reads them at their own time (the paper's; ``Variant("paper")`` keeps it).
+    ``beat_tolerance_s``: how far a note may start from the teacher's and be on the beat.
     """
 
     modalities: list[str] = field(default_factory=lambda: list(Variant(DEFAULT_VARIANT).modalities))
@@ -572,6 +584,8 @@ class ImitationConfig:
     )
     score_tolerance_s: float = DEFAULT_TOLERANCE_S
     learning: LearningSettings = field(default_factory=LearningSettings)
+    lookahead: str = field(default_factory=lambda: Variant(DEFAULT_VARIANT).lookahead)
+    beat_tolerance_s: float = DEFAULT_BEAT_TOLERANCE_S
 
     def validate(self, prefix: str = "imitation.") -> None:
         allowed = ("proprioception", "vision", "touch", "orientation", "fingertip", "fingertip_depth")
@@ -604,6 +618,10 @@ class ImitationConfig:
             _fail(prefix, "start_s", ">= 0 s", self.start_s)
         if not (np.isfinite(self.score_tolerance_s) and self.score_tolerance_s >= 0):
             _fail(prefix, "score_tolerance_s", ">= 0 s", self.score_tolerance_s)
+        if not (np.isfinite(self.beat_tolerance_s) and self.beat_tolerance_s >= 0):
+            _fail(prefix, "beat_tolerance_s", ">= 0 s", self.beat_tolerance_s)
+        if self.lookahead not in LOOKAHEADS:
+            _fail(prefix, "lookahead", f"one of {list(LOOKAHEADS)}", self.lookahead)
         if self.learning.enabled and self.controller == "range_search" and self.search.neighbours.near == "posture":
             _fail(
                 prefix,

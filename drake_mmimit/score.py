@@ -9,6 +9,9 @@ were played; it does not say when, or what else sounded. Here, strictest first:
   once (a re-strike is an extra note), released by the window's end (a note held past it,
   through the gap or to the run's end, is "held over": wrong, #22), and nothing sounds
   outside every window. A note belongs to the window its onset falls in.
+- **on the beat** (#23): note-accurate, and every window's note starting within
+  ``beat_tolerance_s`` (default 0.25 s) of the teacher's onset; each window's onset error and
+  release error (the robot's less the teacher's, s) are reported.
 - **per-tick key F1** (RoboPianist's key-press F1): at ticks ``tick_s`` apart, the keys down
   against the teacher's keys down, true/false positives and negatives pooled over the run;
   RoboPianist's per-tick mean (a tick silent on both sides scores 1) beside it. The mean is
@@ -36,6 +39,9 @@ from drake_mmimit.errors import ConfigError
 DEFAULT_TOLERANCE_S = 1.0
 #: The per-tick F1's sampling interval (s): the keyboard monitor's period.
 DEFAULT_TICK_S = 0.01
+#: How far a note may start from the teacher's to be on the beat (s; #23): a sixteenth note at
+#: 60 beats a minute, the scale of a beginner's timing errors (our choice).
+DEFAULT_BEAT_TOLERANCE_S = 0.25
 
 
 class NoteSpan(NamedTuple):
@@ -68,12 +74,31 @@ def spans_from_events(events: Iterable, t_end: float = math.inf, t0: float = 0.0
 
 @dataclass
 class WindowResult:
-    """One demonstrated press: its key, its window (s) and the notes whose onsets fell in it."""
+    """One demonstrated press: its key, its window (s), the notes whose onsets fell in it, and
+    the teacher's press itself (``press_on``, ``press_off``; nan when not given)."""
 
     key: str
     start: float
     end: float
     sounded: list[NoteSpan] = field(default_factory=list)
+    press_on: float = math.nan
+    press_off: float = math.nan
+
+    @property
+    def onset_error(self) -> float | None:
+        """When the window's note of its key started, less when the teacher's did (s; None
+        without one)."""
+        own = [s for s in self.sounded if s.key == self.key]
+        return own[0].on - self.press_on if own and math.isfinite(self.press_on) else None
+
+    @property
+    def release_error(self) -> float | None:
+        """When that note was released, less when the teacher's was (s; None without one, or
+        for a note never released)."""
+        own = [s for s in self.sounded if s.key == self.key]
+        if not own or not math.isfinite(own[0].off) or not math.isfinite(self.press_off):
+            return None
+        return own[0].off - self.press_off
 
     @property
     def held_over(self) -> bool:
@@ -106,6 +131,8 @@ class WindowResult:
             "releases_s": [round(s.off, 3) if math.isfinite(s.off) else None for s in self.sounded],
             "held_over": self.held_over,
             "right": self.right,
+            "onset_error_s": None if self.onset_error is None else round(self.onset_error, 3),
+            "release_error_s": None if self.release_error is None else round(self.release_error, 3),
         }
 
 
@@ -121,10 +148,25 @@ class StrictScore:
     fp: int
     fn: int
     tick_mean_f1: float
+    beat_tolerance_s: float = DEFAULT_BEAT_TOLERANCE_S
 
     @property
     def note_accurate(self) -> bool:
         return all(w.right for w in self.windows) and not self.stray
+
+    @property
+    def onset_errors(self) -> list[float]:
+        """Each window's onset error (s), for the windows where its key sounded."""
+        return [w.onset_error for w in self.windows if w.onset_error is not None]
+
+    @property
+    def release_errors(self) -> list[float]:
+        return [w.release_error for w in self.windows if w.release_error is not None]
+
+    @property
+    def on_the_beat(self) -> bool:
+        """Note-accurate, and every note within ``beat_tolerance_s`` of the teacher's onset."""
+        return self.note_accurate and all(abs(w.onset_error) <= self.beat_tolerance_s for w in self.windows)
 
     @property
     def windows_right(self) -> int:
@@ -157,6 +199,12 @@ class StrictScore:
             "tick_recall": self.recall,
             "tick_f1": self.f1,
             "tick_mean_f1_robopianist": self.tick_mean_f1,
+            "on_the_beat": self.on_the_beat,
+            "beat_tolerance_s": self.beat_tolerance_s,
+            "onset_errors_s": [round(e, 3) for e in self.onset_errors],
+            "release_errors_s": [round(e, 3) for e in self.release_errors],
+            "median_onset_error_s": _median(self.onset_errors),
+            "median_release_error_s": _median(self.release_errors),
         }
 
     def verdict(self) -> str:
@@ -169,10 +217,26 @@ class StrictScore:
         if not self.windows:
             return f"NOTHING TO SCORE: the demonstration has no presses; notes played: {stray}"
         head = "NOTE-ACCURATE" if self.note_accurate else "NOT note-accurate"
+        onsets = self.onset_errors
+        beat = ""
+        if onsets:
+            late = sum(abs(e) > self.beat_tolerance_s for e in onsets)
+            beat = (
+                f"{'on the beat' if self.on_the_beat else 'not on the beat'} (onsets {_median(onsets):+.2f} s "
+                f"from the teacher's, median; {late}/{len(onsets)} off by more than {self.beat_tolerance_s:g} s); "
+            )
         return (
-            f"{head} ({self.windows_right}/{len(self.windows)} windows right, +-{self.tolerance_s:g} s): "
-            f"{windows}; stray notes: {stray}; key F1 {self.f1:.2f}"
+            f"{head} ({self.windows_right}/{len(self.windows)} windows right, +-{self.tolerance_s:g} s), "
+            f"{beat}{windows}; stray notes: {stray}; key F1 {self.f1:.2f}"
         )
+
+
+def _median(values: Sequence[float]) -> float | None:
+    if not values:
+        return None
+    ordered = sorted(values)
+    mid = len(ordered) // 2
+    return float(ordered[mid] if len(ordered) % 2 else (ordered[mid - 1] + ordered[mid]) / 2)
 
 
 def lenient_success_match(played: Sequence[str], demonstrated: Sequence[str]) -> tuple[bool, list[int]]:
@@ -240,13 +304,20 @@ def strict_score(
     tolerance_s: float = DEFAULT_TOLERANCE_S,
     tick_s: float = DEFAULT_TICK_S,
     t_end: float | None = None,
+    beat_tolerance_s: float = DEFAULT_BEAT_TOLERANCE_S,
 ) -> StrictScore:
     """Scores ``played`` against ``demonstrated`` (see the module doc). The per-tick F1 runs
-    from t = 0 to ``t_end`` (default: the last window's end), ticks ``tick_s`` apart."""
+    from t = 0 to ``t_end`` (default: the last window's end), ticks ``tick_s`` apart; a note
+    is on the beat within ``beat_tolerance_s`` of the teacher's onset."""
     _check(demonstrated, tolerance_s, tick_s)
+    if not (math.isfinite(beat_tolerance_s) and beat_tolerance_s >= 0):
+        raise ConfigError(f"beat_tolerance_s: expected a number >= 0 s, got {beat_tolerance_s!r}")
     demonstrated = sorted(demonstrated, key=lambda s: s.on)
     played = sorted(played, key=lambda s: s.on)
-    windows = [WindowResult(s.key, s.on - tolerance_s, s.off + tolerance_s) for s in demonstrated]
+    windows = [
+        WindowResult(s.key, s.on - tolerance_s, s.off + tolerance_s, press_on=s.on, press_off=s.off)
+        for s in demonstrated
+    ]
     stray = []
     for note in played:
         window = _assign(windows, note)
@@ -266,4 +337,4 @@ def strict_score(
         r = a / (a + c) if a + c else 1.0
         tick_f1.append(2 * p * r / (p + r) if p + r else 0.0)
     mean_f1 = sum(tick_f1) / len(tick_f1) if tick_f1 else 1.0
-    return StrictScore(windows, stray, float(tolerance_s), float(tick_s), tp, fp, fn, mean_f1)
+    return StrictScore(windows, stray, float(tolerance_s), float(tick_s), tp, fp, fn, mean_f1, float(beat_tolerance_s))

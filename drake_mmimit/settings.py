@@ -203,12 +203,18 @@ FINGERTIP_MODALITIES = ["proprioception", "fingertip", "touch"]
 DEPTH_MODALITIES = ["proprioception", "fingertip", "fingertip_depth", "touch"]
 
 
+LOOKAHEADS = ("off", "learned")
+
+
 @dataclass
 class ImitationPreset:
-    """The search settings and the imitated modalities of one named variant."""
+    """The search settings, the imitated modalities and the lookahead of one named variant
+    (``lookahead`` "off": the references read at their own time, the paper's; "learned": a
+    lead learned from babbling, :mod:`drake_mmimit.imitation.timing`)."""
 
     search: SearchSettings
     modalities: list[str] = field(default_factory=lambda: list(PAPER_MODALITIES))
+    lookahead: str = "off"
 
 
 def _knn20(**kwargs) -> NeighbourSettings:
@@ -232,11 +238,13 @@ def _presets() -> dict[str, ImitationPreset]:
         "learned_press": ImitationPreset(
             SearchSettings(learned, SolveSettings(solver="jacobian"), PressSettings(mode="phase")),
             list(DEPTH_MODALITIES),
+            "learned",
         ),
         # The same press, its neighbours by the wanted change (the paper's search).
         "press_by_change": ImitationPreset(
             SearchSettings(_knn20(), SolveSettings(solver="jacobian"), PressSettings(mode="phase")),
             list(DEPTH_MODALITIES),
+            "learned",
         ),
         # The learned map without the press phase: touch a row of the search again.
         "posture_map": ImitationPreset(
@@ -245,6 +253,7 @@ def _presets() -> dict[str, ImitationPreset]:
                 SolveSettings(solver="jacobian"),
             ),
             list(DEPTH_MODALITIES),
+            "learned",
         ),
     }
 
@@ -256,10 +265,11 @@ VARIANT_NAMES = tuple(_presets())
 DEFAULT_VARIANT = "learned_press"
 
 
-def variant_name(search: SearchSettings, modalities: list[str]) -> str:
+def variant_name(search: SearchSettings, modalities: list[str], lookahead: str | None = None) -> str:
     """The name of the variant these settings are, or "custom" when they are none of them."""
     for name, preset in _presets().items():
-        if preset.search == search and list(preset.modalities) == list(modalities):
+        same = preset.search == search and list(preset.modalities) == list(modalities)
+        if same and (lookahead is None or preset.lookahead == lookahead):
             return name
     return "custom"
 

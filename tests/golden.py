@@ -56,7 +56,8 @@ def as_before_trial_noise(scenario):
     run, its eye at 15 Hz (the 4 ms step, the segments and the babbling's 5 Hz eye came with
     #15, and are not noise); the servo's reference 10 deg ahead at most, babbling from home
     and the imitation of #14's default, knn20_fingertip (#22 bounded the servo to 1 deg, spread
-    babbling over five postures and made the learned press the default)."""
+    babbling over five postures and made the learned press the default), and no lookahead
+    (#23)."""
     scenario.plant_config.time_step = 0.002
     scenario.exploration.segment_primitives = 0
     scenario.exploration.tracker_period = 0.0  # the babbling's eye at the senses' rate
@@ -68,6 +69,7 @@ def as_before_trial_noise(scenario):
 
     preset = Variant("knn20_fingertip")
     scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
+    scenario.imitation.lookahead = "off"  # #23's lookahead, off: lead 0 is the code before it
     return scenario
 
 

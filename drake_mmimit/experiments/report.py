@@ -50,15 +50,19 @@ def _success_section(runs: list[dict]) -> list[str]:
         "note-accurate: each teacher press's window sounds its key once and nothing else sounds (the headline); "
         "success: the paper's lenient criterion, the demonstrated notes in order among those played.",
         "",
-        "| run (folder) | controller | N | note-accurate (95% Wilson) | pooled key F1 | success | 95% Wilson "
-        "| clean | paper (lenient) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| run (folder) | controller | N | note-accurate (95% Wilson) | on the beat | median onset error "
+        "| pooled key F1 | success | 95% Wilson | clean | paper (lenient) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in runs:
         w = s["wilson95"]
         f1 = f"{s['pooled_tick_f1']:.2f}" if "pooled_tick_f1" in s else "-"
+        beat = f"{s['on_the_beat']}/{s['repetitions']}" if "on_the_beat" in s else "-"
+        onset = s.get("median_onset_error_s")
+        onset = "-" if onset is None else f"{onset:+.2f} s"
         lines.append(
-            f"| {s['folder']} | {s['controller']} | {s['primitives'] or '-'} | {_strict(s)} | {f1} | "
+            f"| {s['folder']} | {s['controller']} | {s['primitives'] or '-'} | {_strict(s)} | {beat} | {onset} | "
+            f"{f1} | "
             f"{s['successes']}/{s['repetitions']} ({100 * s['rate']:.0f}%) | {100 * w[0]:.0f}-{100 * w[1]:.0f}% | "
             f"{s['clean_successes']}/{s['repetitions']} | 45/50 (90%, Wilson {100 * lo:.0f}-{100 * hi:.0f}%) |"
         )

@@ -41,6 +41,8 @@ def per_repetition_row(result: dict) -> dict:
         "seed": result["seed"],
         "primitives": result.get("n") or 0,
         "note_accurate": int(strict["note_accurate"]),
+        "on_the_beat": int(strict.get("on_the_beat", False)),
+        "median_onset_error_s": strict.get("median_onset_error_s"),
         "windows_right": strict["windows_right"],
         "windows": " / ".join(" ".join(w["sounded"]) or "-" for w in strict["windows"]),
         "stray_notes": len(strict["stray_notes"]),
@@ -77,10 +79,15 @@ def success_summary(results: list[dict]) -> dict:
     strict = sum(r["strict"]["note_accurate"] for r in results)
     tp, fp, fn = (sum(r["strict"]["tick_counts"][k] for r in results) for k in ("tp", "fp", "fn"))
     forces = sorted(r["press_forces"]["peak_press_force_n"] for r in results)
+    beat = sum(r["strict"].get("on_the_beat", False) for r in results)
+    onsets = sorted(e for r in results for e in r["strict"].get("onset_errors_s", []))
     return {
         "note_accurate": strict,
         "note_accurate_rate": strict / n,
         "note_accurate_wilson95": list(wilson_interval(strict, n)),
+        "on_the_beat": beat,
+        "on_the_beat_wilson95": list(wilson_interval(beat, n)),
+        "median_onset_error_s": onsets[len(onsets) // 2] if onsets else None,
         "pooled_tick_f1": 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else 1.0,
         "median_peak_press_force_n": forces[len(forces) // 2] if forces else 0.0,
         "repetitions": n,
@@ -133,6 +140,8 @@ def run_success(
         "nothing sounds outside them; lenient (the paper's): the demonstrated notes sound in order, other notes "
         "allowed; clean: nothing else",
         "tolerance_s": scenario.imitation.score_tolerance_s,
+        "beat_tolerance_s": scenario.imitation.beat_tolerance_s,
+        "lookahead": scenario.imitation.lookahead,
         "demonstrations": run.config["demonstrations"],
         "trial_noise": dataclasses.asdict(scenario.noise),
     }
@@ -167,6 +176,8 @@ def success_line(summary: dict) -> str:
     return (
         f"note-accurate {summary['note_accurate']}/{summary['repetitions']} = "
         f"{100 * summary['note_accurate_rate']:.0f}% (95% Wilson interval {100 * slo:.0f}-{100 * shi:.0f}%; "
+        f"on the beat {summary.get('on_the_beat', 0)}/{summary['repetitions']}, median onset error "
+        f"{_seconds(summary.get('median_onset_error_s'))}; "
         f"pooled key F1 {summary['pooled_tick_f1']:.2f}, "
         f"median peak press {summary['median_peak_press_force_n']:.1f} N)"
         f"; lenient, beside it: the paper's success {summary['successes']}/{summary['repetitions']} = "
@@ -174,6 +185,10 @@ def success_line(summary: dict) -> str:
         f"(95% Wilson interval {100 * lo:.0f}-{100 * hi:.0f}%); clean {summary['clean_successes']}/"
         f"{summary['repetitions']}; the paper: {paper['successes']}/{paper['repetitions']} = {100 * paper['rate']:.0f}%"
     )
+
+
+def _seconds(value) -> str:
+    return "-" if value is None else f"{value:+.2f} s"
 
 
 def success_markdown(summary: dict, rows: list[dict]) -> str:
@@ -193,6 +208,11 @@ def success_markdown(summary: dict, rows: list[dict]) -> str:
         f"{summary.get('tolerance_s', 1.0):g} s) | {summary['note_accurate']}/{summary['repetitions']} | "
         f"{100 * summary['note_accurate_rate']:.0f}% | {100 * summary['note_accurate_wilson95'][0]:.0f}-"
         f"{100 * summary['note_accurate_wilson95'][1]:.0f}% |",
+        f"| ours: on the beat (note-accurate, every onset within {summary.get('beat_tolerance_s', 0.25):g} s "
+        f"of the teacher's) | {summary.get('on_the_beat', 0)}/{summary['repetitions']} | "
+        f"{100 * summary.get('on_the_beat', 0) / summary['repetitions']:.0f}% | "
+        f"{100 * wilson_interval(summary.get('on_the_beat', 0), summary['repetitions'])[0]:.0f}-"
+        f"{100 * wilson_interval(summary.get('on_the_beat', 0), summary['repetitions'])[1]:.0f}% |",
         f"| ours: demonstrated notes in order | {summary['successes']}/{summary['repetitions']} | "
         f"{100 * summary['rate']:.0f}% | {100 * lo:.0f}-{100 * hi:.0f}% |",
         f"| ours: clean (nothing else sounds) | {summary['clean_successes']}/{summary['repetitions']} | "
@@ -200,16 +220,18 @@ def success_markdown(summary: dict, rows: list[dict]) -> str:
         f"| paper (III-A) | 45/50 | 90% | {100 * wilson_interval(45, 50)[0]:.0f}-"
         f"{100 * wilson_interval(45, 50)[1]:.0f}% |",
         "",
-        f"Pooled per-tick key F1 {summary['pooled_tick_f1']:.2f}; median peak press force "
+        f"Pooled per-tick key F1 {summary['pooled_tick_f1']:.2f}; median onset error (the robot's less the "
+        f"teacher's) {_seconds(summary.get('median_onset_error_s'))}; median peak press force "
         f"{summary['median_peak_press_force_n']:.1f} N.",
         "",
-        "| seed | note-accurate | in the windows | stray | success | clean | notes played | vision error median (px) "
-        "| held joint max dev (deg) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| seed | note-accurate | on the beat | median onset error | in the windows | stray | success | clean "
+        "| notes played | vision error median (px) | held joint max dev (deg) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['seed']} | {'yes' if r['note_accurate'] else 'no'} | {r['windows']} | {r['stray_notes']} | "
+            f"| {r['seed']} | {'yes' if r['note_accurate'] else 'no'} | {'yes' if r.get('on_the_beat') else 'no'} | "
+            f"{_seconds(r.get('median_onset_error_s'))} | {r['windows']} | {r['stray_notes']} | "
             f"{'yes' if r['success'] else 'no'} | {'yes' if r['clean_success'] else 'no'} | "
             f"{r['notes_played'] or '(none)'} | {r['vision_error_median_px']:.1f} | "
             f"{r['held_joint_max_deviation_deg']:.1f} |"

@@ -7,10 +7,11 @@ pianist makes it, from what the robot senses and what it learned while babbling:
 
 - **follow**: the touch reference is 0: the fingertip follows its visual references (image
   point and depth). It does not go deeper while it is off its reference across the press
-  direction (a neighbour is not brushed on the way in), and stops once it touches or hears
-  its key (it waits on the key for the reference to want it down: lifting off a key it
-  reached before the teacher's sounded, to press it again, would strike it twice). A touch
-  or a note off the reference (a neighbour) is lifted from.
+  direction (a neighbour is not brushed on the way in); on its key it no longer slides, and
+  goes down with the teacher's fingertip at the press's pace (#23: waiting on the key's top
+  for the reference to turn, it sounded the key about 0.5 s after the teacher), and a note it
+  sounds before the reference wants it is held, not lifted (lifting it to press it again
+  would strike it twice). A touch or a note off the reference (a neighbour) is lifted from.
 - **descend**: the touch reference is 1: along the press direction, at most ``approach``
   a tick until the fingertip touches, then ``descent`` a tick, until the key is heard; it
   waits at its height while off its reference across the press direction (and lifts to come
@@ -229,8 +230,10 @@ def wanted_displacement(
     if touching:  # no sliding on a key: only the held joints' rows and the press itself
         out[list(geometry.image_rows)] = 0.0
         out[geometry.depth_row] = 0.0
-        if phase == DESCEND:
-            out += settings.descent_mm_s * per_tick * p
+        descent = settings.descent_mm_s * per_tick
+        # Descending, press on; following, go down with the teacher's fingertip (it is pressing
+        # this key: its note sounds when the teacher's does) at the press's pace, or up with it.
+        out += (descent if phase == DESCEND else min(along, descent)) * p
         return True
     if phase == DESCEND and not off:
         step = min(max(along, settings.descent_mm_s * per_tick), settings.approach_mm_s * per_tick)

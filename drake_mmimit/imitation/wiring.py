@@ -31,6 +31,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.inference import ModalityInference
+from drake_mmimit.imitation.timing import Lookahead
 from drake_mmimit.logs import PortLog
 from drake_mmimit.scenario import ImitationConfig
 
@@ -52,6 +53,7 @@ class Imitation:
     log: PortLog
     inference: ModalityInference | None = None
     touch_dead: bool = False
+    lookahead: Lookahead = Lookahead()
 
     @property
     def searches(self) -> bool:
@@ -98,20 +100,28 @@ def imitated_rows(settings: ImitationConfig, joint_names: Sequence[str]) -> tupl
     return rows, held
 
 
-def _references(builder, demonstration, rows, held, start, start_proprioception) -> dict[str, LeafSystem]:
+def _references(
+    builder, demonstration, rows, held, start, start_proprioception, lookahead: Lookahead, suffix: str = "reference"
+) -> dict[str, LeafSystem]:
     references = {}
     for name in DEMONSTRATED:
         if name in rows:
             if getattr(demonstration, name, None) is None:
                 raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
-            breaks, values = demonstration.reference(name, start=start)
+            # Read ahead: the reference at t is the demonstration's at t + the lead (#23).
+            breaks, values = demonstration.reference(name, start=start - lookahead.references_s)
+            if name == "touch" and lookahead != Lookahead():
+                # Read ahead from the teacher's key events (the samples lag them by up to one).
+                breaks, values = touch_reference_ahead(
+                    demonstration.presses(), demonstration.duration, start, lookahead
+                )
             trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, values)
-            references[name] = builder.AddNamedSystem(f"{name}_reference", TrajectorySource(trajectory))
+            references[name] = builder.AddNamedSystem(f"{name}_{suffix}", TrajectorySource(trajectory))
     if "proprioception" in rows:
         if start_proprioception is None:
             raise ConfigError("start_proprioception: expected the start posture (normalised) to hold joints at")
         q_star = np.asarray(start_proprioception, float)[held]  # held at their start angles (paper III)
-        references["proprioception"] = builder.AddNamedSystem("proprioception_reference", ConstantVectorSource(q_star))
+        references["proprioception"] = builder.AddNamedSystem(f"proprioception_{suffix}", ConstantVectorSource(q_star))
     return references
 
 
@@ -170,6 +180,7 @@ def AddImitation(
     log_ports: Mapping[str, OutputPort] | None = None,
     velocity_range: tuple[Sequence[float], Sequence[float]] | None = None,
     seed: int = 0,
+    lookahead: Lookahead | None = None,
 ) -> Imitation:
     """Adds the imitation of ``demonstration`` for any robot (see the module doc).
 
@@ -184,6 +195,8 @@ def AddImitation(
     ``velocity_range`` ((vmin, vmax) rad/s per joint: babbling's) drawn from ``seed``. With the
     press a phase of its own (``settings.search.press.mode`` "phase") the controller also hears:
     ``extra_inputs["hearing"]``, the notes sounding (one value per key, 1 sounding).
+    ``lookahead`` (:class:`~drake_mmimit.imitation.timing.Lookahead`, #23): the controller reads
+    its references that far ahead (default none: the paper's playback).
     """
     validity_ports = dict(validity_ports or {})
     extra_inputs = dict(extra_inputs or {})
@@ -196,7 +209,8 @@ def AddImitation(
     if missing:
         raise ConfigError(f"modality_ports: expected a port for each imitated modality, missing {missing}")
     start, period = settings.start_s, settings.period
-    references = _references(builder, demonstration, rows, held, start, start_proprioception)
+    lookahead = lookahead or Lookahead()
+    references = _references(builder, demonstration, rows, held, start, start_proprioception, lookahead)
     touch, inference = (
         _touch_source(builder, dataset, settings, modality_ports, start) if "touch" in rows else (None, None)
     )
@@ -224,7 +238,12 @@ def AddImitation(
         builder.Connect(controller.GetOutputPort("command_timestamp"), timestamp_input)
 
     ports = {**dict(modality_ports), **{f"{m}_valid": p for m, p in validity_ports.items()}}
-    ports |= {f"{m}_reference": s.get_output_port() for m, s in references.items()}
+    # The log keeps the teacher's references at their own time (what the errors and figures
+    # compare with); a controller reading ahead reads its own, shifted sources.
+    teacher = references
+    if lookahead != Lookahead():
+        teacher = _references(builder, demonstration, rows, held, start, start_proprioception, Lookahead(), "teacher")
+    ports |= {f"{m}_reference": s.get_output_port() for m, s in teacher.items()}
     if isinstance(controller, RangeSearchImitationController):
         ports["neighbours"] = controller.GetOutputPort("num_neighbours")
         ports["press_phase"] = controller.GetOutputPort("press_phase")
@@ -246,4 +265,5 @@ def AddImitation(
         log=log,
         inference=inference,
         touch_dead=settings.dead_skin and "touch" in rows,
+        lookahead=lookahead,
     )

@@ -261,9 +261,15 @@ def figure_5(result) -> bytes:
     axes[-1].set_xlabel("time (s) from the start of the imitation; one sample per control tick")
     score = result.score
     strict = "note-accurate" if score.note_accurate else "NOT note-accurate"
+    beat = ""
+    if score.onset_errors:
+        beat = (
+            f", {'on the beat' if score.on_the_beat else 'not on the beat'} "
+            f"(onsets {float(np.median(score.onset_errors)):+.2f} s), key F1 {score.f1:.2f}"
+        )
     verdict = (
         f"{strict if score.windows else 'no presses to score'}, "
-        f"{score.windows_right}/{len(score.windows)} windows right; lenient: "
+        f"{score.windows_right}/{len(score.windows)} windows right{beat}; lenient: "
         f"{'success' if result.success else 'failure'}{', clean' if result.clean_success else ''}"
     )
     fig.suptitle(
@@ -394,7 +400,9 @@ def figure_piano_roll(score, played, note_names, t_end: float | None = None, tit
     tolerance, a lighter band around it); each note the robot played is a bar on its key,
     green when it is its window's one right note, red otherwise (a wrong key, a re-strike,
     a stray note). ``score`` is a :class:`~drake_mmimit.score.StrictScore`, ``played`` the
-    robot's :class:`~drake_mmimit.score.NoteSpan` list, on the same clock."""
+    robot's :class:`~drake_mmimit.score.NoteSpan` list, on the same clock. Each window's
+    onset error is drawn (#23): a line from the teacher's onset to the robot's, labelled with
+    it (s)."""
     names = list(note_names)
     right = [w.sounded[0] for w in score.windows if w.right]
     ends = [w.end for w in score.windows] + [s.on for s in played]
@@ -409,6 +417,22 @@ def figure_piano_roll(score, played, note_names, t_end: float | None = None, tit
         off = min(s.off, t_end)
         colour = "tab:green" if any(s is r for r in right) else "tab:red"
         ax.barh(names.index(s.key), max(off - s.on, 0.05), left=s.on, height=0.5, color=colour, zorder=3)
+    for w in score.windows:
+        if w.onset_error is None:
+            continue
+        k = names.index(w.key)
+        late = abs(w.onset_error) > score.beat_tolerance_s
+        ax.plot([w.press_on, w.press_on + w.onset_error], [k + 0.42, k + 0.42], color="k", lw=1.2, zorder=4)
+        ax.plot([w.press_on], [k + 0.42], "|", color="k", ms=7, zorder=4)
+        ax.annotate(
+            f"{w.onset_error:+.2f} s",
+            (w.press_on + w.onset_error, k + 0.42),
+            xytext=(3, 1),
+            textcoords="offset points",
+            fontsize=7,
+            color="tab:red" if late else "k",
+            zorder=4,
+        )
     handles = [
         matplotlib.patches.Patch(color="0.55", label="teacher's press"),
         matplotlib.patches.Patch(color="0.88", label=f"its window (+-{tol:g} s)"),
@@ -422,6 +446,9 @@ def figure_piano_roll(score, played, note_names, t_end: float | None = None, tit
     ax.set_xlabel("time (s, imitation clock)")
     ax.grid(axis="x", alpha=0.3)
     verdict = "note-accurate" if score.note_accurate else "NOT note-accurate"
+    if score.windows and score.onset_errors:
+        median = float(np.median(score.onset_errors))
+        verdict += f" ({'on the beat' if score.on_the_beat else 'not on the beat'}, onsets {median:+.2f} s median)"
     verdict = verdict if score.windows else "no presses to score"
     head = f"{title}: " if title else ""
     ax.set_title(

@@ -23,6 +23,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, arm_start_deg, intrinsics
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.diffik import DiffIKImitationController
+from drake_mmimit.imitation.timing import Lookahead, response_lag_s
 from drake_mmimit.imitation.wiring import AddImitation, Imitation
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import notes_played, press_attribution
@@ -36,6 +37,7 @@ from drake_mmimit.pipelines.harness import BuildRun, LookAtKeyboard, Run, StartR
 from drake_mmimit.plumbing import ARM_INSTANCE, KEYBOARD_INSTANCE, package_version
 from drake_mmimit.scenario import DumpScenario, ImitationConfig, Scenario
 from drake_mmimit.score import (
+    DEFAULT_BEAT_TOLERANCE_S,
     DEFAULT_TOLERANCE_S,
     NoteSpan,
     StrictScore,
@@ -86,6 +88,7 @@ class ImitationResult:
     presses: list[NoteSpan] = field(default_factory=list)
     played: list[NoteSpan] = field(default_factory=list)
     tolerance_s: float = DEFAULT_TOLERANCE_S
+    beat_tolerance_s: float = DEFAULT_BEAT_TOLERANCE_S
     press_forces: dict = field(default_factory=dict)
     # (T,) whether the robot's fingertip marker was seen at each control tick (else carried).
     fingertip_seen: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
@@ -107,7 +110,9 @@ class ImitationResult:
     def score(self) -> StrictScore:
         """The strict score: each teacher press's window sounds its key once, nothing else."""
         t_end = float(self.times[-1]) if len(self.times) else None
-        return strict_score(self.presses, self.played, tolerance_s=self.tolerance_s, t_end=t_end)
+        return strict_score(
+            self.presses, self.played, tolerance_s=self.tolerance_s, t_end=t_end, beat_tolerance_s=self.beat_tolerance_s
+        )
 
     @property
     def note_accurate(self) -> bool:
@@ -164,6 +169,7 @@ class ImitationResult:
         score = self.score
         return {
             "note_accurate": score.note_accurate,
+            "on_the_beat": score.on_the_beat,
             "strict": score.to_dict(),
             "verdict": score.verdict(),
             "press_forces": self.press_forces,
@@ -244,9 +250,33 @@ def _baseline(scenario: Scenario, senses) -> tuple[ImitationConfig, DiffIKImitat
     held = [K.ARM_JOINT_NAMES.index(n) for n in im.constrained_joints]
     visual = "fingertip" if "fingertip" in im.modalities else "vision"
     controller = DiffIKImitationController(
-        scenario, period=im.period, send_period=im.send_period, start=im.start_s, constrained=held, visual=visual
+        scenario,
+        period=im.period,
+        send_period=im.send_period,
+        start=im.start_s,
+        constrained=held,
+        visual=visual,
+        depth="fingertip_depth" in im.modalities,
     )
     return im, controller, {"joint_positions": senses.proprioception.GetOutputPort("position_sensed")}
+
+
+def imitation_lookahead(scenario: Scenario, dataset, baseline: DiffIKImitationController | None) -> Lookahead:
+    """How far ahead the controller reads its references (#23): none with ``lookahead`` "off";
+    with "learned", one control period plus the arm's response lag learned from ``dataset``'s
+    babbling for the range search, and one period, its touch rises its descent time further, for
+    the model-based ``baseline`` (calibrated from its own model)."""
+    im = scenario.imitation
+    if im.lookahead == "off":
+        return Lookahead()
+    if baseline is not None:
+        # One period; the touch rises further by the time its pad takes to sound a key from its
+        # top (following the teacher down in depth) or to come down from above the keys (aimed
+        # at a height the touch reference chooses).
+        planner = baseline.planner
+        press = planner.sounding_seconds() if baseline.aims_in_depth else planner.descent_seconds()
+        return Lookahead(references_s=im.period, press_s=press)
+    return Lookahead(references_s=im.period + response_lag_s(dataset))
 
 
 def _variant(im: ImitationConfig) -> dict:
@@ -257,6 +287,7 @@ def _variant(im: ImitationConfig) -> dict:
         "lock_constrained_joints": im.lock_constrained_joints,
         "dead_skin": im.dead_skin,
         "infer_touch": im.infer_touch,
+        "lookahead": im.lookahead,
     }
 
 
@@ -292,6 +323,7 @@ def imitate(
     )
     if scenario.imitation.controller == "diffik":
         settings, controller, extra = _baseline(scenario, senses)
+    lookahead = imitation_lookahead(scenario, dataset, controller)
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
     imitation = AddImitation(
         builder=rig.builder,
@@ -308,6 +340,7 @@ def imitate(
         extra_inputs=extra,
         velocity_range=(np.deg2rad(scenario.exploration.vmin_deg_s), np.deg2rad(scenario.exploration.vmax_deg_s)),
         seed=derive_seed(scenario.random_seed, "imitation.learning"),
+        lookahead=lookahead,
         log_ports={
             "joint_positions": joints,
             "fingertip_seen": senses.fingertip_tracker.GetOutputPort("fingertip_seen"),
@@ -371,13 +404,14 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
         true_touch=logged["touch"][:, 0] if imitation.touch_dead else None,
         wall_seconds=run.wall_seconds,
         tolerance_s=scenario.imitation.score_tolerance_s,
+        beat_tolerance_s=scenario.imitation.beat_tolerance_s,
         fingertip_seen=logged["fingertip_seen"][:, 0] > 0.5,
         probing=(
             np.diff(np.r_[0.0, logged["learning_ticks"][:, 0]]) > 0
             if "learning_ticks" in logged
             else np.zeros(len(q), bool)
         ),
-        run=_run_record(scenario, dataset, demonstration),
+        run=_run_record(scenario, dataset, demonstration, imitation.lookahead),
         press_phase=(
             logged["press_phase"][:, 0].astype(int)
             if imitation.searches and scenario.imitation.search.press.mode == "phase"
@@ -394,7 +428,7 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
     )
 
 
-def _run_record(scenario: Scenario, dataset, demonstration) -> dict:
+def _run_record(scenario: Scenario, dataset, demonstration, lookahead: Lookahead) -> dict:
     """How an imitation was made, for its result.json: enough to rebuild and rerun it."""
     im = scenario.imitation
     return {
@@ -404,7 +438,10 @@ def _run_record(scenario: Scenario, dataset, demonstration) -> dict:
         "dataset_primitives": dataset.N if dataset is not None else None,
         "demonstration_seed": demonstration.provenance.get("seed"),
         "controller": im.controller,
-        "variant": variant_name(im.search, im.modalities) if im.controller == "range_search" else "diffik",
+        "variant": variant_name(im.search, im.modalities, im.lookahead)
+        if im.controller == "range_search"
+        else "diffik",
+        "lookahead": lookahead.to_dict(),
         "modalities": list(im.modalities),
         "trial_noise": dataclasses.asdict(scenario.noise),
         "scenario_yaml": DumpScenario(scenario),

@@ -29,6 +29,7 @@ from drake_mmimit.exploration.wiring import AddExploration
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.inference import ModalityInference
+from drake_mmimit.imitation.timing import Lookahead
 from drake_mmimit.imitation.wiring import AddImitation
 from drake_mmimit.perception.hand_tracking import HandTracker
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
@@ -257,3 +258,53 @@ def test_the_controller_references_and_inference_run_unchanged_on_the_planar_arm
     inferred_change = logged["inferred"][-1] - logged["inferred"][0]
     sensed_change = logged["vision"][-1] - logged["vision"][0]
     assert np.all(np.isfinite(logged["inferred"])) and np.dot(inferred_change, sensed_change) > 0
+
+
+def _planar_imitation(tmp_path, dataset, s0, lookahead) -> dict[str, np.ndarray]:
+    """The planar arm imitating a ramp of its hand in the image (as above), reading its
+    references ``lookahead`` ahead (None: as every caller did before #23)."""
+    builder, ports = _planar_rig(tmp_path, 3, True)
+    times = np.arange(31) / 5.0
+    path = s0[None, :] + np.outer(np.clip(times / 3.0, 0.0, 1.0), [-12.0 / WIDTH, -8.0 / HEIGHT])
+    demonstration = Demonstration(times=times, vision=path, touch=np.zeros(len(times)), notes=[], rate_hz=5.0)
+    extra = {} if lookahead is None else {"lookahead": lookahead}
+    dut = AddImitation(
+        builder=builder,
+        dataset=dataset,
+        demonstration=demonstration,
+        modality_ports={"vision": ports["vision"]},
+        validity_ports={"vision": ports["vision_valid"]},
+        velocity_input=ports["velocity"],
+        settings=ImitationConfig(
+            modalities=["vision"],
+            constrained_joints=[],
+            search=SearchSettings(
+                NeighbourSettings(k_nearest=20, include_return=True), SolveSettings(solver="jacobian")
+            ),
+            period=0.2,
+            start_s=0.4,
+        ),
+        **extra,
+    )
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(dut.end_time)
+    return dut.read(simulator.get_context())
+
+
+def test_with_lead_0_a_run_equals_the_run_without_lookahead_bit_for_bit_and_a_lead_reads_ahead(tmp_path):
+    """#23 must-show 3: the lookahead changes nothing at lead 0; with a lead the controller
+    reads the demonstration ahead (its run changes), while the log keeps the teacher's
+    references at their own time (what the errors compare with)."""
+    _, run = _explore_planar_arm(tmp_path, 3, True, n=24)
+    s0 = run.signals["vision"][int(np.argmax(run.valid("vision")))]
+    without = _planar_imitation(tmp_path, run.dataset, s0, None)
+    zero = _planar_imitation(tmp_path, run.dataset, s0, Lookahead(references_s=0.0, press_s=0.0))
+    assert sorted(without) == sorted(zero)
+    assert all(np.array_equal(without[k], zero[k]) for k in without)
+    ahead = _planar_imitation(tmp_path, run.dataset, s0, Lookahead(references_s=0.4))
+    assert np.array_equal(ahead["vision_reference"], without["vision_reference"])  # the teacher's, as it was
+    assert not np.allclose(ahead["vision"], without["vision"], rtol=0, atol=1e-6)
+    # Ahead, the hand is nearer the teacher's reference on the ramp (it no longer lags it).
+    ramp = (without["time"] > 0.8) & (without["time"] < 3.0)
+    lag = lambda log: np.linalg.norm(log["vision"] - log["vision_reference"], axis=1)[ramp].mean()  # noqa: E731
+    assert lag(ahead) < lag(without), (lag(ahead), lag(without))

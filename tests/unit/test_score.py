@@ -141,3 +141,20 @@ def test_the_lenient_and_clean_criteria_read_note_names_only():
     assert merged_repeats(["F4", "F4", "G4", "G4"]) == ["F4", "G4"]
     assert clean_success(["F4", "F4", "G4"], ["F4", "G4"]) and not clean_success(["E4", "F4", "G4"], ["F4", "G4"])
     assert clean_success(["E4", "D4", "E4", "E4"], ["E4", "D4", "E4", "E4", "E4"])  # a melody's repeat merged
+
+
+def test_each_windows_onset_and_release_errors_and_on_the_beat_with_its_tolerance():
+    # The teacher: F4 7.0-10.5, G4 18.0-21.5. The robot 0.2 s late on F4 and 0.4 s on G4.
+    played = [NoteSpan("F4", 7.2, 10.6), NoteSpan("G4", 18.4, 21.4)]
+    dut = strict_score(TEACHER, played)
+    assert dut.note_accurate and not dut.on_the_beat  # G4 is 0.4 s late: more than 0.25 s
+    assert [w.onset_error for w in dut.windows] == pytest.approx([0.2, 0.4])
+    assert [w.release_error for w in dut.windows] == pytest.approx([0.1, -0.1])
+    assert dut.to_dict()["median_onset_error_s"] == pytest.approx(0.3)
+    assert "not on the beat (onsets +0.30 s from the teacher's, median; 1/2 off by more than 0.25 s)" in dut.verdict()
+    assert strict_score(TEACHER, played, beat_tolerance_s=0.5).on_the_beat
+    early = [NoteSpan("F4", 6.9, 10.4), NoteSpan("G4", 17.8, 21.4)]  # early by 0.1 and 0.2 s
+    assert strict_score(TEACHER, early).on_the_beat
+    assert not strict_score(TEACHER, [NoteSpan("F4", 7.0, 10.5)]).on_the_beat  # G4 not played
+    held = strict_score(TEACHER, [NoteSpan("F4", 7.0, 10.5), NoteSpan("G4", 18.0, math.inf)])
+    assert held.windows[1].onset_error == 0.0 and held.windows[1].release_error is None and not held.on_the_beat

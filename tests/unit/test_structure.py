@@ -102,6 +102,7 @@ LAYERS = {
         "exploration.dataset",
         "imitation.search",
         "imitation.press",
+        "imitation.timing",
         "imitation.demonstration",
     ],
     "scenario": ["scenario"],

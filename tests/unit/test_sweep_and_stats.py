@@ -102,13 +102,18 @@ def test_the_report_reads_the_experiments_summaries_and_names_a_missing_folder(t
     summary.update({"wilson95": list(wilson_interval(3, 4)), "clean_successes": 1})
     (tmp_path / "success" / "success.json").write_text(json.dumps(summary))
     report = write_report(tmp_path)
-    # A summary from before the strict score has no strict column to show ("-").
-    assert "| success | diffik | - | - | - | 3/4 (75%) |" in report["text"]
+    # A summary from before the strict score has no strict column to show ("-"), nor one from
+    # before the beat (#23) its on-the-beat count and onset error.
+    assert "| success | diffik | - | - | - | - | - | 3/4 (75%) |" in report["text"]
     assert (tmp_path / "results.md").read_text() == report["text"]
     summary.update({"note_accurate": 1, "note_accurate_wilson95": list(wilson_interval(1, 4)), "pooled_tick_f1": 0.5})
     (tmp_path / "success" / "success.json").write_text(json.dumps(summary))
     lo, hi = wilson_interval(1, 4)
     text = write_report(tmp_path)["text"]
-    assert f"| success | diffik | - | 1/4 ({100 * lo:.0f}-{100 * hi:.0f}%) | 0.50 | 3/4 (75%) |" in text
+    assert f"| success | diffik | - | 1/4 ({100 * lo:.0f}-{100 * hi:.0f}%) | - | - | 0.50 | 3/4 (75%) |" in text
+    summary.update({"on_the_beat": 1, "median_onset_error_s": 0.12})
+    (tmp_path / "success" / "success.json").write_text(json.dumps(summary))
+    text = write_report(tmp_path)["text"]
+    assert f"| success | diffik | - | 1/4 ({100 * lo:.0f}-{100 * hi:.0f}%) | 1/4 | +0.12 s | 0.50 | 3/4 (75%) |" in text
     with pytest.raises(InputFileError, match="not a folder"):
         write_report(tmp_path / "missing")

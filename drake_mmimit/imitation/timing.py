@@ -1,0 +1,88 @@
+"""Timing like a pianist (issue #23), pure numpy: the references read a lead time ahead.
+
+Both controllers play back a demonstration recorded before the run starts: the whole
+reference is known in advance. A controller that closes its loop once a control period
+answers a moving reference a period late (its command at tick k reaches r(t_k) at t_k+1),
+plus the time the arm takes to answer a command, plus the eye's frame lead; a press that
+must descend before the key sounds answers the touch reference's rise that much later
+again. :class:`Lookahead` reads every reference ``references_s`` ahead, and the touch
+reference's rises (the teacher's key sounding) ``press_s`` further ahead
+(:func:`lead_touch_rises`); with both 0 the references are exactly those of
+the paper's playback (a test keeps them bit for bit).
+
+The leads are never tuned per piece: the range search's is learned from its own babbling
+(:func:`response_lag_s`: how late the arm's joints answered the babbled commands), the
+model-based baseline's is calibrated from its own model (how long its pad takes to descend).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_mmimit.errors import ConfigError
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+
+#: the least commanded velocity a stroke must have on a joint to time that joint's answer
+#: (rad/s): 2 deg/s, twice the encoders' noise over a half-stroke
+MIN_TIMED_VELOCITY = np.deg2rad(2.0)
+
+
+@dataclass(frozen=True)
+class Lookahead:
+    """How far ahead a controller reads its references (s): every one by ``references_s``,
+    the touch reference's rises by ``press_s`` more (see the module doc)."""
+
+    references_s: float = 0.0
+    press_s: float = 0.0
+
+    def __post_init__(self):
+        for name in ("references_s", "press_s"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0.0 <= value <= 10.0):
+                raise ConfigError(f"lookahead.{name}: expected a lead in [0, 10] s, got {value!r}")
+
+    def to_dict(self) -> dict:
+        return {"references_s": round(self.references_s, 4), "press_s": round(self.press_s, 4)}
+
+
+def response_lag_s(dataset: SensorimotorDataset) -> float:
+    """How late the arm answers a velocity command, learned from babbling (s): a joint
+    commanded v over a half-stroke d/2 and answering tau late moved v (d/2 - tau) by its end,
+    so tau = d/2 - dq / v for each joint and stroke commanded at least
+    :data:`MIN_TIMED_VELOCITY` and touching nothing (a key would have held it); the median of
+    them (0 when nothing can be timed, or for a dataset without proprioception)."""
+    if "proprioception" not in dataset.blocks or dataset.blocks["proprioception"].shape[0] != dataset.J:
+        return 0.0
+    span = dataset.joint_upper - dataset.joint_lower
+    moved = dataset.blocks["proprioception"] * span[:, None]
+    free = dataset.valid.copy()
+    if "touch" in dataset.blocks:
+        free &= dataset.blocks["touch"][0] == 0
+    timed = (np.abs(dataset.A) >= MIN_TIMED_VELOCITY) & free[None, :]
+    if not timed.any():
+        return 0.0
+    lag = dataset.duration / 2 - moved[timed] / dataset.A[timed]
+    return float(max(0.0, np.median(lag)))
+
+
+def lead_touch_rises(breaks: np.ndarray, values: np.ndarray, press_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """A zero-order-hold touch reference ((K+1,) breaks, (1, K+1) values, as
+    :meth:`~drake_mmimit.imitation.demonstration.Demonstration.reference` gives it) with each
+    rise from 0 to 1 moved earlier by ``press_s``, rounded down to the reference's samples
+    (the samples lag the teacher's key by up to one: read from the key's events instead, the
+    baseline's rises came up to 0.2 s earlier, while its pad was still off its key, and it
+    struck a neighbour on 4 of 10 seeds, measured), never onto the sample after the fall before
+    it; the falls stay. With ``press_s`` 0, the same arrays."""
+    if press_s == 0.0:
+        return breaks, values
+    on = values[0] > 0.5
+    out = values.copy()
+    for k in np.flatnonzero(on[1:] & ~on[:-1]) + 1:
+        earlier = (breaks < breaks[k]) & (breaks >= breaks[k] - press_s - 1e-12)
+        previous_on = np.flatnonzero(on[:k])
+        if previous_on.size:  # a press never merges with the one before it
+            earlier &= np.arange(len(breaks)) > previous_on[-1] + 1
+        out[0, earlier] = 1.0
+    return breaks, out

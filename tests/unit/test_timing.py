@@ -1,0 +1,67 @@
+"""Timing like a pianist (issue #23), on synthetic data: the arm's response lag learned from
+babbled strokes, the touch reference's rises read ahead, and the lead's bounds."""
+
+import numpy as np
+import pytest
+
+from drake_mmimit.errors import ConfigError
+from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.imitation.timing import Lookahead, lead_touch_rises, response_lag_s
+
+
+def _babbled(lag: float, n: int = 40, seed: int = 0) -> SensorimotorDataset:
+    """Strokes of d/2 = 1 s whose joints answered ``lag`` late: each moved v (1 - lag)."""
+    rng = np.random.default_rng(seed)
+    A = rng.uniform(-0.17, 0.17, (3, n))
+    span = np.array([2.0, 2.0, 2.0])
+    touch = np.zeros((1, n))
+    touch[0, :5] = 1.0  # these touched a key: held by it, they moved nothing
+    moved = A * (1.0 - lag)
+    moved[:, :5] = 0.0
+    return SensorimotorDataset(
+        blocks={"proprioception": moved / span[:, None], "touch": touch},
+        A=A,
+        joint_names=["a", "b", "c"],
+        joint_lower=[-1.0] * 3,
+        joint_upper=[1.0] * 3,
+        duration=2.0,
+    )
+
+
+@pytest.mark.parametrize("lag", [0.0, 0.03, 0.12])
+def test_the_arms_response_lag_is_learned_from_how_far_its_babbled_strokes_moved(lag):
+    assert response_lag_s(_babbled(lag)) == pytest.approx(lag, abs=1e-9)
+
+
+def test_a_dataset_without_proprioception_has_nothing_to_time():
+    d = _babbled(0.05)
+    d = SensorimotorDataset(
+        blocks={"touch": d.blocks["touch"]},
+        A=d.A,
+        joint_names=d.joint_names,
+        joint_lower=d.joint_lower,
+        joint_upper=d.joint_upper,
+        duration=2.0,
+    )
+    assert response_lag_s(d) == 0.0
+
+
+def test_the_touch_references_rises_are_read_ahead_and_its_falls_stay():
+    breaks = np.arange(0.0, 4.2, 0.2)  # 21 breaks, 21 values (the last held)
+    values = np.zeros((1, 21))
+    values[0, 5:8] = 1.0  # a press from 1.0 to 1.6 s
+    values[0, 12:16] = 1.0  # another from 2.4 to 3.2 s
+    same_breaks, led = lead_touch_rises(breaks, values, 0.5)
+    assert same_breaks is breaks
+    assert np.flatnonzero(led[0]).tolist() == [3, 4, 5, 6, 7, 10, 11, 12, 13, 14, 15]  # 0.4 s earlier each
+    # Never merged with the press before: a 0 stays after each fall.
+    _, far = lead_touch_rises(breaks, values, 2.0)
+    assert far[0, 8] == 0.0 and far[0, 9] == 1.0 and far[0, 0] == 1.0
+    _, none = lead_touch_rises(breaks, values, 0.0)
+    assert none is values  # no lead: the very same arrays
+
+
+@pytest.mark.parametrize("kwargs", [{"references_s": -0.1}, {"press_s": float("nan")}, {"references_s": 11.0}])
+def test_a_lead_out_of_its_bounds_is_refused_naming_it(kwargs):
+    with pytest.raises(ConfigError, match=f"lookahead.{next(iter(kwargs))}"):
+        Lookahead(**kwargs)
