@@ -31,7 +31,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.inference import ModalityInference
-from drake_mmimit.imitation.timing import Lookahead
+from drake_mmimit.imitation.timing import Lookahead, lead_touch_rises
 from drake_mmimit.logs import PortLog
 from drake_mmimit.scenario import ImitationConfig
 
@@ -110,11 +110,8 @@ def _references(
                 raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
             # Read ahead: the reference at t is the demonstration's at t + the lead (#23).
             breaks, values = demonstration.reference(name, start=start - lookahead.references_s)
-            if name == "touch" and lookahead != Lookahead():
-                # Read ahead from the teacher's key events (the samples lag them by up to one).
-                breaks, values = touch_reference_ahead(
-                    demonstration.presses(), demonstration.duration, start, lookahead
-                )
+            if name == "touch":
+                breaks, values = lead_touch_rises(breaks, values, lookahead.press_s)
             trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, values)
             references[name] = builder.AddNamedSystem(f"{name}_{suffix}", TrajectorySource(trajectory))
     if "proprioception" in rows:
