@@ -1,7 +1,9 @@
-"""Benchmark: the whole sensing loop (station + senses, camera at 15 Hz) while babbling.
+"""Benchmark: the whole sensing loop (station + senses, the eye at the senses' rate) while
+babbling.
 
 Reports the wall time per simulated second, split into plant stepping, camera renders
-and the tracker, and writes it to JSON. Not part of the test suite (issue #3, item 6):
+and the tracker, the cost of one colour frame and of one depth frame (the fingertip's depth,
+issue #22), and writes it to JSON. Not part of the test suite (issue #3, item 6):
 
     python benchmarks/bench_senses.py --seconds 10 --out out/bench
 """
@@ -34,10 +36,12 @@ def run(scenario: Scenario, seconds: float, senses: bool) -> float:
     return BuildRun(rig, scenario).advance(seconds, step=0.5, desc="senses" if senses else "plant")
 
 
-def render_ms(scenario: Scenario, frames: int = 30) -> float:
+def render_ms(scenario: Scenario, frames: int = 30, image: str = "camera.rgb_image") -> float:
+    """Milliseconds of one frame of the eye's ``image`` port (the arm moved a little between
+    frames, so that each one renders)."""
     station = MakeStation(scenario)
     context = station.CreateDefaultContext()
-    port = station.GetOutputPort("camera.rgb_image")
+    port = station.GetOutputPort(image)
     port.Eval(context)
     plant = station.GetSubsystemByName("plant")
     plant_context = plant.GetMyMutableContextFromRoot(context)
@@ -67,6 +71,7 @@ def main() -> None:
         "wall_per_simulated_second": with_senses / args.seconds,
         "plant_and_arm_only_wall_per_simulated_second": plant_only / args.seconds,
         "render_ms_per_frame": frame_ms,
+        "depth_render_ms_per_frame": render_ms(scenario, image="camera.depth_image"),
         "render_share_per_simulated_second": rate * frame_ms / 1000,
         "time_step": scenario.plant_config.time_step,
         "machine": {
