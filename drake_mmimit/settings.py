@@ -261,7 +261,7 @@ def _presets() -> dict[str, ImitationPreset]:
 VARIANT_NAMES = tuple(_presets())
 
 #: The default of ImitationConfig: the variant with the best strict score measured over keys it
-#: was not tuned on (benchmarks/imitation_variants.py and key_pairs.py, issue #22).
+#: was not tuned on (benchmarks/imitation_variants.py's tasks, issue #22).
 DEFAULT_VARIANT = "learned_press"
 
 

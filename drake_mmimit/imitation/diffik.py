@@ -18,8 +18,10 @@ Aimed with the fingertip's marker (``visual="fingertip"``, issue #14) the same c
 uses the marker's point on the playing fingertip in place of the hand's centre, on the
 teacher's hand and the robot's, and presses 8.5 mm deep (past the sounding point, short of
 the stop); the pad descends at most 0.03 m/s. That is the fair model-based rival of the
-learned controller: it sees what the learned one sees. Measured (``benchmarks/key_pairs.py``):
-ten white-key pairs note-accurate, 10/10, peak press 0.76-1.51 N.
+learned controller: it sees what the learned one sees (measured in #14: ten white-key pairs
+note-accurate, peak press 0.76-1.51 N). With the fingertip's depth as well (#23), it follows the
+teacher's fingertip in three dimensions while not pressing, down onto the key with it; its
+timing (the references read ahead) is :mod:`drake_mmimit.imitation.timing`'s.
 """
 
 from __future__ import annotations
