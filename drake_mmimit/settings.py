@@ -194,6 +194,11 @@ class SearchSettings:
         self.neighbours.validate(f"{prefix}neighbours.")
         self.solve.validate(f"{prefix}solve.")
         self.press.validate(f"{prefix}press.")
+        if self.press.mode == "phase" and "touch" in self.neighbours.row_weights:
+            raise ConfigError(
+                f"{prefix}neighbours.row_weights['touch']: expected none with press.mode 'phase' "
+                "(touch makes the press's phase, it is not a row of the search)"
+            )
 
 
 PAPER_MODALITIES = ["proprioception", "vision", "touch"]
@@ -242,7 +247,11 @@ def _presets() -> dict[str, ImitationPreset]:
         ),
         # The same press, its neighbours by the wanted change (the paper's search).
         "press_by_change": ImitationPreset(
-            SearchSettings(_knn20(), SolveSettings(solver="jacobian"), PressSettings(mode="phase")),
+            SearchSettings(
+                NeighbourSettings(k_nearest=20, include_return=True),  # touch is not searched in a press phase
+                SolveSettings(solver="jacobian"),
+                PressSettings(mode="phase"),
+            ),
             list(DEPTH_MODALITIES),
             "learned",
         ),

@@ -6,7 +6,14 @@ import pytest
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.search import RangeSearchImitation
-from drake_mmimit.settings import NeighbourSettings, SearchSettings, SolveSettings
+from drake_mmimit.settings import (
+    VARIANT_NAMES,
+    NeighbourSettings,
+    PressSettings,
+    SearchSettings,
+    SolveSettings,
+    Variant,
+)
 
 
 def _linear_dataset(n=300, seed=0):
@@ -157,3 +164,56 @@ def test_columns_learned_while_playing_are_searched_beside_the_datasets_as_one_s
         np.testing.assert_allclose(got.command, want.command, rtol=1e-9, atol=1e-12)
     # No learned columns: exactly the dataset's search.
     assert np.array_equal(dut.command(e, extra=(np.zeros((3, 0)), np.zeros((3, 0)))).command, dut.command(e).command)
+
+
+def _every_sense_dataset(n=30, seed=0) -> SensorimotorDataset:
+    """A babbling of two joints recording every sense a variant may imitate, with its returns
+    and where each stroke started."""
+    rng = np.random.default_rng(seed)
+    rows = {"proprioception": 2, "vision": 2, "fingertip": 2, "fingertip_depth": 1, "touch": 1}
+
+    def blocks(m):
+        return {
+            k: (rng.integers(-1, 2, (r, m)).astype(float) if k == "touch" else rng.normal(0, 0.05, (r, m)))
+            for k, r in rows.items()
+        }
+
+    return SensorimotorDataset(
+        blocks=blocks(n),
+        A=rng.normal(0, 0.1, (2, n)),
+        joint_names=["a", "b"],
+        joint_lower=[-1, -1],
+        joint_upper=[1, 1],
+        duration=2.0,
+        normalisation={
+            "fingertip": {"width": 320, "height": 240},
+            "vision": {"width": 320, "height": 240},
+            "fingertip_depth": {"near": 0.2, "far": 0.6},
+        },
+        return_blocks=blocks(n),
+        A_return=rng.normal(0, 0.1, (2, n)),
+        start_blocks={k: rng.uniform(0, 1, v.shape) for k, v in blocks(n).items()},
+        return_start_blocks={k: rng.uniform(0, 1, v.shape) for k, v in blocks(n).items()},
+    )
+
+
+@pytest.mark.parametrize("name", VARIANT_NAMES)
+def test_every_named_variant_builds_its_search_and_answers_a_wanted_change(name):
+    """Each variant's settings, on the rows its controller searches (a press phase takes touch
+    out of the rows), make a search that answers; caught late once (press_by_change weighted
+    a touch row it does not search)."""
+    preset = Variant(name)
+    preset.search.validate()
+    phased = preset.search.press.mode == "phase"
+    rows = {m: None for m in preset.modalities if not (phased and m == "touch")}
+    dut = RangeSearchImitation(_every_sense_dataset(), rows, preset.search, scale=1.0)
+    out = dut.command(np.full(dut.M, 0.01), posture=np.full(2, 0.5))
+    assert out.command.shape == (2,) and np.all(np.isfinite(out.command))
+
+
+def test_a_press_phase_with_a_weighted_touch_row_is_one_line_naming_the_field():
+    settings = SearchSettings(
+        NeighbourSettings(k_nearest=5, row_weights={"touch": 0.25}), press=PressSettings(mode="phase")
+    )
+    with pytest.raises(ConfigError, match=r"neighbours.row_weights\['touch'\]: expected none with press.mode 'phase'"):
+        settings.validate()
