@@ -117,7 +117,7 @@ def _one(
         scenario.imitation.controller = "diffik"
         # The baseline aims with the imitated visual quantity: the hand's centre (the paper's
         # modalities) for "diffik", the fingertip's marker for "diffik_fingertip".
-        # The fingertip's marker followed in the image and in depth (#23).
+        # The fingertip's depth is imitated (logged) beside its marker; the baseline aims in the image.
         visual = ["fingertip", "fingertip_depth"] if variant == "diffik_fingertip" else ["vision"]
         scenario.imitation.modalities = ["proprioception", *visual, "touch"]
     else:

@@ -219,7 +219,10 @@ class DiffIKImitationController(LeafSystem):
     coordinates, 2 each), ``vision_valid`` (1) and ``touch_reference`` (1); with ``visual`` =
     "fingertip" the same three for the fingertip's marker (``fingertip``,
     ``fingertip_reference``, ``fingertip_valid``), aimed with the marker's point and pressed
-    8.5 mm deep. The command and
+    8.5 mm deep; with ``depth`` it also follows the teacher's fingertip in depth while the
+    touch reference is 0 (``fingertip_depth`` and its reference as inputs): on F4 G4 as good,
+    but on B4 C5 and D4 A4 it stalled short of sounding or struck twice (measured, #23), so the
+    pipelines build it without. The command and
     its stamp are discrete state, updated at each tick (the DiffIK solve) and re-stamped at
     each send."""
 

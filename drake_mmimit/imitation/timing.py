@@ -67,22 +67,51 @@ def response_lag_s(dataset: SensorimotorDataset) -> float:
     return float(max(0.0, np.median(lag)))
 
 
-def lead_touch_rises(breaks: np.ndarray, values: np.ndarray, press_s: float) -> tuple[np.ndarray, np.ndarray]:
+def lead_touch_rises(
+    breaks: np.ndarray, values: np.ndarray, press_s: float, onsets: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """A zero-order-hold touch reference ((K+1,) breaks, (1, K+1) values, as
     :meth:`~drake_mmimit.imitation.demonstration.Demonstration.reference` gives it) with each
-    rise from 0 to 1 moved earlier by ``press_s``, rounded down to the reference's samples
-    (the samples lag the teacher's key by up to one: read from the key's events instead, the
-    baseline's rises came up to 0.2 s earlier, while its pad was still off its key, and it
-    struck a neighbour on 4 of 10 seeds, measured), never onto the sample after the fall before
-    it; the falls stay. With ``press_s`` 0, the same arrays."""
+    rise from 0 to 1 moved earlier by ``press_s``, rounded to the nearest of the reference's
+    samples, never onto the sample after the fall before it; the falls stay. ``onsets``: when
+    the teacher's keys went down (one per rise, on the breaks' clock, from the demonstration's
+    key events): the lead is taken from them, not from the rises' samples, which lag the key
+    by up to a sample (measured on the baseline: led from the samples and rounded down, the
+    second note of F4 G4 sounded 0.24-0.29 s late on every seed, the first 0.05-0.11 s; rounded
+    to the nearest, five notes of "Mary" 0.22-0.29 s late). With ``press_s`` 0, the same
+    arrays."""
     if press_s == 0.0:
         return breaks, values
     on = values[0] > 0.5
     out = values.copy()
-    for k in np.flatnonzero(on[1:] & ~on[:-1]) + 1:
-        earlier = (breaks < breaks[k]) & (breaks >= breaks[k] - press_s - 1e-12)
+    rises = np.flatnonzero(on[1:] & ~on[:-1]) + 1
+    if onsets is not None and len(onsets) != len(rises):
+        onsets = None  # the events do not pair with the samples' presses: lead from the samples
+    for i, k in enumerate(rises):
+        half = 0.5 * (breaks[k] - breaks[k - 1])
+        down = breaks[k] if onsets is None else min(float(onsets[i]), breaks[k])
+        earlier = (breaks < breaks[k]) & (breaks >= down - press_s - half - 1e-12)
         previous_on = np.flatnonzero(on[:k])
         if previous_on.size:  # a press never merges with the one before it
             earlier &= np.arange(len(breaks)) > previous_on[-1] + 1
         out[0, earlier] = 1.0
     return breaks, out
+
+
+def aim_where_pressed(values: np.ndarray, touch: np.ndarray, touch_led: np.ndarray) -> np.ndarray:
+    """A visual reference ((rows, K+1) values on the touch reference's breaks) that, on the
+    samples where :func:`lead_touch_rises` turned the touch reference to 1 early (``touch_led``
+    1, ``touch`` still 0), reads the value it has at that press's rise: the point where the
+    teacher's fingertip pressed its key. Read at its own time there, it is the teacher's
+    fingertip still above the key, and an aim that back-projects it to the press's height
+    along the eye's ray lands behind the key, towards the black keys (measured on B4 C5 and
+    D4 A4: the pad stalled short of sounding or struck twice). Elsewhere, the same values."""
+    early = (touch_led[0] > 0.5) & (touch[0] <= 0.5)
+    if not early.any():
+        return values
+    out = values.copy()
+    on = touch[0] > 0.5
+    for k in np.flatnonzero(early):
+        rise = k + int(np.argmax(on[k:])) if on[k:].any() else k
+        out[:, k] = values[:, rise]
+    return out

@@ -31,12 +31,15 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.inference import ModalityInference
-from drake_mmimit.imitation.timing import Lookahead, lead_touch_rises
+from drake_mmimit.imitation.timing import Lookahead, aim_where_pressed, lead_touch_rises
 from drake_mmimit.logs import PortLog
 from drake_mmimit.scenario import ImitationConfig
 
 #: The rows a demonstration can give a reference for (proprioception's comes from the held joints).
 DEMONSTRATED = ("vision", "fingertip", "fingertip_depth", "touch", "orientation")
+#: The demonstrated quantities that say where the teacher's hand is seen (#23: aimed where it
+#: pressed while a press is begun early).
+VISUAL = ("vision", "fingertip", "fingertip_depth")
 
 
 @dataclass
@@ -104,6 +107,14 @@ def _references(
     builder, demonstration, rows, held, start, start_proprioception, lookahead: Lookahead, suffix: str = "reference"
 ) -> dict[str, LeafSystem]:
     references = {}
+    touch = touch_led = None
+    onsets = None
+    if "touch" in rows and lookahead.press_s > 0.0 and demonstration.touch is not None:
+        breaks, touch = demonstration.reference("touch", start=start - lookahead.references_s)
+        # The teacher's keys went down at its key events (the samples' clock), on the breaks'.
+        shift = breaks[0] - demonstration.times[demonstration.first_valid()]
+        onsets = np.array([e.on for e in demonstration.key_events]) + shift
+        _, touch_led = lead_touch_rises(breaks, touch, lookahead.press_s, onsets)
     for name in DEMONSTRATED:
         if name in rows:
             if getattr(demonstration, name, None) is None:
@@ -111,7 +122,9 @@ def _references(
             # Read ahead: the reference at t is the demonstration's at t + the lead (#23).
             breaks, values = demonstration.reference(name, start=start - lookahead.references_s)
             if name == "touch":
-                breaks, values = lead_touch_rises(breaks, values, lookahead.press_s)
+                breaks, values = lead_touch_rises(breaks, values, lookahead.press_s, onsets)
+            elif touch is not None and name in VISUAL:  # a press begun early aims where the teacher's was
+                values = aim_where_pressed(values, touch, touch_led)
             trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, values)
             references[name] = builder.AddNamedSystem(f"{name}_{suffix}", TrajectorySource(trajectory))
     if "proprioception" in rows:

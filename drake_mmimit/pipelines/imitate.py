@@ -256,7 +256,11 @@ def _baseline(scenario: Scenario, senses) -> tuple[ImitationConfig, DiffIKImitat
         start=im.start_s,
         constrained=held,
         visual=visual,
-        depth="fingertip_depth" in im.modalities,
+        # Aimed in the image alone, pressing at a height its model knows (the fingertip's depth,
+        # when imitated, is logged beside it): following the teacher's fingertip in depth too
+        # (DiffIKImitationController(depth=True)) played F4 G4 as well but stalled short of
+        # sounding or struck twice on B4 C5 and D4 A4 (#23's note).
+        depth=False,
     )
     return im, controller, {"joint_positions": senses.proprioception.GetOutputPort("position_sensed")}
 

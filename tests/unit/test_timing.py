@@ -6,7 +6,7 @@ import pytest
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
-from drake_mmimit.imitation.timing import Lookahead, lead_touch_rises, response_lag_s
+from drake_mmimit.imitation.timing import Lookahead, aim_where_pressed, lead_touch_rises, response_lag_s
 
 
 def _babbled(lag: float, n: int = 40, seed: int = 0) -> SensorimotorDataset:
@@ -51,14 +51,36 @@ def test_the_touch_references_rises_are_read_ahead_and_its_falls_stay():
     values = np.zeros((1, 21))
     values[0, 5:8] = 1.0  # a press from 1.0 to 1.6 s
     values[0, 12:16] = 1.0  # another from 2.4 to 3.2 s
-    same_breaks, led = lead_touch_rises(breaks, values, 0.5)
+    same_breaks, led = lead_touch_rises(breaks, values, 0.45)
     assert same_breaks is breaks
     assert np.flatnonzero(led[0]).tolist() == [3, 4, 5, 6, 7, 10, 11, 12, 13, 14, 15]  # 0.4 s earlier each
+    _, up = lead_touch_rises(breaks, values, 0.55)  # to the nearest sample: 0.6 s
+    assert np.flatnonzero(up[0]).tolist() == [2, 3, 4, 5, 6, 7, 9, 10, 11, 12, 13, 14, 15]
     # Never merged with the press before: a 0 stays after each fall.
     _, far = lead_touch_rises(breaks, values, 2.0)
     assert far[0, 8] == 0.0 and far[0, 9] == 1.0 and far[0, 0] == 1.0
+    # Led from when the keys went down (between samples), not from the samples that saw it.
+    _, events = lead_touch_rises(breaks, values, 0.45, onsets=np.array([0.85, 2.25]))
+    assert np.flatnonzero(events[0]).tolist() == [2, 3, 4, 5, 6, 7, 9, 10, 11, 12, 13, 14, 15]  # from 0.4 and 1.8 s
+    _, unpaired = lead_touch_rises(breaks, values, 0.45, onsets=np.array([0.85]))
+    assert np.array_equal(unpaired, led)  # events that do not pair with the presses: from the samples
     _, none = lead_touch_rises(breaks, values, 0.0)
     assert none is values  # no lead: the very same arrays
+
+
+def test_a_press_begun_early_aims_where_the_teacher_pressed_and_elsewhere_reads_its_own_time():
+    breaks = np.arange(0.0, 4.2, 0.2)
+    touch = np.zeros((1, 21))
+    touch[0, 5:8] = 1.0
+    touch[0, 12:16] = 1.0
+    _, led = lead_touch_rises(breaks, touch, 0.45)
+    point = np.vstack([np.arange(21.0), 100 + np.arange(21.0)])  # the teacher's fingertip, moving
+    dut = aim_where_pressed(point, touch, led)
+    assert dut[:, 3].tolist() == dut[:, 4].tolist() == point[:, 5].tolist()  # where it pressed (sample 5)
+    assert dut[:, 10].tolist() == dut[:, 11].tolist() == point[:, 12].tolist()
+    untouched = [k for k in range(21) if k not in (3, 4, 10, 11)]
+    assert np.array_equal(dut[:, untouched], point[:, untouched])
+    assert aim_where_pressed(point, touch, touch) is point  # no lead: the very same array
 
 
 @pytest.mark.parametrize("kwargs", [{"references_s": -0.1}, {"press_s": float("nan")}, {"references_s": 11.0}])
