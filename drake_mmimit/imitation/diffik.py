@@ -19,9 +19,11 @@ uses the marker's point on the playing fingertip in place of the hand's centre, 
 teacher's hand and the robot's, and presses 8.5 mm deep (past the sounding point, short of
 the stop); the pad descends at most 0.03 m/s. That is the fair model-based rival of the
 learned controller: it sees what the learned one sees (measured in #14: ten white-key pairs
-note-accurate, peak press 0.76-1.51 N). With the fingertip's depth as well (#23), it follows the
-teacher's fingertip in three dimensions while not pressing, down onto the key with it; its
-timing (the references read ahead) is :mod:`drake_mmimit.imitation.timing`'s.
+note-accurate, peak press 0.76-1.51 N). Its timing (the references read ahead, a press begun
+its descent time early and aimed where the teacher pressed) is
+:mod:`drake_mmimit.imitation.timing`'s. Following the teacher's fingertip in depth as well
+(tried in #23) played F4 G4 as well but stalled short of sounding or struck twice on B4 C5 and
+D4 A4, and was taken out.
 """
 
 from __future__ import annotations
@@ -128,21 +130,6 @@ class DiffIKPlanner:
         x, y, z = self.X_WC[:3, :3].T @ (p_W - self.X_WC[:3, 3])
         return np.array([self.fx * x / z + self.cx, self.fy * y / z + self.cy])
 
-    def sounding_seconds(self) -> float:
-        """How long the pad takes to push a key from its top to where it sounds (s), at its
-        fastest descent: its lead for the touch reference's rises when it follows the teacher's
-        fingertip down in depth (the teacher's key sounds only that far into its press)."""
-        return K.KEY_SOUND_FRACTION * K.KEY_DIP / MAX_DESCENT_M_S
-
-    def camera_depth(self, p_W: np.ndarray) -> float:
-        """The world point's depth along the eye's optical axis (m)."""
-        return float(self.X_WC[:3, 2] @ (p_W - self.X_WC[:3, 3]))
-
-    def at_depth(self, pixel: np.ndarray, depth: float) -> np.ndarray:
-        """The world point on the eye's ray through ``pixel`` at ``depth`` along its axis."""
-        ray = np.array([(pixel[0] - self.cx) / self.fx, (pixel[1] - self.cy) / self.fy, 1.0])
-        return self.X_WC[:3, 3] + self.X_WC[:3, :3] @ (depth * ray)
-
     def back_project(self, pixel: np.ndarray, z: float) -> np.ndarray:
         """The world point at height z on the eye's ray through ``pixel``."""
         ray = self.X_WC[:3, :3] @ np.array([(pixel[0] - self.cx) / self.fx, (pixel[1] - self.cy) / self.fy, 1.0])
@@ -155,21 +142,12 @@ class DiffIKPlanner:
         vision: np.ndarray,
         vision_reference: np.ndarray,
         touch_reference: float,
-        depth: float | None = None,
-        depth_reference: float | None = None,
     ):
         """(V, J, target): the pad's wanted velocity (m/s), its Jacobian (3 x 7) at q and
         its target. The target: the reference pixel, moved by the tracker's offset from the
         model (the hand centre's projection less the tracked centre, so that the tracker's
         bias cancels), back-projected to the height the hand centre has when the pad is
-        above the keys (touch reference 0) or pressed into them (1), less the pad's offset.
-        With the fingertip's ``depth`` and ``depth_reference`` (m along the eye's axis, as
-        sensed), while the touch reference is 0 the reference pixel is taken at the reference's
-        depth (moved by the sensed depth's offset from the model likewise) in place of the
-        height above the keys: the baseline follows the teacher's fingertip in three
-        dimensions, down onto its key with it (#23); while it is 1 it presses as before (the
-        teacher's depth, read with 1 mm of noise, let it cross the key's release point and
-        strike again: measured)."""
+        above the keys (touch reference 0) or pressed into them (1), less the pad's offset."""
         self.plant.SetPositions(self.context, q)
         world = self.plant.world_frame()
         X_WH = self.hand.CalcPoseInWorld(self.context)
@@ -179,10 +157,7 @@ class DiffIKPlanner:
         # The teacher's hand is the robot's, held at its home orientation: its centre-to-pad
         # offset is the home pose's.
         to_centre = self.home_centre_minus_pad
-        if depth is not None and depth_reference is not None and touch_reference < 0.5:
-            target = self.at_depth(pixel, depth_reference + self.camera_depth(centre) - depth) - to_centre
-        else:
-            target = self.back_project(pixel, self.pad_height[int(touch_reference > 0.5)] + to_centre[2]) - to_centre
+        target = self.back_project(pixel, self.pad_height[int(touch_reference > 0.5)] + to_centre[2]) - to_centre
         J = self.plant.CalcJacobianTranslationalVelocity(
             self.context, JacobianWrtVariable.kV, self.hand, self.pad_in_hand, world, world
         )
@@ -199,11 +174,9 @@ class DiffIKPlanner:
         vision: np.ndarray,
         vision_reference: np.ndarray,
         touch_reference: float,
-        depth: float | None = None,
-        depth_reference: float | None = None,
     ) -> np.ndarray:
         """Joint velocities (rad/s) for the next control period."""
-        V, J, _ = self.task(q, vision, vision_reference, touch_reference, depth, depth_reference)
+        V, J, _ = self.task(q, vision, vision_reference, touch_reference)
         result = DoDifferentialInverseKinematics(q, self.v_zero, V, J, self.params)
         if result.status != DifferentialInverseKinematicsStatus.kSolutionFound or result.joint_velocities is None:
             return np.zeros_like(q)
@@ -219,10 +192,7 @@ class DiffIKImitationController(LeafSystem):
     coordinates, 2 each), ``vision_valid`` (1) and ``touch_reference`` (1); with ``visual`` =
     "fingertip" the same three for the fingertip's marker (``fingertip``,
     ``fingertip_reference``, ``fingertip_valid``), aimed with the marker's point and pressed
-    8.5 mm deep; with ``depth`` it also follows the teacher's fingertip in depth while the
-    touch reference is 0 (``fingertip_depth`` and its reference as inputs): on F4 G4 as good,
-    but on B4 C5 and D4 A4 it stalled short of sounding or struck twice (measured, #23), so the
-    pipelines build it without. The command and
+    8.5 mm deep. The command and
     its stamp are discrete state, updated at each tick (the DiffIK solve) and re-stamped at
     each send."""
 
@@ -235,11 +205,8 @@ class DiffIKImitationController(LeafSystem):
         start: float,
         constrained: list[int],
         visual: str = "vision",
-        depth: bool = False,
     ):
         super().__init__()
-        if depth and visual != "fingertip":
-            raise ConfigError("depth: expected the fingertip as the visual quantity (the depth is its marker's)")
         self._planner = DiffIKPlanner(scenario, period, constrained, aim=visual)
         self.planner = self._planner  # its model, for what a caller calibrates from it (#23)
         n = self._planner.plant.num_positions()
@@ -248,12 +215,6 @@ class DiffIKImitationController(LeafSystem):
         self._valid = self.DeclareVectorInputPort(f"{visual}_valid", 1)
         self._vision = self.DeclareVectorInputPort(f"{visual}_reference", 2)
         self._touch = self.DeclareVectorInputPort("touch_reference", 1)
-        self._depth = None
-        if depth:  # the fingertip's depth, sensed and demonstrated (normalised by the depth range)
-            near, far = scenario.senses.tracker.depth_range_m
-            self._depth_scale = (float(near), float(far) - float(near))
-            self._depth = self.DeclareVectorInputPort("fingertip_depth", 1)
-            self._depth_reference = self.DeclareVectorInputPort("fingertip_depth_reference", 1)
         self._command = self.DeclareDiscreteState(n)
         self._stamp = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(period, start, self._tick)
@@ -261,25 +222,15 @@ class DiffIKImitationController(LeafSystem):
         self.DeclareStateOutputPort("velocity", self._command)
         self.DeclareStateOutputPort("command_timestamp", self._stamp)
 
-    @property
-    def aims_in_depth(self) -> bool:
-        """Whether it follows the teacher's fingertip in depth as well as in the image."""
-        return self._depth is not None
-
     def _tick(self, context, discrete_state):
         if self._valid.Eval(context)[0] < 0.5:
             v = self._planner.v_zero  # no hand in sight: hold still
         else:
-            depths = (None, None)
-            if self._depth is not None:
-                near, span = self._depth_scale
-                depths = tuple(near + span * float(p.Eval(context)[0]) for p in (self._depth, self._depth_reference))
             v = self._planner.step(
                 self._q.Eval(context),
                 self._tracked.Eval(context),
                 self._vision.Eval(context),
                 float(self._touch.Eval(context)[0]),
-                *depths,
             )
         discrete_state.get_mutable_vector(self._command).SetFromVector(v)
         discrete_state.get_mutable_vector(self._stamp).SetAtIndex(0, context.get_time())

@@ -256,11 +256,6 @@ def _baseline(scenario: Scenario, senses) -> tuple[ImitationConfig, DiffIKImitat
         start=im.start_s,
         constrained=held,
         visual=visual,
-        # Aimed in the image alone, pressing at a height its model knows (the fingertip's depth,
-        # when imitated, is logged beside it): following the teacher's fingertip in depth too
-        # (DiffIKImitationController(depth=True)) played F4 G4 as well but stalled short of
-        # sounding or struck twice on B4 C5 and D4 A4 (#23's note).
-        depth=False,
     )
     return im, controller, {"joint_positions": senses.proprioception.GetOutputPort("position_sensed")}
 
@@ -274,12 +269,9 @@ def imitation_lookahead(scenario: Scenario, dataset, baseline: DiffIKImitationCo
     if im.lookahead == "off":
         return Lookahead()
     if baseline is not None:
-        # One period; the touch rises further by the time its pad takes to sound a key from its
-        # top (following the teacher down in depth) or to come down from above the keys (aimed
-        # at a height the touch reference chooses).
-        planner = baseline.planner
-        press = planner.sounding_seconds() if baseline.aims_in_depth else planner.descent_seconds()
-        return Lookahead(references_s=im.period, press_s=press)
+        # One period; the touch rises further by the time its pad takes to come down from above
+        # the keys to its press.
+        return Lookahead(references_s=im.period, press_s=baseline.planner.descent_seconds())
     return Lookahead(references_s=im.period + response_lag_s(dataset))
 
 
