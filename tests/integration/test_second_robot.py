@@ -234,15 +234,7 @@ def test_the_controller_references_and_inference_run_unchanged_on_the_planar_arm
         modality_ports={"vision": ports["vision"], "proprioception": ports["proprioception"]},
         validity_ports={"vision": ports["vision_valid"]},
         velocity_input=ports["velocity"],
-        settings=ImitationConfig(
-            modalities=["vision"],
-            constrained_joints=[],
-            search=SearchSettings(
-                NeighbourSettings(k_nearest=20, include_return=True), SolveSettings(solver="jacobian")
-            ),
-            period=0.2,
-            start_s=start,
-        ),
+        settings=_planar_settings(start),
         log_ports={"inferred": inference.GetOutputPort("vision_estimate")},
     )
     assert isinstance(dut.controller, RangeSearchImitationController) and dut.rows == {"vision": None}
@@ -260,6 +252,18 @@ def test_the_controller_references_and_inference_run_unchanged_on_the_planar_arm
     assert np.all(np.isfinite(logged["inferred"])) and np.dot(inferred_change, sensed_change) > 0
 
 
+def _planar_settings(start: float) -> ImitationConfig:
+    """The planar arm's imitation: its hand in the image, the 20 nearest changes (returns too)
+    fitting the local map, every 0.2 s from ``start``."""
+    return ImitationConfig(
+        modalities=["vision"],
+        constrained_joints=[],
+        search=SearchSettings(NeighbourSettings(k_nearest=20, include_return=True), SolveSettings(solver="jacobian")),
+        period=0.2,
+        start_s=start,
+    )
+
+
 def _planar_imitation(tmp_path, dataset, s0, lookahead) -> dict[str, np.ndarray]:
     """The planar arm imitating a ramp of its hand in the image (as above), reading its
     references ``lookahead`` ahead (None: as every caller did before #23)."""
@@ -275,15 +279,7 @@ def _planar_imitation(tmp_path, dataset, s0, lookahead) -> dict[str, np.ndarray]
         modality_ports={"vision": ports["vision"]},
         validity_ports={"vision": ports["vision_valid"]},
         velocity_input=ports["velocity"],
-        settings=ImitationConfig(
-            modalities=["vision"],
-            constrained_joints=[],
-            search=SearchSettings(
-                NeighbourSettings(k_nearest=20, include_return=True), SolveSettings(solver="jacobian")
-            ),
-            period=0.2,
-            start_s=0.4,
-        ),
+        settings=_planar_settings(0.4),
         **extra,
     )
     simulator = Simulator(builder.Build())
