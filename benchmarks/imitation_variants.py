@@ -121,10 +121,7 @@ def _one(
         visual = ["fingertip", "fingertip_depth"] if variant == "diffik_fingertip" else ["vision"]
         scenario.imitation.modalities = ["proprioception", *visual, "touch"]
     else:
-        preset = Variant(variant)
-        scenario.imitation.search = preset.search
-        scenario.imitation.modalities = preset.modalities
-        scenario.imitation.lookahead = preset.lookahead
+        Variant(variant).apply(scenario.imitation)
     scenario.imitation.lock_constrained_joints = lock
     scenario.imitation.dead_skin = dead_skin
     scenario.imitation.infer_touch = dead_skin
@@ -215,10 +212,12 @@ def table(results: dict[tuple[str, str], list[dict]]) -> tuple[list[dict], str]:
     md += ["", "| variant | note-accurate, all tasks | windows right, all tasks |", "|---|---|---|"]
     md += [f"| {v} | {t[0]}/{t[1]} | {t[2]}/{t[3]} |" for v, t in totals.items()]
     md.append("")
+    im = Scenario().imitation
     md.append(
-        "Medians over runs. note-accurate: each teacher press's window (+-1 s) sounds its key once, released "
-        "by the window's end, and nothing else sounds; on the beat: note-accurate with every onset within 0.25 s "
-        "of the teacher's; onset and release errors: the robot's less the teacher's, over every window's note."
+        f"Medians over runs. note-accurate: each teacher press's window (+-{im.score_tolerance_s:g} s) sounds its "
+        "key once, released by the window's end, and nothing else sounds; on the beat: note-accurate with every "
+        f"onset within {im.beat_tolerance_s:g} s of the teacher's; onset and release errors: the robot's less the "
+        "teacher's, over every window's note."
     )
     return rows, "\n".join(md) + "\n"
 

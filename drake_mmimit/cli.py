@@ -113,10 +113,7 @@ def _apply_imitation_options(scenario: Scenario, args) -> None:
     if getattr(args, "controller", None):
         scenario.imitation.controller = args.controller
     if args.variant is not None:
-        preset = Variant(args.variant)
-        scenario.imitation.search = preset.search
-        scenario.imitation.modalities = preset.modalities
-        scenario.imitation.lookahead = preset.lookahead
+        Variant(args.variant).apply(scenario.imitation)
     if args.radius is not None:
         scenario.imitation.search.neighbours.radius = args.radius
     if getattr(args, "lock_joint", False):

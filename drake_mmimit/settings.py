@@ -9,6 +9,7 @@ Plain data with its own checks, below both the scenario (whose imitation default
 are) and the pure search that uses them; pure numpy.
 """
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -70,7 +71,8 @@ class NeighbourSettings:
     dataset: the local sensorimotor map there, wherever the wanted change points).
     ``include_return`` adds each primitive's return stroke (-v_i and its effect) as a column.
     ``row_weights`` maps a modality to the weight of its rows in the search and the solve
-    (default 1).
+    (default 1; with ``near="posture"`` the search is over postures, and the weights act in the
+    solve only).
     """
 
     radius: float = 0.3
@@ -220,6 +222,13 @@ class ImitationPreset:
     search: SearchSettings
     modalities: list[str] = field(default_factory=lambda: list(PAPER_MODALITIES))
     lookahead: str = "off"
+
+    def apply(self, imitation) -> None:
+        """Sets an ``ImitationConfig``'s search, modalities and lookahead to this variant's (the
+        one way a variant is chosen: the CLI, the experiments and the benchmarks call it)."""
+        imitation.search = copy.deepcopy(self.search)
+        imitation.modalities = list(self.modalities)
+        imitation.lookahead = self.lookahead
 
 
 def _knn20(**kwargs) -> NeighbourSettings:

@@ -67,9 +67,7 @@ def as_before_trial_noise(scenario):
     scenario.arm.max_following_error_deg = 10.0
     from drake_mmimit.settings import Variant
 
-    preset = Variant("knn20_fingertip")
-    scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
-    scenario.imitation.lookahead = "off"  # #23's lookahead, off: lead 0 is the code before it
+    Variant("knn20_fingertip").apply(scenario.imitation)  # its lookahead "off": lead 0, the code before #23
     return scenario
 
 

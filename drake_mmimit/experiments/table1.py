@@ -162,10 +162,8 @@ def run_table1(
     """Runs (or resumes) Table I in ``out``; returns its rows. ``rows``: (label, N, r) of
     each row (default :data:`ROWS`; a smaller table for a quick look, e.g. in a notebook)."""
     check_repetitions(repetitions)
-    preset = Variant(variant)
     scenario = copy.deepcopy(scenario)
-    scenario.imitation.search = preset.search
-    scenario.imitation.modalities = preset.modalities
+    Variant(variant).apply(scenario.imitation)
     scenario.imitation.controller = "range_search"
     run = StartRepetitions(
         "table1",

@@ -159,15 +159,14 @@ def test_with_the_skin_dead_the_one_note_task_is_played_and_inferred_touch_agree
     assert result.note_accurate, result.score.verdict()  # it played F4, with the skin dead
     assert percent["executed"] < 14.8 and summary["touch_error_percent"] == percent
     assert result.true_touch is not None and result.inferred_touch is not None
-    preset = Variant("knn20_fingertip")
-    scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
+    Variant("knn20_fingertip").apply(scenario.imitation)
     rowed = imitate(explored.dataset, one_note, scenario, progress=False, record=False).touch_error_percent()
     print(f"III-C touch error, knn20_fingertip: {rowed}")
     assert rowed["inferred_agrees_with_reference"] >= 80.0, rowed
 
 
 def test_the_baseline_aimed_at_the_sensed_fingertip_plays_the_two_notes_note_accurately_and_gently(demonstration):
-    """Issue #14, must-show 3 (one of its pairs; benchmarks/key_pairs.py plays ten): DiffIK
+    """Issue #14, must-show 3 (one of its pairs; benchmarks/imitation_variants.py plays pairs across the octave): DiffIK
     aims the pad with the fingertip's marker as the eye sees it, on the teacher's and on the
     robot's hand, and presses 8.5 mm (past the sounding point, short of the stop)."""
     scenario = Scenario()
@@ -187,8 +186,7 @@ def test_the_fingertip_variant_imitates_the_marker_from_what_babbling_learned(ex
     centre: the dataset has the marker's block, the controller follows the teacher's marker."""
     assert explored.dataset.blocks["fingertip"].shape == (2, 50)
     scenario = Scenario()
-    preset = Variant("knn20_fingertip")
-    scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
+    Variant("knn20_fingertip").apply(scenario.imitation)
     result = imitate(explored.dataset, demonstration, scenario, progress=False, record=False)
     assert result.visual == "fingertip" and result.void_searches == 0
     assert 0.0 < result.summary()["fingertip_seen_percent"] <= 100.0  # how often the marker was seen

@@ -20,8 +20,7 @@ def small():
 
     scenario = short_scenario(Scenario())
     # Learning while playing searches by the wanted change: the default of #14-#17.
-    preset = Variant("knn20_fingertip")
-    scenario.imitation.search, scenario.imitation.modalities = preset.search, preset.modalities
+    Variant("knn20_fingertip").apply(scenario.imitation)
     dataset = run_exploration(scenario, 6, progress=False).dataset
     demonstration = run_demonstration(scenario, progress=False).demonstration
     return scenario, dataset, demonstration
