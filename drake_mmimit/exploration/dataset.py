@@ -216,7 +216,10 @@ class SensorimotorDataset:
             raise DatasetError(f"duration: cannot merge primitives of {other.duration} s into {self.duration} s")
         if bool(other.return_blocks) != bool(self.return_blocks):
             raise DatasetError("return_blocks: one dataset has return strokes and the other not")
-        starts = self.has_starts and other.has_starts  # kept only when both record them
+        # Where the strokes started is kept only when both record it alike (returns' too).
+        starts = (
+            self.has_starts and other.has_starts and bool(self.return_start_blocks) == bool(other.return_start_blocks)
+        )
         return SensorimotorDataset(
             blocks={n: np.hstack([self.blocks[n], other.blocks[n]]) for n in self.modalities},
             A=np.hstack([self.A, other.A]),

@@ -180,6 +180,25 @@ def test_merge_concatenates_columns_of_the_same_robot():
         a.merge(other)
 
 
+def test_merge_keeps_where_the_strokes_started_only_when_both_record_it_alike():
+    def with_starts(d, returns=True):
+        d.start_blocks = {n: b + 1.0 for n, b in d.blocks.items()}
+        d.return_start_blocks = {n: b - 1.0 for n, b in d.return_blocks.items()} if returns else {}
+        return d
+
+    a, b = with_starts(_dataset(4, seed=1)), with_starts(_dataset(3, seed=2))
+    m = a.merge(b)
+    assert m.has_starts and m.return_start_blocks.keys() == a.return_start_blocks.keys()
+    for n in a.modalities:
+        np.testing.assert_array_equal(m.start_blocks[n][:, 4:], b.start_blocks[n])
+    # One without its returns' starts (the merge raised a KeyError before): no starts kept.
+    half = a.merge(with_starts(_dataset(3, seed=2), returns=False))
+    assert not half.has_starts and not half.return_start_blocks
+    none = _dataset(3, seed=2)
+    none.start_blocks, none.return_start_blocks = {}, {}
+    assert not a.merge(none).has_starts
+
+
 def test_missing_dataset_file_names_it(tmp_path):
     with pytest.raises(DatasetError, match="does not exist"):
         SensorimotorDataset.load(tmp_path / "nope.npz")
