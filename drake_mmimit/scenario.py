@@ -564,7 +564,8 @@ class ImitationConfig:
     or void, the range search babbles small probes and adds their columns.
     ``lookahead`` (#23): "learned" reads the references a lead ahead, the range search's one
     control period plus the arm's response lag learned from its babbling, the baseline's one
-    period plus the time its pad takes to descend (:mod:`drake_mmimit.imitation.timing`); "off"
+    period, and its touch reference's rises further by the time its pad takes to descend
+    (:mod:`drake_mmimit.imitation.timing`); "off"
     reads them at their own time (the paper's; ``Variant("paper")`` keeps it).
     ``beat_tolerance_s``: how far a note may start from the teacher's and be on the beat.
     """
@@ -629,6 +630,24 @@ class ImitationConfig:
                 "false with search.neighbours.near 'posture' (learning while playing searches by the wanted change; "
                 "use a variant such as knn20_fingertip)",
                 True,
+            )
+        if (
+            self.controller == "range_search"
+            and self.search.neighbours.near == "posture"
+            and "proprioception" not in self.modalities
+        ):
+            _fail(
+                prefix,
+                "modalities",
+                "proprioception among them with search.neighbours.near 'posture' (the posture is what it senses)",
+                self.modalities,
+            )
+        if self.inference.neighbours.near == "posture":
+            _fail(
+                prefix,
+                "inference.neighbours.near",
+                "'displacement' (touch is inferred from the change of proprioception)",
+                "posture",
             )
         phased = self.controller == "range_search" and self.search.press.mode == "phase"
         if phased and not {"fingertip", "fingertip_depth", "touch"} <= set(self.modalities):

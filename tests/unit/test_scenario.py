@@ -49,6 +49,12 @@ from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
         ("eye: {camera: {height: tall}}", "eye.camera.height: expected a whole number"),
         ("plant_config: {time_step: x}", "plant_config.time_step: expected a number"),
         ("arm: {locked_joints: 3}", "arm.locked_joints: expected a list of strings"),
+        # Settings that parse but cannot run together (#22).
+        (
+            "imitation: {modalities: [fingertip, fingertip_depth, touch], search: {press: {mode: row}}}",
+            "imitation.modalities: expected proprioception among them with search.neighbours.near 'posture'",
+        ),
+        ("imitation: {inference: {neighbours: {near: posture}}}", "imitation.inference.neighbours.near"),
         # Unknown keys, nested too.
         ("senses: {skin: {blinking: 0.1}}", "senses.skin.blinking: unknown key"),
         ("eye: {camera: {widht: 100}}", "eye.camera.widht: unknown key"),
