@@ -313,7 +313,7 @@ def bench_diffik(Ns=(50, 200, 1_000, 10_000), busy: bool = True) -> list[dict]:
     for variant, visual in pairs:
         diffik, dctx = _diffik(visual)
         # Drake's solve alone, on the same task (our target and Jacobian computed beforehand).
-        planner = diffik._planner
+        planner = diffik.planner
         q = np.deg2rad(Scenario().arm.home_deg)
         V, J, _ = planner.task(q, np.array([0.48, 0.60]), np.array([0.45, 0.62]), 0.0)
         samples = []

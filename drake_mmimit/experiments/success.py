@@ -23,6 +23,8 @@ import io
 from concurrent.futures import Executor
 from pathlib import Path
 
+import numpy as np
+
 from drake_mmimit.experiments.repetitions import StartRepetitions
 from drake_mmimit.experiments.stats import wilson_interval
 from drake_mmimit.io import write_bytes_atomic, write_json_atomic, write_text_atomic
@@ -87,9 +89,9 @@ def success_summary(results: list[dict]) -> dict:
         "note_accurate_wilson95": list(wilson_interval(strict, n)),
         "on_the_beat": beat,
         "on_the_beat_wilson95": list(wilson_interval(beat, n)),
-        "median_onset_error_s": onsets[len(onsets) // 2] if onsets else None,
+        "median_onset_error_s": float(np.median(onsets)) if onsets else None,
         "pooled_tick_f1": 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else 1.0,
-        "median_peak_press_force_n": forces[len(forces) // 2] if forces else 0.0,
+        "median_peak_press_force_n": float(np.median(forces)) if forces else 0.0,
         "repetitions": n,
         "successes": wins,
         "rate": wins / n,

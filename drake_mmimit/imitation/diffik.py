@@ -207,9 +207,9 @@ class DiffIKImitationController(LeafSystem):
         visual: str = "vision",
     ):
         super().__init__()
-        self._planner = DiffIKPlanner(scenario, period, constrained, aim=visual)
-        self.planner = self._planner  # its model, for what a caller calibrates from it (#23)
-        n = self._planner.plant.num_positions()
+        # Its model, public: a caller calibrates from it (the lookahead, #23).
+        self.planner = DiffIKPlanner(scenario, period, constrained, aim=visual)
+        n = self.planner.plant.num_positions()
         self._q = self.DeclareVectorInputPort("joint_positions", n)
         self._tracked = self.DeclareVectorInputPort(visual, 2)
         self._valid = self.DeclareVectorInputPort(f"{visual}_valid", 1)
@@ -224,9 +224,9 @@ class DiffIKImitationController(LeafSystem):
 
     def _tick(self, context, discrete_state):
         if self._valid.Eval(context)[0] < 0.5:
-            v = self._planner.v_zero  # no hand in sight: hold still
+            v = self.planner.v_zero  # no hand in sight: hold still
         else:
-            v = self._planner.step(
+            v = self.planner.step(
                 self._q.Eval(context),
                 self._tracked.Eval(context),
                 self._vision.Eval(context),

@@ -109,8 +109,9 @@ def learn_press_direction(
 ) -> PressDirection:
     """The press direction on the solve's ``rows``, from the babbled strokes whose touch turned
     on (their mean change) and off (less their mean change), first half-strokes and, with
-    ``include_return``, the returns; on the fingertip's rows only. Without any such stroke:
-    straight away from the eye in depth (said by ``onsets`` = ``releases`` = 0)."""
+    ``include_return``, the returns; on the fingertip's rows only. Without any such stroke, or
+    when they do not go away from the eye on the whole: straight away from the eye in depth
+    (``onsets`` and ``releases`` still count the strokes found)."""
     if "touch" not in dataset.blocks:
         raise DatasetError("touch: the press direction is learned from the strokes that made touch (babble with it)")
     blocks = [(dataset.blocks, dataset.valid)]

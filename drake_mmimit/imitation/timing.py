@@ -51,7 +51,8 @@ def response_lag_s(dataset: SensorimotorDataset) -> float:
     """How late the arm answers a velocity command, learned from babbling (s): a joint
     commanded v over a half-stroke d/2 and answering tau late moved v (d/2 - tau) by its end,
     so tau = d/2 - dq / v for each joint and stroke commanded at least
-    :data:`MIN_TIMED_VELOCITY` and touching nothing (a key would have held it); the median of
+    :data:`MIN_TIMED_VELOCITY` and whose touch did not change (one that made or lost touch met
+    a key, which held it; one that stayed on a key throughout is not told apart); the median of
     them (0 when nothing can be timed, or for a dataset without proprioception)."""
     if "proprioception" not in dataset.blocks or dataset.blocks["proprioception"].shape[0] != dataset.J:
         return 0.0

@@ -107,24 +107,27 @@ def _references(
     builder, demonstration, rows, held, start, start_proprioception, lookahead: Lookahead, suffix: str = "reference"
 ) -> dict[str, LeafSystem]:
     references = {}
-    touch = touch_led = None
-    onsets = None
-    if "touch" in rows and lookahead.press_s > 0.0 and demonstration.touch is not None:
-        breaks, touch = demonstration.reference("touch", start=start - lookahead.references_s)
-        # The teacher's keys went down at its key events (the samples' clock), on the breaks'.
-        shift = breaks[0] - demonstration.times[demonstration.first_valid()]
-        onsets = np.array([e.on for e in demonstration.key_events]) + shift
-        _, touch_led = lead_touch_rises(breaks, touch, lookahead.press_s, onsets)
+    touch = None  # the touch reference at its own time and as read ahead, on its breaks
+    if "touch" in rows and demonstration.touch is not None:
+        breaks, at_own_time = demonstration.reference("touch", start=start - lookahead.references_s)
+        onsets = None
+        if lookahead.press_s > 0.0:
+            # The teacher's keys went down at its key events (the samples' clock), on the breaks'.
+            shift = breaks[0] - demonstration.times[demonstration.first_valid()]
+            onsets = np.array([e.on for e in demonstration.key_events]) + shift
+        _, led = lead_touch_rises(breaks, at_own_time, lookahead.press_s, onsets)
+        touch = (breaks, at_own_time, led)
     for name in DEMONSTRATED:
         if name in rows:
             if getattr(demonstration, name, None) is None:
                 raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
             # Read ahead: the reference at t is the demonstration's at t + the lead (#23).
-            breaks, values = demonstration.reference(name, start=start - lookahead.references_s)
             if name == "touch":
-                breaks, values = lead_touch_rises(breaks, values, lookahead.press_s, onsets)
-            elif touch is not None and name in VISUAL:  # a press begun early aims where the teacher's was
-                values = aim_where_pressed(values, touch, touch_led)
+                breaks, _, values = touch
+            else:
+                breaks, values = demonstration.reference(name, start=start - lookahead.references_s)
+                if touch is not None and name in VISUAL:  # a press begun early aims where the teacher's was
+                    values = aim_where_pressed(values, touch[1], touch[2])
             trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, values)
             references[name] = builder.AddNamedSystem(f"{name}_{suffix}", TrajectorySource(trajectory))
     if "proprioception" in rows:

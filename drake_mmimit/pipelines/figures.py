@@ -20,6 +20,7 @@ from mpl_toolkits.axes_grid1.inset_locator import inset_axes, mark_inset
 from scipy.spatial import ConvexHull
 
 from drake_mmimit.exploration.wiring import ExplorationRun
+from drake_mmimit.imitation.press import DESCEND, HOLD, LIFT, PHASE_NAMES
 
 P_TILDE = "p\u0303"  # p with a tilde: the paper's binarised touch
 
@@ -37,11 +38,12 @@ def _subplots(nrows: int = 1, ncols: int = 1, *, figsize, **kwargs):
     return fig, fig.subplots(nrows, ncols, **kwargs)
 
 
-def _vision_px(run: ExplorationRun) -> np.ndarray | None:
-    if "vision" not in run.signals or run.image_size is None:
+def _signal_px(run: ExplorationRun, name: str = "vision") -> np.ndarray | None:
+    """A tracked point's path in pixels (the hand's centre by default), NaN where not seen."""
+    if name not in run.signals or run.image_size is None:
         return None
-    xy = run.signals["vision"] * np.asarray(run.image_size, float)
-    xy[~run.valid("vision")] = np.nan  # the tracker held its last value: do not draw it
+    xy = run.signals[name] * np.asarray(run.image_size, float)
+    xy[~run.valid(name)] = np.nan  # the tracker held its last value: do not draw it
     return xy
 
 
@@ -52,7 +54,7 @@ def figure_2(run: ExplorationRun) -> bytes:
     d = run.dataset
     t = run.times
     names = d.joint_names
-    vision = _vision_px(run)
+    vision = _signal_px(run)
     panels = ["command"]
     if "proprioception" in run.signals:
         panels.append("proprioception")
@@ -102,14 +104,6 @@ def figure_2(run: ExplorationRun) -> bytes:
     return png(fig)
 
 
-def _signal_px(run: ExplorationRun, name: str) -> np.ndarray | None:
-    if name not in run.signals or run.image_size is None:
-        return None
-    xy = run.signals[name] * np.asarray(run.image_size, float)
-    xy[~run.valid(name)] = np.nan  # the tracker held its last value: do not draw it
-    return xy
-
-
 def figure_4(
     run: ExplorationRun, demonstrated_px: np.ndarray | None = None, keys_px: dict[str, np.ndarray] | None = None
 ) -> bytes:
@@ -120,7 +114,7 @@ def figure_4(
     a second panel draws its trajectories, the region they cover (their convex hull) and, with
     ``keys_px`` (note -> its key's pressing point in the image, px), the keys: what of the
     keyboard babbling covered (#22)."""
-    vision = _vision_px(run)
+    vision = _signal_px(run)
     if vision is None:
         raise ValueError("figure_4: the run recorded no vision (or no image size)")
     fingertip = _signal_px(run, "fingertip")
@@ -282,7 +276,8 @@ def figure_5(result) -> bytes:
 
 
 #: The press's phases (drake_mmimit.imitation.press) as Fig. 5 shades them: follow unshaded.
-PHASE_COLOURS = {1: ("tab:orange", "descend"), 2: ("tab:green", "hold"), 3: ("tab:purple", "lift")}
+_SHADES = ((DESCEND, "tab:orange"), (HOLD, "tab:green"), (LIFT, "tab:purple"))
+PHASE_COLOURS = {code: (colour, PHASE_NAMES[code]) for code, colour in _SHADES}
 
 
 def _shade_phases(ax, t: np.ndarray, phase: np.ndarray) -> None:
