@@ -4,6 +4,7 @@ representations (Zambelli & Demiris, IROS 2016) on Drake."""
 from __future__ import annotations
 
 import argparse
+import math
 import subprocess
 import sys
 import time
@@ -13,6 +14,14 @@ from pathlib import Path
 
 from pydrake.geometry import Meshcat
 
+from drake_mmimit.bounds import (
+    MAX_PIECE_S,
+    MAX_PRIMITIVE_S,
+    MAX_PRIMITIVES,
+    MAX_REPETITIONS,
+    MAX_TEMPO_BPM,
+    MAX_WORKERS,
+)
 from drake_mmimit.errors import ConfigError, InputError
 from drake_mmimit.experiments.inference import inference_line, inference_scenario, run_inference
 from drake_mmimit.experiments.primitives import DEFAULT_NS, learning_curve_table, run_learning_curve
@@ -24,6 +33,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import check_output_dir, removed_if_refused
 from drake_mmimit.melody import MELODIES, parse_melody
+from drake_mmimit.music import read_midi_piece
 from drake_mmimit.pipelines.demonstrate import record_demonstration, run_demonstration, write_demonstration
 from drake_mmimit.pipelines.explore import babbling_segments, run_exploration, write_exploration
 from drake_mmimit.pipelines.imitate import imitate, write_imitation
@@ -42,7 +52,7 @@ def _positive_float(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not value > 0:
+    if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
     return value
 
@@ -55,6 +65,35 @@ def _positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
     return value
+
+
+def _at_most(parse: Callable[[str], float], bound: float, unit: str, why: str) -> Callable[[str], float]:
+    """An option type: ``parse`` and at most ``bound`` (issue #27: a value that would take
+    hours is refused where it enters, in one line naming the option and the bound)."""
+
+    def checked(text: str):
+        value = parse(text)
+        if value > bound:
+            raise argparse.ArgumentTypeError(f"expected at most {bound:g} {unit} ({why}), got {text!r}")
+        return value
+
+    return checked
+
+
+def _tempo(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected beats a minute in (0, {MAX_TEMPO_BPM:g}], got {text!r}") from None
+    if not (math.isfinite(value) and 0 < value <= MAX_TEMPO_BPM):
+        raise argparse.ArgumentTypeError(f"expected beats a minute in (0, {MAX_TEMPO_BPM:g}], got {text!r}")
+    return value
+
+
+_seconds = _at_most(_positive_float, MAX_PIECE_S, "s", "a run that long takes about as long again here")
+_primitives = _at_most(_positive_int, MAX_PRIMITIVES, "primitives", "about an hour of babbling here")
+_repetitions = _at_most(_positive_int, MAX_REPETITIONS, "repetitions", "each babbles and imitates anew")
+_workers = _at_most(_positive_int, MAX_WORKERS, "processes", "the machine's cores are far fewer")
 
 
 def _live_meshcat(args) -> Meshcat | None:
@@ -188,13 +227,22 @@ def _print_imitation(summary: dict) -> None:
 
 
 def _apply_melody(scenario: Scenario, args) -> None:
-    """``--melody``: the teacher plays it (a shipped name or notes), recorded for as long
-    as its path takes (N_target grows with it); refused in one line before anything runs."""
-    if getattr(args, "melody", None) is None:
-        return
-    notes = parse_melody(args.melody, "--melody")
-    scenario.demonstration.keys = [n.text() for n in notes]
-    scenario.demonstration.points = 0
+    """``--melody`` or ``--midi``, and ``--tempo``: the teacher plays the piece (a shipped
+    name, notes, or a MIDI file's line at its own tempo), recorded for as long as its path
+    takes (N_target grows with it); refused in one line before anything runs."""
+    melody, midi, tempo = (getattr(args, name, None) for name in ("melody", "midi", "tempo"))
+    if melody is not None and midi is not None:
+        raise ConfigError("--melody, --midi: expected one of them (the piece the teacher plays), got both")
+    demo = scenario.demonstration
+    if midi is not None:
+        piece = read_midi_piece(midi, args.midi_track, args.transpose_octaves)
+        print(f"the piece: {piece.describe()}" + (f", played at --tempo {tempo:g}" if tempo else ""))
+        demo.keys, demo.tempo_bpm, demo.points = piece.tokens, piece.tempo_bpm, 0
+    elif melody is not None:
+        notes = parse_melody(melody, "--melody", "beats" if tempo else "seconds")
+        demo.keys, demo.points = [n.text() for n in notes], 0
+    if tempo is not None:
+        demo.tempo_bpm, demo.points = tempo, 0
 
 
 def _cmd_demonstrate(args) -> int:
@@ -373,15 +421,42 @@ OUT = _option("--out", required=True, help="output folder (created if needed)")
 SCENARIO = _option("--scenario", default=None, help="scenario YAML (default: the built-in scenario)")
 MESHCAT = _option("--meshcat", action="store_true", help="also serve a live Meshcat view on localhost")
 COMMON = [OUT, SCENARIO, MESHCAT]
-MELODY = _option(
-    "--melody",
-    default=None,
-    help=f"what the teacher plays: notes of the octave C4-C5 (black keys with #), each with an optional "
-    f"':seconds' hold (default: demonstration.hold_s, 3 s), R for a rest, e.g. \"E4 D4 C4 D4 E4 E4 E4\"; "
-    f"or a shipped melody: {', '.join(sorted(MELODIES))} (default: the scenario's keys)",
-)
+MELODY = [
+    _option(
+        "--melody",
+        default=None,
+        help=f"what the teacher plays: notes of the octave C4-C5 (black keys with #), each with an optional "
+        f"':value' (seconds of hold, default demonstration.hold_s, 3 s; in beats with --tempo, default 1), R for "
+        f'a rest, e.g. "E4 D4 C4 D4 E4 E4 E4:2"; or a shipped melody: {", ".join(sorted(MELODIES))} '
+        "(default: the scenario's keys)",
+    ),
+    _option(
+        "--tempo",
+        type=_tempo,
+        default=None,
+        help="play the piece at this many beats a minute, its values in beats, each note pressed on its beat "
+        "(default: the paper's slow task, values in seconds; with --midi, the file's tempo)",
+    ),
+    _option(
+        "--midi",
+        default=None,
+        help="a MIDI file (.mid) whose monophonic line in the octave C4-C5 the teacher plays, at the file's tempo",
+    ),
+    _option(
+        "--midi-track",
+        type=int,
+        default=None,
+        help="with --midi: which of its tracks holding notes (0, 1, ...; default: the only one)",
+    ),
+    _option(
+        "--transpose-octaves",
+        type=int,
+        default=0,
+        help="with --midi: move every note this many octaves up (negative: down) to fit the octave",
+    ),
+]
 SEED = _option("--seed", type=int, default=None, help="the scenario's random_seed; default: scenario's")
-PRIMITIVES = _option("--primitives", type=_positive_int, default=50, help="N, primitives per exploration")
+PRIMITIVES = _option("--primitives", type=_primitives, default=50, help="N, primitives per exploration")
 CONTROLLER = _option(
     "--controller",
     choices=("range_search", "diffik"),
@@ -423,9 +498,9 @@ def _experiment_options(repetitions: int) -> list:
     return [
         _option("--out", required=True, help="output folder (created if needed; rerun to resume)"),
         SCENARIO,
-        _option("--repetitions", type=_positive_int, default=repetitions, help="repetitions (seeds)"),
+        _option("--repetitions", type=_repetitions, default=repetitions, help="repetitions (seeds)"),
         _option("--seed", type=int, default=None, help="the first repetition's seed; default: scenario's"),
-        _option("--workers", type=_positive_int, default=1, help="local worker processes"),
+        _option("--workers", type=_workers, default=1, help="local worker processes"),
         _option("--dask", default=None, help="a Dask scheduler address (tcp://host:port) to run on instead"),
         _option(
             "--datasets",
@@ -493,7 +568,7 @@ EXPERIMENTS = [
             *_experiment_options(10),
             PRIMITIVES,
             _option("--key", default="F4", help="the note held"),
-            _option("--hold", type=_positive_float, default=12.0, help="how long the teacher holds it (s)"),
+            _option("--hold", type=_seconds, default=12.0, help="how long the teacher holds it (s)"),
         ],
         _cmd_experiment_inference,
         NO_IMITATION_OPTIONS,
@@ -505,7 +580,7 @@ EXPERIMENTS = [
         "each N uses the first N).\nWrites learning_curve.json, .csv, .md and .png.",
         [
             *_experiment_options(10),
-            _option("--primitives", type=_positive_int, nargs="+", default=list(DEFAULT_NS), help="the values of N"),
+            _option("--primitives", type=_primitives, nargs="+", default=list(DEFAULT_NS), help="the values of N"),
             *IMITATION,
         ],
         _cmd_experiment_primitives,
@@ -527,7 +602,7 @@ COMMANDS = [
         "Simulate the iCub arm, keyboard and left eye at the home pose while the middle finger presses the key "
         "below it once.\nWrites eye.png (the eye's raw image), eye_tracked.png (with the tracked hand marked), "
         "hand_track.csv, scene.html (an offline Meshcat replay) and scene.json.",
-        [_option("--seconds", type=_positive_float, default=2.0, help="simulated time (s)"), *COMMON],
+        [_option("--seconds", type=_seconds, default=2.0, help="simulated time (s)"), *COMMON],
         _cmd_scene,
     ),
     Command(
@@ -537,10 +612,10 @@ COMMANDS = [
         "and touch: S (Eq. 2-5) and A (Eq. 6).\nWrites dataset.npz, fig2_exploration.png, "
         "fig4_visual_trajectories.png and exploration.json.",
         [
-            _option("--primitives", type=_positive_int, required=True, help="N, the number of primitives"),
+            _option("--primitives", type=_primitives, required=True, help="N, the number of primitives"),
             _option(
                 "--duration",
-                type=_positive_float,
+                type=_at_most(_positive_float, MAX_PRIMITIVE_S, "s", "a primitive is a few seconds"),
                 default=None,
                 help="d, each primitive's duration (s); default: scenario's",
             ),
@@ -558,14 +633,14 @@ COMMANDS = [
         "result.json, fig5_imitation.png, piano_roll.png, eye.mp4 and piano.html.",
         [
             *COMMON,
-            _option("--primitives", type=_positive_int, default=50, help="N, the number of babbling primitives"),
+            _option("--primitives", type=_primitives, default=50, help="N, the number of babbling primitives"),
             SEED,
             _option("--dataset", default=None, help="a dataset.npz to use instead of exploring"),
             _option("--demonstration", default=None, help="a demonstration.npz to use instead of demonstrating"),
-            MELODY,
+            *MELODY,
             _option(
                 "--workers",
-                type=_positive_int,
+                type=_workers,
                 default=2,
                 help="processes for the demonstration beside the babbling and the babbling's segments "
                 "(1: all in this one; the numbers are the same)",
@@ -579,7 +654,7 @@ COMMANDS = [
         "the teacher plays the scenario's two notes in front of the robot's eye",
         "Simulate the teacher's demonstration (paper III) and record it as the robot sees it.\n"
         "Writes demonstration.npz, demonstration_eye.mp4 and demonstration.json.",
-        [*COMMON, MELODY],
+        [*COMMON, *MELODY],
         _cmd_demonstrate,
     ),
     Command(

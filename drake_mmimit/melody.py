@@ -9,8 +9,15 @@ one token per note or rest, separated by spaces:
 - ``E4:1.5``: the same key held for 1.5 s;
 - ``R`` or ``R:2``: a rest, the hand lifted above the keys, for ``hold_s`` or 2 s.
 
+That is the paper's slow task, in seconds. **At a tempo** (issue #27: ``demonstration.tempo_bpm``,
+``--tempo 60``) the values are note values in beats instead, as a score writes them: ``E4`` is a
+crotchet (one beat), ``E4:0.5`` a quaver, ``E4:2`` a minim, ``R:1`` a crotchet rest; the teacher
+presses each note on its beat (:func:`drake_mmimit.imitation.demonstration.teacher_pad_path`).
+
 A repeated note is pressed twice: the finger lifts between the two presses (the key
-releases). :data:`MELODIES` holds the shipped ones, by name.
+releases). :data:`MELODIES` holds the shipped ones, by name. A piece of more than
+:data:`~drake_mmimit.bounds.MAX_NOTES` notes, or a value longer than a run may last, is a
+one-line error before anything is allocated.
 """
 
 from __future__ import annotations
@@ -19,10 +26,11 @@ import math
 import re
 from dataclasses import dataclass
 
+from drake_mmimit.bounds import MAX_NOTES, MAX_PIECE_S, MAX_TEMPO_BPM
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.layout import NOTE_NAMES
 
-__all__ = ["MELODIES", "MelodyNote", "melody_text", "parse_melody"]
+__all__ = ["MELODIES", "MelodyNote", "beat_s", "check_tempo", "melody_text", "parse_melody"]
 
 #: A rest's name in a melody.
 REST = "R"
@@ -40,13 +48,20 @@ MELODIES = {
 }
 
 
+#: The longest value one token may have, in seconds and in beats (at the slowest tempo that
+#: keeps a piece within :data:`~drake_mmimit.bounds.MAX_PIECE_S`, a token's beats are bounded
+#: by the piece's length at the fastest tempo).
+MAX_VALUE = {"seconds": MAX_PIECE_S, "beats": MAX_PIECE_S * MAX_TEMPO_BPM / 60.0}
+
+
 @dataclass(frozen=True)
 class MelodyNote:
-    """One token of a melody: ``key`` (a note name, or ``None`` for a rest) held for
-    ``hold_s`` (``None``: the demonstration's ``hold_s``)."""
+    """One token of a melody: ``key`` (a note name, or ``None`` for a rest) and its
+    ``value``: how long it is held, in seconds (the paper's slow task) or in beats (at a
+    tempo); ``None``: the default (the demonstration's ``hold_s``, or one beat)."""
 
     key: str | None
-    hold_s: float | None = None
+    value: float | None = None
 
     @property
     def is_rest(self) -> bool:
@@ -54,52 +69,79 @@ class MelodyNote:
 
     def text(self) -> str:
         name = REST if self.key is None else self.key
-        return name if self.hold_s is None else f"{name}:{self.hold_s:g}"
+        return name if self.value is None else f"{name}:{self.value:g}"
 
 
-def _allowed() -> str:
-    return f"one of {' '.join(NOTE_NAMES)}, or {REST} for a rest, each with an optional ':seconds'"
+def beat_s(tempo_bpm: float) -> float:
+    """One beat's length (s) at ``tempo_bpm`` beats a minute."""
+    return 60.0 / tempo_bpm
 
 
-def parse_token(token: str, where: str = "melody") -> MelodyNote:
-    """One token (see the module doc); a bad one is a one-line ConfigError naming it."""
-    name, sep, hold = token.partition(":")
-    seconds = None
+def check_tempo(where: str, tempo_bpm: float) -> None:
+    """Refuses a tempo that is not a number of beats a minute in (0, MAX_TEMPO_BPM]."""
+    if not (isinstance(tempo_bpm, int | float) and math.isfinite(tempo_bpm) and 0 < tempo_bpm <= MAX_TEMPO_BPM):
+        raise ConfigError(f"{where}: expected beats a minute in (0, {MAX_TEMPO_BPM:g}], got {tempo_bpm!r}")
+
+
+def _allowed(unit: str) -> str:
+    return f"one of {' '.join(NOTE_NAMES)}, or {REST} for a rest, each with an optional ':{unit}'"
+
+
+def parse_token(token: str, where: str = "melody", unit: str = "seconds") -> MelodyNote:
+    """One token (see the module doc; ``unit``: "seconds" or "beats", what its value
+    counts); a bad one is a one-line ConfigError naming it."""
+    name, sep, written = token.partition(":")
+    value = None
     if sep:
+        expected = f"expected {unit} > 0 and at most {MAX_VALUE[unit]:g}"
         try:
-            seconds = float(hold)
+            value = float(written)
         except ValueError:
-            raise ConfigError(f"{where}: {token!r} has the duration {hold!r}: expected seconds > 0") from None
-        if not (math.isfinite(seconds) and seconds > 0):
-            raise ConfigError(f"{where}: {token!r} has the duration {hold!r}: expected seconds > 0")
+            raise ConfigError(f"{where}: {token!r} has the duration {written!r}: {expected}") from None
+        if not (math.isfinite(value) and 0 < value <= MAX_VALUE[unit]):
+            raise ConfigError(f"{where}: {token!r} has the duration {written!r}: {expected}")
     if name.upper() == REST:
-        return MelodyNote(None, seconds)
+        return MelodyNote(None, value)
     if name in NOTE_NAMES:
-        return MelodyNote(name, seconds)
+        return MelodyNote(name, value)
     canonical = name[:1].upper() + name[1:]
     if canonical in NOTE_NAMES:
-        return MelodyNote(canonical, seconds)
-    written = re.fullmatch(r"([A-G])([#b]?)(-?\d+)", canonical)
-    if written and written.group(2) == "b":
-        raise ConfigError(f"{where}: {token!r}: write black keys with '#' (e.g. D#4 for Eb4): expected {_allowed()}")
-    if written:
-        raise ConfigError(f"{where}: note {token!r} is outside the keyboard's octave: expected {_allowed()}")
-    raise ConfigError(f"{where}: {token!r} is not a note name: expected {_allowed()}")
+        return MelodyNote(canonical, value)
+    spelled = re.fullmatch(r"([A-G])([#b]?)(-?\d+)", canonical)
+    if spelled and spelled.group(2) == "b":
+        raise ConfigError(
+            f"{where}: {token!r}: write black keys with '#' (e.g. D#4 for Eb4): expected {_allowed(unit)}"
+        )
+    if spelled:
+        raise ConfigError(f"{where}: note {token!r} is outside the keyboard's octave: expected {_allowed(unit)}")
+    raise ConfigError(f"{where}: {token!r} is not a note name: expected {_allowed(unit)}")
 
 
-def parse_melody(text: str | list[str], where: str = "melody") -> list[MelodyNote]:
+def parse_melody(text: str | list[str], where: str = "melody", unit: str = "seconds") -> list[MelodyNote]:
     """The notes and rests of ``text`` (a string of tokens, a list of tokens, or the name of
-    a shipped melody); refuses an empty melody, one of rests only, and any bad token."""
+    a shipped melody), their values in ``unit`` ("seconds", or "beats" at a tempo); refuses
+    an empty melody, one of rests only, one of more than MAX_NOTES tokens (counted before
+    it is split) and any bad token."""
     if isinstance(text, str):
         text = MELODIES.get(text.strip(), text)
+        # Measured before splitting: a melody of 10^7 notes is refused without a list of them
+        # (no token is longer than 16 characters: "C#4:0.0625 " is 11).
+        if len(text) > 16 * MAX_NOTES:
+            raise ConfigError(
+                f"{where}: expected at most {MAX_NOTES} notes and rests, got {len(text)} characters of them"
+            )
         tokens = text.split()
+        if len(tokens) > MAX_NOTES:
+            raise ConfigError(f"{where}: expected at most {MAX_NOTES} notes and rests, got {len(tokens)}")
     else:
+        if len(text) > MAX_NOTES:
+            raise ConfigError(f"{where}: expected at most {MAX_NOTES} notes and rests, got {len(text)}")
         tokens = [str(t) for t in text]
     if not tokens:
         raise ConfigError(
-            f"{where}: the melody is empty: expected notes ({_allowed()}) or a shipped name {sorted(MELODIES)}"
+            f"{where}: the melody is empty: expected notes ({_allowed(unit)}) or a shipped name {sorted(MELODIES)}"
         )
-    notes = [parse_token(t, where) for t in tokens]
+    notes = [parse_token(t, where, unit) for t in tokens]
     if all(n.is_rest for n in notes):
         raise ConfigError(f"{where}: the melody has only rests: expected at least one note")
     return notes
@@ -107,3 +149,35 @@ def parse_melody(text: str | list[str], where: str = "melody") -> list[MelodyNot
 
 def melody_text(notes: list[MelodyNote]) -> str:
     return " ".join(n.text() for n in notes)
+
+
+# ------------------------------------------------------------------------- at a tempo
+@dataclass(frozen=True)
+class TimedNote:
+    """A note (or rest) of a piece at a tempo: ``beat_s``, when it starts (the key reached
+    the bottom of the teacher's press, s), and ``value_s``, how long it lasts until the next
+    note's start (s)."""
+
+    key: str | None
+    beat_s: float
+    value_s: float
+
+
+def articulation_s(notes: list[MelodyNote], tempo_bpm: float, press_beats: float, move_beats: float):
+    """How long the teacher's press (and lift) and its move between keys take at a tempo
+    (s): ``press_beats`` and ``move_beats`` of a beat, or of the piece's shortest note when
+    that is shorter than a beat (a pianist's finger is quicker in quavers)."""
+    shortest = min(1.0 if n.value is None else n.value for n in notes if not n.is_rest)
+    unit = beat_s(tempo_bpm) * min(1.0, shortest)
+    return press_beats * unit, move_beats * unit
+
+
+def timed_notes(notes: list[MelodyNote], tempo_bpm: float, first_beat_s: float) -> list[TimedNote]:
+    """Each note's start and length (s) at ``tempo_bpm``, the first starting at
+    ``first_beat_s``; a value of ``None`` is one beat."""
+    out, t = [], first_beat_s
+    for note in notes:
+        value = beat_s(tempo_bpm) * (1.0 if note.value is None else note.value)
+        out.append(TimedNote(note.key, t, value))
+        t += value
+    return out

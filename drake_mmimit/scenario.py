@@ -26,10 +26,12 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.sensors import CameraConfig
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.bounds import MAX_PIECE_S, MAX_RATE_HZ
 from drake_mmimit.errors import ConfigError, ScenarioError
 from drake_mmimit.geometry import X_WEye, intrinsics, keyboard_centre
+from drake_mmimit.imitation.demonstration import TEACHER_MAX_SPEED_M_S, teacher_speeds, tempo_schedule
 from drake_mmimit.kinematics import project
-from drake_mmimit.melody import MelodyNote, parse_melody
+from drake_mmimit.melody import MelodyNote, check_tempo, parse_melody
 from drake_mmimit.perception.marker import MarkerConfig
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
@@ -436,7 +438,18 @@ class DemonstrationConfig:
     note's own hold), lifts in ``press_s``, moves across to the next key the same way (a
     repeated key: lifts and presses it again), presses, holds, lifts, and so on; a rest
     holds the hand lifted. With one key (section III-C's task: one note, held in
-    constant contact) it stops after the first lift. The robot's eye records ``points``
+    constant contact) it stops after the first lift.
+
+    **At a tempo** (issue #27; ``tempo_bpm`` > 0, e.g. 60; 0, the default, is the paper's slow
+    task above): ``keys`` hold note values in beats (``E4`` one beat, ``E4:0.5`` half), and
+    the teacher presses each note on its beat and holds it for its value, the press and the
+    lift taking ``tempo_press_beats`` of a beat each and the move to the next key
+    ``tempo_move_beats`` (of the shortest note, when shorter than a beat), the finger
+    ``tempo_clearance_m`` above the keys between notes (a pianist's few millimetres); the
+    approach to the first key takes ``move_s`` from rest. At 60 beats a minute a crotchet is
+    pressed in 0.15 s, held 0.35 s and lifted in 0.15 s, and the finger moves across in
+    0.35 s. The pad moves at most ``TEACHER_MAX_SPEED_M_S`` (2 m/s); a tempo that needs more is
+    refused. The robot's eye records ``points``
     samples at ``rate_hz`` (the paper: 135 points at about 5 Hz; 0: as many as the path
     needs, N_target growing with the melody), from ``record_start_s`` (once the tracker
     sees the hand). Meanwhile the robot's arm is at ``arm_away_deg``, out of the
@@ -468,18 +481,30 @@ class DemonstrationConfig:
     vary: bool = False
     timing_jitter: float = 0.1
     target_jitter_m: float = 0.002
+    tempo_bpm: float = 0.0
+    tempo_press_beats: float = 0.15
+    tempo_move_beats: float = 0.35
+    tempo_clearance_m: float = 0.01
+
+    @property
+    def unit(self) -> str:
+        """What a note's value counts: "seconds" (the paper's slow task) or "beats"."""
+        return "beats" if self.tempo_bpm > 0 else "seconds"
 
     def melody(self) -> list[MelodyNote]:
         """``keys`` as notes and rests (:func:`~drake_mmimit.melody.parse_melody`)."""
-        return parse_melody(self.keys, "demonstration.keys")
+        return parse_melody(self.keys, "demonstration.keys", self.unit)
 
     def path_seconds(self) -> float:
         """How long the teacher's path takes, lead-in to the last lift (or rest); with
         ``vary``, the longest it can take."""
-        total = self.lead_in_s
-        for note in self.melody():
-            hold = self.hold_s if note.hold_s is None else note.hold_s
-            total += hold if note.is_rest else self.move_s + 2 * self.press_s + hold
+        if self.tempo_bpm > 0:
+            total = tempo_schedule(self).end_s
+        else:
+            total = self.lead_in_s
+            for note in self.melody():
+                hold = self.hold_s if note.value is None else note.value
+                total += hold if note.is_rest else self.move_s + 2 * self.press_s + hold
         return total * (1 + self.timing_jitter) if self.vary else total
 
     def record_points(self) -> int:
@@ -494,19 +519,60 @@ class DemonstrationConfig:
         return self.record_start_s + (self.record_points() - 1) / self.rate_hz
 
     def validate(self, prefix: str = "demonstration.") -> None:
+        if self.tempo_bpm != 0:
+            check_tempo(f"{prefix}tempo_bpm", self.tempo_bpm)
         self.melody()  # one line naming a bad note (or an empty melody)
-        for name in ("move_s", "press_s", "hold_s", "rate_hz", "clearance_m", "press_depth_m"):
+        for name in ("move_s", "press_s", "hold_s", "lead_in_s", "record_start_s"):
+            if not 0 <= getattr(self, name) <= MAX_PIECE_S:
+                _fail(prefix, name, f"seconds in [0, {MAX_PIECE_S:g}] (a run lasts at most that)", getattr(self, name))
+        for name in ("move_s", "press_s", "hold_s", "clearance_m", "press_depth_m", "tempo_clearance_m"):
             if not getattr(self, name) > 0:
                 _fail(prefix, name, "> 0", getattr(self, name))
-        for name in ("lead_in_s", "record_start_s"):
-            if not getattr(self, name) >= 0:
-                _fail(prefix, name, ">= 0 s", getattr(self, name))
+        if not 0 < self.rate_hz <= MAX_RATE_HZ:
+            _fail(prefix, "rate_hz", f"in (0, {MAX_RATE_HZ:g}] Hz", self.rate_hz)
+        if not (self.tempo_press_beats > 0 and self.tempo_move_beats > 0):
+            _fail(prefix, "tempo_press_beats", "> 0 beats, and tempo_move_beats too", self.tempo_press_beats)
+        if not 2 * self.tempo_press_beats + self.tempo_move_beats < 1:
+            _fail(
+                prefix,
+                "tempo_press_beats",
+                "a press, a lift and a move shorter than a beat together (2 press + move < 1)",
+                (self.tempo_press_beats, self.tempo_move_beats),
+            )
+        if not self.path_seconds() <= MAX_PIECE_S:
+            _fail(
+                prefix,
+                "keys",
+                f"a piece the teacher plays in at most {MAX_PIECE_S:g} s (a run that long takes about as long "
+                f"again here), at its {self.unit}",
+                f"{len(self.keys)} notes lasting {self.path_seconds():g} s",
+            )
+        if self.tempo_bpm > 0:
+            speeds = teacher_speeds(self)
+            fastest = max(speeds, key=speeds.get)
+            if speeds[fastest] > TEACHER_MAX_SPEED_M_S:
+                _fail(
+                    prefix,
+                    "tempo_bpm",
+                    f"a tempo at which the teacher's finger moves at most {TEACHER_MAX_SPEED_M_S:g} m/s "
+                    f"(its {fastest} would take {speeds[fastest]:.1f} m/s: at most "
+                    f"{self.tempo_bpm * TEACHER_MAX_SPEED_M_S / speeds[fastest]:.0f} beats a minute)",
+                    self.tempo_bpm,
+                )
         if not 0 <= self.timing_jitter < 0.5:
             _fail(prefix, "timing_jitter", "in [0, 0.5) (a fraction of each leg)", self.timing_jitter)
         if not 0 <= self.target_jitter_m <= 0.005:
             _fail(prefix, "target_jitter_m", "in [0, 0.005] m (within a key)", self.target_jitter_m)
         if not (self.points == 0 or self.points >= 2):
             _fail(prefix, "points", "a whole number >= 2 (or 0: as many as the path needs)", self.points)
+        if self.points and (self.points - 1) / self.rate_hz > MAX_PIECE_S + REST_AFTER_S:
+            _fail(
+                prefix,
+                "points",
+                f"at most {MAX_PIECE_S + REST_AFTER_S:g} s of samples at {self.rate_hz:g} Hz "
+                f"({int((MAX_PIECE_S + REST_AFTER_S) * self.rate_hz) + 1} points)",
+                self.points,
+            )
         if self.record_seconds() < self.path_seconds():
             _fail(
                 prefix,

@@ -5,13 +5,22 @@ The paper (section III-A) counts a repetition as a success when the two demonstr
 were played; it does not say when, or what else sounded. Here, strictest first:
 
 - **note-accurate**: each demonstrated press has a window, the teacher's key down widened by
-  ``tolerance_s`` on each side (the robot may lag); every window sounds exactly its key,
-  once (a re-strike is an extra note), released by the window's end (a note held past it,
-  through the gap or to the run's end, is "held over": wrong, #22), and nothing sounds
-  outside every window. A note belongs to the window its onset falls in.
+  ``tolerance_s`` on each side (the robot may lag), but never past the middle of the gap to
+  the neighbouring press (#27: at a note a second, 1 s each side would overlap the next
+  note's window), so that windows never overlap and a note is scored in exactly one: the
+  one its onset falls in. Every window sounds exactly its key, once (a re-strike is an
+  extra note), released by the window's end (a note held past it, through the gap or to
+  the run's end, is "held over": wrong, #22), and nothing sounds outside every window. At
+  the paper's tempo (8 s between presses) the windows are the widened presses, as before.
 - **on the beat** (#23): note-accurate, and every window's note starting within
-  ``beat_tolerance_s`` (default 0.25 s) of the teacher's onset; each window's onset error and
-  release error (the robot's less the teacher's, s) are reported.
+  ``beat_tolerance_s`` of the teacher's onset (0.25 s at the paper's tempo; at a tempo, a
+  semiquaver of its beat when that is shorter: :func:`beat_tolerance_at`); each window's
+  onset error and release error (the robot's less the teacher's, s) are reported.
+- **note-level F1** (#27, music transcription's measure: mir_eval's
+  ``precision_recall_f1_overlap``): a note played matches a teacher's press of the same key
+  whose onset is within 50 ms (:data:`NOTE_ONSET_TOLERANCE_S`), each matched once; "onset"
+  counts those, "onset_offset" also needs the release within 20% of the press's length (at
+  least 50 ms). Pooled over a set of runs by their counts (:func:`pooled_note_f1`).
 - **per-tick key F1** (RoboPianist's key-press F1): at ticks ``tick_s`` apart, the keys down
   against the teacher's keys down, true/false positives and negatives pooled over the run;
   RoboPianist's per-tick mean (a tick silent on both sides scores 1) beside it. The mean is
@@ -29,11 +38,16 @@ demonstration's first sample is t = 0.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import mir_eval
+import numpy as np
+
 from drake_mmimit.errors import ConfigError
+from drake_mmimit.layout import NOTE_NAMES
 
 #: Each demonstrated press's window is widened by this on each side by default (s).
 DEFAULT_TOLERANCE_S = 1.0
@@ -42,6 +56,16 @@ DEFAULT_TICK_S = 0.01
 #: How far a note may start from the teacher's to be on the beat (s; #23): a sixteenth note at
 #: 60 beats a minute, the scale of a beginner's timing errors (our choice).
 DEFAULT_BEAT_TOLERANCE_S = 0.25
+#: mir_eval's onset tolerance for a note-level match (s): music transcription's standard.
+NOTE_ONSET_TOLERANCE_S = 0.05
+
+
+def beat_tolerance_at(tempo_bpm: float, beat_tolerance_s: float = DEFAULT_BEAT_TOLERANCE_S) -> float:
+    """How far a note may start from the teacher's and be on the beat, at ``tempo_bpm``
+    beats a minute (0: the paper's slow task, in seconds): ``beat_tolerance_s``, or a
+    semiquaver (a quarter of a beat) when that is shorter: 0.25 s at 60 beats a minute and
+    below, 0.125 s at 120."""
+    return min(beat_tolerance_s, 15.0 / tempo_bpm) if tempo_bpm > 0 else beat_tolerance_s
 
 
 class NoteSpan(NamedTuple):
@@ -70,6 +94,84 @@ def spans_from_events(events: Iterable, t_end: float = math.inf, t0: float = 0.0
             spans.append(NoteSpan(e.note, open_at.pop(e.note), t))
     spans += [NoteSpan(k, on, t_end) for k, on in open_at.items()]
     return sorted(spans, key=lambda s: (s.on, s.key))
+
+
+@dataclass(frozen=True)
+class NoteCounts:
+    """Note-level matches (mir_eval): ``matched`` notes of ``played`` played against
+    ``demonstrated`` presses; precision, recall and F1 from them (1 when there is nothing on
+    either side to count, 0 when only one side has notes), pooled by adding counts."""
+
+    matched: int
+    demonstrated: int
+    played: int
+
+    @property
+    def precision(self) -> float:
+        return self.matched / self.played if self.played else float(not self.demonstrated)
+
+    @property
+    def recall(self) -> float:
+        return self.matched / self.demonstrated if self.demonstrated else float(not self.played)
+
+    @property
+    def f1(self) -> float:
+        p, r = self.precision, self.recall
+        return 2 * p * r / (p + r) if p + r else 0.0
+
+    def __add__(self, other: NoteCounts) -> NoteCounts:
+        return NoteCounts(
+            self.matched + other.matched, self.demonstrated + other.demonstrated, self.played + other.played
+        )
+
+    def to_dict(self) -> dict:
+        return {
+            "precision": self.precision,
+            "recall": self.recall,
+            "f1": self.f1,
+            "matched": self.matched,
+            "demonstrated": self.demonstrated,
+            "played": self.played,
+        }
+
+
+def _intervals(spans: Sequence[NoteSpan], t_end: float) -> tuple[np.ndarray, np.ndarray]:
+    """mir_eval's (intervals (K, 2) s, pitches (K,) Hz) of ``spans``; a note never released
+    ends at ``t_end`` (or a millisecond after its onset, if later)."""
+    intervals = np.array([[s.on, max(min(s.off, t_end), s.on + 1e-3)] for s in spans], float).reshape(-1, 2)
+    pitches = np.array([440.0 * 2 ** ((60 + NOTE_NAMES.index(s.key) - 69) / 12) for s in spans], float)
+    return intervals, pitches
+
+
+def note_counts(
+    demonstrated: Sequence[NoteSpan],
+    played: Sequence[NoteSpan],
+    t_end: float,
+    *,
+    offsets: bool = False,
+    onset_tolerance_s: float = NOTE_ONSET_TOLERANCE_S,
+) -> NoteCounts:
+    """Note-level matches by mir_eval's ``match_notes`` (the module doc): onsets within
+    ``onset_tolerance_s``, same key, and with ``offsets`` the release within mir_eval's
+    default 20% of the press (at least 50 ms)."""
+    if not demonstrated or not played:
+        return NoteCounts(0, len(demonstrated), len(played))
+    ref, ref_hz = _intervals(demonstrated, t_end)
+    est, est_hz = _intervals(played, t_end)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pairs = mir_eval.transcription.match_notes(
+            ref, ref_hz, est, est_hz, onset_tolerance=onset_tolerance_s, offset_ratio=0.2 if offsets else None
+        )
+    return NoteCounts(len(pairs), len(demonstrated), len(played))
+
+
+def pooled_note_f1(counts: Iterable[NoteCounts]) -> float | None:
+    """The note-level F1 of several runs pooled by their counts (None for no runs)."""
+    total = None
+    for c in counts:
+        total = c if total is None else total + c
+    return None if total is None else total.f1
 
 
 @dataclass
@@ -149,6 +251,8 @@ class StrictScore:
     fn: int
     tick_mean_f1: float
     beat_tolerance_s: float = DEFAULT_BEAT_TOLERANCE_S
+    notes_onset: NoteCounts = NoteCounts(0, 0, 0)
+    notes_onset_offset: NoteCounts = NoteCounts(0, 0, 0)
 
     @property
     def note_accurate(self) -> bool:
@@ -205,14 +309,16 @@ class StrictScore:
             "release_errors_s": [round(e, 3) for e in self.release_errors],
             "median_onset_error_s": _median(self.onset_errors),
             "median_release_error_s": _median(self.release_errors),
+            "note_f1": {
+                "onset_tolerance_s": NOTE_ONSET_TOLERANCE_S,
+                "onset": self.notes_onset.to_dict(),
+                "onset_offset": self.notes_onset_offset.to_dict(),
+            },
         }
 
     def verdict(self) -> str:
         """One line a user reads first: the verdict, then each window and the strays."""
-        windows = "; ".join(
-            f"{w.key} at {w.start + self.tolerance_s:.1f}-{w.end - self.tolerance_s:.1f} s: {w.describe()}"
-            for w in self.windows
-        )
+        windows = "; ".join(f"{w.key} at {w.press_on:.1f}-{w.press_off:.1f} s: {w.describe()}" for w in self.windows)
         stray = " ".join(f"{s.key}@{s.on:.1f}s" for s in self.stray) or "none"
         if not self.windows:
             return f"NOTHING TO SCORE: the demonstration has no presses; notes played: {stray}"
@@ -227,7 +333,9 @@ class StrictScore:
             )
         return (
             f"{head} ({self.windows_right}/{len(self.windows)} windows right, +-{self.tolerance_s:g} s), "
-            f"{beat}{windows}; stray notes: {stray}; key F1 {self.f1:.2f}"
+            f"{beat}{windows}; stray notes: {stray}; key F1 {self.f1:.2f}; note F1 (mir_eval, onsets within "
+            f"{1000 * NOTE_ONSET_TOLERANCE_S:.0f} ms) {self.notes_onset.f1:.2f}, with offsets "
+            f"{self.notes_onset_offset.f1:.2f}"
         )
 
 
@@ -283,14 +391,9 @@ def _check(demonstrated: Sequence[NoteSpan], tolerance_s: float, tick_s: float) 
 
 
 def _assign(windows: list[WindowResult], note: NoteSpan) -> WindowResult | None:
-    """The window a note's onset belongs to: among those containing it, one of its own key
-    still unmatched, else the one whose press starts nearest."""
-    inside = [w for w in windows if w.start <= note.on <= w.end]
-    if not inside:
-        return None
-    own = [w for w in inside if w.key == note.key and not w.sounded]
-    pool = own or inside
-    return min(pool, key=lambda w: abs(w.start - note.on))
+    """The window a note's onset falls in (windows never overlap; an onset on the boundary
+    of two belongs to the earlier), or None."""
+    return next((w for w in windows if w.start <= note.on <= w.end), None)
 
 
 def _keys_down(spans: Sequence[NoteSpan], t: float) -> set[str]:
@@ -314,10 +417,14 @@ def strict_score(
         raise ConfigError(f"beat_tolerance_s: expected a number >= 0 s, got {beat_tolerance_s!r}")
     demonstrated = sorted(demonstrated, key=lambda s: s.on)
     played = sorted(played, key=lambda s: s.on)
-    windows = [
-        WindowResult(s.key, s.on - tolerance_s, s.off + tolerance_s, press_on=s.on, press_off=s.off)
-        for s in demonstrated
-    ]
+    windows = []
+    for i, s in enumerate(demonstrated):
+        start, end = s.on - tolerance_s, s.off + tolerance_s
+        if i > 0:  # never past the middle of the gap to the press before
+            start = max(start, (demonstrated[i - 1].off + s.on) / 2)
+        if i + 1 < len(demonstrated):  # nor to the press after
+            end = min(end, (s.off + demonstrated[i + 1].on) / 2)
+        windows.append(WindowResult(s.key, start, end, press_on=s.on, press_off=s.off))
     stray = []
     for note in played:
         window = _assign(windows, note)
@@ -337,4 +444,16 @@ def strict_score(
         r = a / (a + c) if a + c else 1.0
         tick_f1.append(2 * p * r / (p + r) if p + r else 0.0)
     mean_f1 = sum(tick_f1) / len(tick_f1) if tick_f1 else 1.0
-    return StrictScore(windows, stray, float(tolerance_s), float(tick_s), tp, fp, fn, mean_f1, float(beat_tolerance_s))
+    return StrictScore(
+        windows,
+        stray,
+        float(tolerance_s),
+        float(tick_s),
+        tp,
+        fp,
+        fn,
+        mean_f1,
+        float(beat_tolerance_s),
+        note_counts(demonstrated, played, t_end),
+        note_counts(demonstrated, played, t_end, offsets=True),
+    )

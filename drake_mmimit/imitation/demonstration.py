@@ -24,9 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.bounds import MAX_TEMPO_BPM
 from drake_mmimit.errors import DatasetError, InputFileError
 from drake_mmimit.io import write_atomic
 from drake_mmimit.layout import NOTE_NAMES, key_layout
+from drake_mmimit.melody import TimedNote, articulation_s, timed_notes
 from drake_mmimit.npz import NpzFields, flags, json_mapping, number, numbers, strings, text, whole_number
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig, track_video
 from drake_mmimit.score import NoteSpan
@@ -50,7 +52,9 @@ class Demonstration:
     ``fingertip`` (T, 2) the teacher's playing fingertip (its marker) in the image,
     normalised like ``vision``, with ``fingertip_valid`` (T,) (optional); ``fingertip_depth``
     (T,) its depth from the eye, normalised like the dataset's ``fingertip_depth`` block
-    (optional; valid where ``fingertip_valid`` is).
+    (optional; valid where ``fingertip_valid`` is). ``tempo_bpm``: the piece's tempo, beats a
+    minute (0: the paper's slow task, or not known): what the score's beat tolerance and the
+    written MIDI files read.
     """
 
     times: np.ndarray
@@ -66,6 +70,7 @@ class Demonstration:
     fingertip: np.ndarray | None = None
     fingertip_valid: np.ndarray | None = None
     fingertip_depth: np.ndarray | None = None
+    tempo_bpm: float = 0.0
 
     def __post_init__(self):
         self.times = np.asarray(self.times, float)
@@ -133,6 +138,8 @@ class Demonstration:
             raise DatasetError(f"notes: {unknown} are not keys of the keyboard ({', '.join(NOTE_NAMES)})")
         if not (np.isfinite(self.rate_hz) and self.rate_hz > 0):
             raise DatasetError(f"rate_hz: expected > 0, got {self.rate_hz!r}")
+        if not (np.isfinite(self.tempo_bpm) and 0 <= self.tempo_bpm <= MAX_TEMPO_BPM):
+            raise DatasetError(f"tempo_bpm: expected beats a minute in [0, {MAX_TEMPO_BPM:g}], got {self.tempo_bpm!r}")
 
     def _presses_from_touch(self) -> list[NoteSpan]:
         """One press per run of touch = 1 (from its first sample to the sample after its
@@ -236,6 +243,7 @@ class Demonstration:
             "touch": self.touch,
             "notes": np.array(self.notes, dtype=str).reshape(-1),
             "rate_hz": np.array(float(self.rate_hz)),
+            "tempo_bpm": np.array(float(self.tempo_bpm)),
             "normalisation_json": np.array(json.dumps(self.normalisation, sort_keys=True)),
             "provenance_json": np.array(json.dumps(self.provenance, sort_keys=True)),
         }
@@ -281,6 +289,7 @@ class Demonstration:
                 fingertip=f.read("fingertip", numbers) if "fingertip" in f else None,
                 fingertip_valid=f.read("fingertip_valid", flags) if "fingertip" in f else None,
                 fingertip_depth=f.read("fingertip_depth", numbers) if "fingertip_depth" in f else None,
+                tempo_bpm=f.read("tempo_bpm", number) if "tempo_bpm" in f else 0.0,  # before #27: none
             )
         except DatasetError as e:
             raise f.error(e) from None
@@ -359,33 +368,38 @@ def key_top_point(note: str, X_WKeyboard: np.ndarray) -> np.ndarray:
     return (np.asarray(X_WKeyboard) @ np.array([x, key["y"], top, 1.0]))[:3]
 
 
+#: The fastest the teacher's playing pad may move (m/s): a pianist's hand in a quick leap
+#: (our bound; a piece at a tempo that needs more is refused by ``DemonstrationConfig.validate``).
+TEACHER_MAX_SPEED_M_S = 2.0
+
+
 def teacher_pad_path(
     config, pad_home: np.ndarray, X_WKeyboard: np.ndarray, rng: np.random.Generator | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """The teacher's playing pad along its scripted path: (times (K,), positions (K, 3)),
     to be joined by straight lines (``config`` is a DemonstrationConfig).
 
-    From the robot hand's resting pad position: wait, move to ``clearance_m`` above the
-    black keys' tops over the first key, press down to ``press_depth_m`` below the key's
-    top, hold, lift, move across to the next key at the same clearance (clear of every
-    key between: the path runs above the black keys' tops), press, hold, lift, and so on
-    for each note of ``config.melody()``; a rest waits where the hand is, lifted. With
-    ``rng`` (a varying teacher, ``config.vary``) each key's point is off by up to
-    ``target_jitter_m`` along and across the keys and each leg's duration by up to
-    ``timing_jitter`` of it.
+    The paper's slow task (``config.tempo_bpm`` 0): from the robot hand's resting pad
+    position, wait, move to ``clearance_m`` above the black keys' tops over the first key,
+    press down to ``press_depth_m`` below the key's top, hold, lift, move across to the next
+    key at the same clearance (clear of every key between: the path runs above the black
+    keys' tops), press, hold, lift, and so on for each note of ``config.melody()``; a rest
+    waits where the hand is, lifted. At a tempo: :func:`_path_at_tempo`. With ``rng`` (a
+    varying teacher, ``config.vary``) each key's point is off by up to ``target_jitter_m``
+    along and across the keys and each leg's duration by up to ``timing_jitter`` of it.
     """
+    if config.tempo_bpm > 0:
+        return _path_at_tempo(config, pad_home, X_WKeyboard, rng)
     white_top = (np.asarray(X_WKeyboard) @ np.array([0.0, 0.0, 0.0, 1.0]))[2]
     lift = white_top + K.BLACK_KEY_RISE + config.clearance_m  # clear of the black keys' tops
     legs = [(config.lead_in_s, pad_home)]
     here = np.asarray(pad_home, float)
     for note in config.melody():
-        hold = config.hold_s if note.hold_s is None else note.hold_s
+        hold = config.hold_s if note.value is None else note.value
         if note.is_rest:  # the hand stays where it is, lifted
             legs.append((hold, here))
             continue
-        top = key_top_point(note.key, X_WKeyboard)
-        if rng is not None:  # a varying teacher: off the key's point within the bound
-            top = top + np.r_[rng.uniform(-config.target_jitter_m, config.target_jitter_m, 2), 0.0]
+        top = _jittered(key_top_point(note.key, X_WKeyboard), config, rng)
         above = np.array([top[0], top[1], lift])
         down = top - [0.0, 0.0, config.press_depth_m]
         legs += [(config.move_s, above), (config.press_s, down), (hold, down), (config.press_s, above)]
@@ -397,3 +411,101 @@ def teacher_pad_path(
         times.append(times[-1] + duration)
         points.append(np.asarray(point, float))
     return np.array(times), np.array(points)
+
+
+def _jittered(top: np.ndarray, config, rng) -> np.ndarray:
+    if rng is None:
+        return top
+    return top + np.r_[rng.uniform(-config.target_jitter_m, config.target_jitter_m, 2), 0.0]
+
+
+@dataclass(frozen=True)
+class TempoSchedule:
+    """The teacher's timing at a tempo (s): the wait, the approach from rest to above the
+    first key, the press (and lift) and the move between keys, and each note's start and
+    length (:class:`~drake_mmimit.melody.TimedNote`)."""
+
+    lead_in_s: float
+    approach_s: float
+    press_s: float
+    move_s: float
+    notes: list[TimedNote]
+
+    @property
+    def end_s(self) -> float:
+        """When the path ends: the last note's lift (or the piece's last rest)."""
+        last = self.notes[-1]
+        return last.beat_s + last.value_s - self.press_s - self.move_s
+
+
+def tempo_schedule(config, rng: np.random.Generator | None = None) -> TempoSchedule:
+    """The teacher's timing at ``config.tempo_bpm`` (issue #27).
+
+    The hand waits ``lead_in_s``, comes over the first key in ``move_s`` (the slow approach,
+    from rest) and presses it in the press time: the first beat. Each note is then pressed on
+    its beat and held for its value less the lift, the move to the next key and that key's
+    press (``tempo_press_beats`` and ``tempo_move_beats`` of a beat each, of the shortest note
+    when it is shorter: :func:`~drake_mmimit.melody.articulation_s`). With ``rng`` the wait,
+    the approach and each note's length vary by up to ``timing_jitter`` of it."""
+    notes = config.melody()
+    press_s, move_s = articulation_s(notes, config.tempo_bpm, config.tempo_press_beats, config.tempo_move_beats)
+
+    def varied(seconds: float) -> float:
+        return seconds if rng is None else seconds * rng.uniform(1 - config.timing_jitter, 1 + config.timing_jitter)
+
+    lead_in, approach = varied(config.lead_in_s), varied(config.move_s)
+    timed, t = [], lead_in + approach + press_s
+    for n in timed_notes(notes, config.tempo_bpm, 0.0):
+        value = varied(n.value_s)
+        timed.append(TimedNote(n.key, t, value))
+        t += value
+    return TempoSchedule(lead_in, approach, press_s, move_s, timed)
+
+
+def _path_at_tempo(config, pad_home, X_WKeyboard, rng) -> tuple[np.ndarray, np.ndarray]:
+    """The pad's path at a tempo (:func:`tempo_schedule`'s timing): between notes the finger
+    stays ``tempo_clearance_m`` above its key's top, as a pianist's does at tempo (a white key
+    is pressed 3 cm behind its front, where no black key is, so moving between white keys
+    passes over none; a black key's point is raised by its rise)."""
+    plan = tempo_schedule(config, rng)
+    home = np.asarray(pad_home, float)
+    waypoints = [(0.0, home), (plan.lead_in_s, home)]
+    last_above = None
+    for n in plan.notes:
+        if n.key is None:
+            continue
+        top = _jittered(key_top_point(n.key, X_WKeyboard), config, rng)
+        above = top + [0.0, 0.0, config.tempo_clearance_m]
+        down = top - [0.0, 0.0, config.press_depth_m]
+        arrive = n.beat_s - plan.press_s
+        if last_above is not None:  # waits lifted through a rest, then moves across
+            waypoints.append((arrive - plan.move_s, last_above))
+        hold = n.value_s - 2 * plan.press_s - plan.move_s
+        waypoints += [
+            (arrive, above),
+            (n.beat_s, down),
+            (n.beat_s + hold, down),
+            (n.beat_s + hold + plan.press_s, above),
+        ]
+        last_above = above
+    waypoints.append((plan.end_s, last_above))  # a piece ending in rests waits them out
+    times = np.array([t for t, _ in waypoints])
+    points = np.array([p for _, p in waypoints])
+    keep = np.r_[True, np.diff(times) > 1e-9]  # legs of no length (no rest between notes) add nothing
+    return times[keep], points[keep]
+
+
+def teacher_speeds(config) -> dict[str, float]:
+    """The teacher pad's fastest speeds along its path at a tempo (m/s, in the keyboard's
+    frame: the keys' relative positions do not depend on where the keyboard stands), by leg
+    kind ("press", "move"), for the bound :data:`TEACHER_MAX_SPEED_M_S`."""
+    plan = tempo_schedule(config)
+    times, points = _path_at_tempo(config, np.zeros(3), np.eye(4), None)
+    after = times[:-1] >= plan.lead_in_s + plan.approach_s - 1e-9  # after the approach from rest
+    dt, dp = np.diff(times)[after], np.diff(points, axis=0)[after]
+    speed = np.linalg.norm(dp, axis=1) / dt
+    across = np.linalg.norm(dp[:, :2], axis=1) > 1e-9
+    return {
+        "press": float(speed[~across].max()) if (~across).any() else 0.0,
+        "move": float(speed[across].max()) if across.any() else 0.0,
+    }

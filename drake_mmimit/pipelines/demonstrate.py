@@ -16,9 +16,10 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit.geometry import X_WKeyboard
 from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path
-from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_video_atomic
+from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import NoteEvent, notes_played
 from drake_mmimit.logs import PortLog
+from drake_mmimit.music import midi_bytes, wav_bytes
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import TEACHER_INSTANCE
 from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
@@ -97,6 +98,7 @@ def _recorded(scenario: Scenario, logged: dict, events) -> Demonstration:
         fingertip_depth=kept["fingertip_depth"][:, 0],
         # The teacher's presses as the keyboard heard them, on the samples' clock.
         key_events=spans_from_events(events, t_end=float(times[-1]), t0=float(times[0])),
+        tempo_bpm=demo.tempo_bpm,
         provenance={
             "source": "simulation",
             "seed": scenario.random_seed,
@@ -204,8 +206,14 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
         annotate(f, c, v, fingertip_px=t)
         for f, c, v, t in zip(run.frames, run.frame_centres_px, run.frame_valid, tips, strict=True)
     ]
+    t_end = float(d.times[-1])
     files = {
         "demonstration": str(d.save(out / "demonstration.npz")),
+        # The teacher's presses as the keyboard heard them, as MIDI and sound (#27).
+        "teacher_midi": str(
+            write_bytes_atomic(out / "teacher.mid", midi_bytes(d.key_events, t_end, d.tempo_bpm or 120.0, "teacher"))
+        ),
+        "sound": str(write_bytes_atomic(out / "teacher.wav", wav_bytes([d.key_events], t_end))),
         "eye_video": str(write_video_atomic(out / "demonstration_eye.mp4", frames, fps)),
         "summary": str(out / "demonstration.json"),
     }
@@ -216,6 +224,7 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
         "rate_hz": d.rate_hz,
         "seconds": float(d.times[-1]),
         "notes": d.notes,
+        "tempo_bpm": d.tempo_bpm,
         "key_events": [{"key": e.key, "on_s": round(e.on, 3), "off_s": round(e.off, 3)} for e in d.key_events],
         "touch_samples_on": int(d.touch.sum()),
         "vision_valid_fraction": float(d.vision_valid.mean()),

@@ -30,6 +30,7 @@ from drake_mmimit.keyboard import notes_played, press_attribution
 from drake_mmimit.kinematics import palm_pose
 from drake_mmimit.layout import NOTE_NAMES, PLAYING_TIP_GEOMETRY, hand_centre
 from drake_mmimit.logs import PortLog
+from drake_mmimit.music import midi_bytes, wav_bytes
 from drake_mmimit.perception.proprioception import normalise_joints
 from drake_mmimit.pipelines.demonstrate import annotate
 from drake_mmimit.pipelines.figures import figure_5, figure_piano_roll
@@ -41,6 +42,7 @@ from drake_mmimit.score import (
     DEFAULT_TOLERANCE_S,
     NoteSpan,
     StrictScore,
+    beat_tolerance_at,
     clean_success,
     lenient_success,
     lenient_success_match,
@@ -89,6 +91,7 @@ class ImitationResult:
     played: list[NoteSpan] = field(default_factory=list)
     tolerance_s: float = DEFAULT_TOLERANCE_S
     beat_tolerance_s: float = DEFAULT_BEAT_TOLERANCE_S
+    tempo_bpm: float = 0.0  # the piece's (0: the paper's slow task), for the MIDI files
     press_forces: dict = field(default_factory=dict)
     # (T,) whether the robot's fingertip marker was seen at each control tick (else carried).
     fingertip_seen: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
@@ -170,6 +173,9 @@ class ImitationResult:
         return {
             "note_accurate": score.note_accurate,
             "on_the_beat": score.on_the_beat,
+            "note_f1_onset": score.notes_onset.f1,
+            "note_f1_onset_offset": score.notes_onset_offset.f1,
+            "tempo_bpm": self.tempo_bpm,
             "strict": score.to_dict(),
             "verdict": score.verdict(),
             "press_forces": self.press_forces,
@@ -400,7 +406,8 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
         true_touch=logged["touch"][:, 0] if imitation.touch_dead else None,
         wall_seconds=run.wall_seconds,
         tolerance_s=scenario.imitation.score_tolerance_s,
-        beat_tolerance_s=scenario.imitation.beat_tolerance_s,
+        beat_tolerance_s=beat_tolerance_at(demonstration.tempo_bpm, scenario.imitation.beat_tolerance_s),
+        tempo_bpm=demonstration.tempo_bpm,
         fingertip_seen=logged["fingertip_seen"][:, 0] > 0.5,
         probing=(
             np.diff(np.r_[0.0, logged["learning_ticks"][:, 0]]) > 0
@@ -511,9 +518,27 @@ def reference_at(breaks: np.ndarray, values: np.ndarray, t: float) -> np.ndarray
     return values[:, k]
 
 
+def write_performance(result: ImitationResult, out: Path) -> dict[str, str]:
+    """The run as music (issue #27): teacher.mid (the teacher's presses as the keyboard heard
+    them), robot.mid (the robot's notes as they sounded, from the keyboard's events) and
+    performance.wav (both as sound, teacher left and robot right, as long as the run), on the
+    imitation's clock; the MIDI files at the piece's tempo (120, MIDI's default, for the
+    paper's slow task, whose notes are timed in seconds)."""
+    t_end = float(result.times[-1])
+    tempo = result.tempo_bpm or 120.0
+    return {
+        "teacher_midi": str(
+            write_bytes_atomic(out / "teacher.mid", midi_bytes(result.presses, t_end, tempo, "teacher"))
+        ),
+        "robot_midi": str(write_bytes_atomic(out / "robot.mid", midi_bytes(result.played, t_end, tempo, "robot"))),
+        "sound": str(write_bytes_atomic(out / "performance.wav", wav_bytes([result.presses, result.played], t_end))),
+    }
+
+
 def write_imitation(result: ImitationResult, out: str | Path) -> dict:
-    """Writes result.json, fig5_imitation.png, eye.mp4 (the robot's eye with the reference
-    point and the tracked centre) and piano.html (the Meshcat replay) into ``out``."""
+    """Writes result.json, fig5_imitation.png, piano_roll.png, eye.mp4 (the robot's eye with
+    the reference point and the tracked centre), piano.html (the Meshcat replay) and the
+    performance as MIDI and sound (:func:`write_performance`) into ``out``."""
     out = ensure_output_dir(out)
     files = {
         "figure_5": str(write_bytes_atomic(out / "fig5_imitation.png", figure_5(result))),
@@ -538,6 +563,7 @@ def write_imitation(result: ImitationResult, out: str | Path) -> dict:
         files["eye_video"] = str(write_video_atomic(out / "eye.mp4", frames, fps))
     if result.replay is not None:
         files["replay"] = str(result.replay.save_replay(out / "piano.html"))
+    files.update(write_performance(result, out))
     files["result"] = str(out / "result.json")
     summary = {**result.summary(), "files": files}
     series = {

@@ -1,6 +1,8 @@
 """The strict score (issue "Play the piece", must-show 1), on hand-made event lists."""
 
+import json
 import math
+from pathlib import Path
 from typing import NamedTuple
 
 import pytest
@@ -8,10 +10,12 @@ import pytest
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.score import (
     NoteSpan,
+    beat_tolerance_at,
     clean_success,
     lenient_success,
     lenient_success_match,
     merged_repeats,
+    pooled_note_f1,
     spans_from_events,
     strict_score,
 )
@@ -158,3 +162,99 @@ def test_each_windows_onset_and_release_errors_and_on_the_beat_with_its_toleranc
     assert not strict_score(TEACHER, [NoteSpan("F4", 7.0, 10.5)]).on_the_beat  # G4 not played
     held = strict_score(TEACHER, [NoteSpan("F4", 7.0, 10.5), NoteSpan("G4", 18.0, math.inf)])
     assert held.windows[1].onset_error == 0.0 and held.windows[1].release_error is None and not held.on_the_beat
+
+
+# ----------------------------------------------------------------- at a tempo (issue #27)
+FIXTURE = Path(__file__).resolve().parents[1] / "data" / "strict_score_paper_tempo.json"
+#: The fixture's numbers are pure Python arithmetic on the same inputs; beyond the rounding
+#: to_dict applies, a last-bit difference on another machine is all that may differ.
+FIXTURE_TOLERANCE = 1e-9
+
+
+def _close(a, b) -> bool:
+    if isinstance(a, dict):
+        return a.keys() <= b.keys() and all(_close(v, b[k]) for k, v in a.items())
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, float) and isinstance(b, float):
+        return abs(a - b) <= FIXTURE_TOLERANCE
+    return a == b
+
+
+def test_at_the_papers_tempo_the_bounded_windows_score_recorded_events_as_before_they_were_bounded():
+    # 40 event sets at the paper's tempo (a note every 11 s: re-strikes, wrong keys, held
+    # notes, strays), scored by the code before #27 (fc963dd) and recorded.
+    cases = json.loads(FIXTURE.read_text())["cases"]
+    for case in cases:
+        played = [NoteSpan(k, on, math.inf if off is None else off) for k, on, off in case["played"]]
+        dut = strict_score([NoteSpan(*d) for d in case["demonstrated"]], played, t_end=case["t_end"])
+        now = dut.to_dict()
+        before = dict(case["score"])
+        assert dut.verdict().startswith(before.pop("verdict"))
+        assert _close(before, now), case
+    assert sum(c["score"]["note_accurate"] for c in cases) >= 2  # both verdicts are in it
+
+
+def _mary_at(tempo_bpm: float) -> list[NoteSpan]:
+    """The teacher's presses at a tempo, as the keyboard hears them: one a beat, down 0.36
+    of it (the teacher's hold plus the sounding part of its press and lift)."""
+    beat = 60.0 / tempo_bpm
+    return [NoteSpan(k, 6.0 + i * beat, 6.0 + (i + 0.36) * beat) for i, k in enumerate("E4 D4 C4 D4 E4".split())]
+
+
+def test_at_a_note_a_second_the_windows_never_overlap_and_end_in_the_middle_of_each_gap():
+    teacher = _mary_at(60.0)
+    dut = strict_score(teacher, teacher)
+    assert dut.note_accurate and dut.on_the_beat
+    for before, after in zip(dut.windows[:-1], dut.windows[1:], strict=True):
+        assert before.end <= after.start
+        assert before.end == pytest.approx((before.press_off + after.press_on) / 2)
+    assert dut.windows[0].start == pytest.approx(teacher[0].on - 1.0)  # the first widened in full
+    assert dut.windows[-1].end == pytest.approx(teacher[-1].off + 1.0)
+
+
+def test_at_a_note_a_second_a_note_struck_late_into_the_next_window_is_wrong_once_in_that_window():
+    teacher = _mary_at(60.0)
+    played = list(teacher)
+    late = NoteSpan("C4", teacher[3].on - 0.1, teacher[3].on + 0.2)  # C4, 0.9 s late: in D4's window
+    played[2] = late
+    dut = strict_score(teacher, played)
+    assert not dut.note_accurate
+    scored_in = [w for w in dut.windows if late in w.sounded]
+    assert len(scored_in) == 1 and scored_in[0].key == "D4"  # counted once, where its onset fell
+    assert [w.right for w in dut.windows] == [True, True, False, False, True]  # C4's empty, D4's doubled
+    assert dut.windows[2].describe() == "(nothing) (wrong)"
+    assert not dut.stray
+    # Before #27 both windows (+-1 s) held the late note's onset; it belonged to neither alone.
+    assert teacher[2].off + 1.0 > late.on > teacher[3].on - 1.0
+
+
+def test_the_beat_tolerance_is_a_semiquaver_at_a_tempo_and_the_papers_quarter_second_without_one():
+    assert beat_tolerance_at(0.0) == 0.25  # the paper's slow task
+    assert beat_tolerance_at(60.0) == pytest.approx(0.25)
+    assert beat_tolerance_at(30.0) == pytest.approx(0.25)  # never wider than the slow task's
+    assert beat_tolerance_at(120.0) == pytest.approx(0.125)
+    teacher = _mary_at(120.0)
+    played = [NoteSpan(s.key, s.on + 0.15, s.off + 0.15) for s in teacher]
+    assert strict_score(teacher, played, beat_tolerance_s=beat_tolerance_at(60.0)).on_the_beat
+    assert not strict_score(teacher, played, beat_tolerance_s=beat_tolerance_at(120.0)).on_the_beat
+
+
+def test_the_note_level_f1_is_mir_evals_onsets_within_50_ms_with_and_without_offsets():
+    teacher = _mary_at(60.0)
+    played = [NoteSpan(s.key, s.on + 0.03, s.off + 0.03) for s in teacher]  # every onset 30 ms late
+    played[1] = NoteSpan("D4", teacher[1].on + 0.08, teacher[1].off)  # one 80 ms late
+    played[4] = NoteSpan("E4", teacher[4].on, teacher[4].off + 0.6)  # one held 0.6 s too long
+    dut = strict_score(teacher, played)
+    assert (dut.notes_onset.matched, dut.notes_onset.demonstrated, dut.notes_onset.played) == (4, 5, 5)
+    assert dut.notes_onset.f1 == pytest.approx(0.8)
+    assert dut.notes_onset_offset.matched == 3
+    f1 = dut.to_dict()["note_f1"]
+    assert f1["onset"]["f1"] == pytest.approx(0.8) and f1["onset_offset"]["f1"] == pytest.approx(0.6)
+    assert "note F1 (mir_eval, onsets within 50 ms) 0.80, with offsets 0.60" in dut.verdict()
+    # Nothing played: recall 0; a wrong key at the right time matches nothing.
+    assert strict_score(teacher, []).notes_onset.f1 == 0.0
+    assert strict_score(teacher, [NoteSpan("F4", s.on, s.off) for s in teacher]).notes_onset.matched == 0
+    # Pooled by counts over runs.
+    assert pooled_note_f1([dut.notes_onset, strict_score(teacher, teacher).notes_onset]) == pytest.approx(0.9)
+    assert pooled_note_f1([]) is None

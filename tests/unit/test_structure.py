@@ -84,6 +84,8 @@ def test_the_import_graph_of_the_package_has_no_cycle():
 LAYERS = {
     "bottom": ["errors", "plumbing", "seeding"],
     "pure cores and data": [
+        "bounds",
+        "music",
         "icub_constants",
         "kinematics",
         "layout",
