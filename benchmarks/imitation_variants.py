@@ -13,6 +13,14 @@ press), the paper's lenient success and the clean one beside it.
 
     python benchmarks/imitation_variants.py --tasks paper --seeds 0-9 --variants learned_press paper --out out/var
     python benchmarks/imitation_variants.py --tasks low_edge high_edge black jump --seeds 10-12 --out out/pairs
+    python benchmarks/imitation_variants.py --tasks mary scale --tempo 60 --seeds 0-4 --out out/tempo
+    python benchmarks/imitation_variants.py --midi tests/data/mary_100bpm.mid --seeds 0-4 --out out/midi
+
+At a tempo (``--tempo``, issue #27) every task's notes are one beat each (the teacher presses
+each on its beat) and its results go to ``OUT/<task>@<tempo>bpm/``; ``--midi FILE`` adds the
+file's line as a task of its own (``midi:<name>``, at the file's tempo unless ``--tempo``).
+Beside the strict score stands mir_eval's note-level F1 (onsets within 50 ms; with offsets),
+pooled over the runs by its counts.
 """
 
 from __future__ import annotations
@@ -26,14 +34,17 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from drake_mmimit.errors import InputError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_text_atomic
-from drake_mmimit.melody import MELODIES
+from drake_mmimit.melody import MELODIES, check_tempo
+from drake_mmimit.music import read_midi_piece
 from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
 from drake_mmimit.pipelines.explore import run_exploration, write_exploration
 from drake_mmimit.pipelines.imitate import imitate
-from drake_mmimit.scenario import LoadScenario, Scenario
+from drake_mmimit.scenario import LoadScenario, Scenario, ValidateScenario
+from drake_mmimit.score import NoteCounts, pooled_note_f1
 from drake_mmimit.settings import VARIANT_NAMES, Variant
 
 #: The tasks, by name: what the teacher plays. The paper's pair is where the variants were
@@ -85,15 +96,33 @@ def _dataset(seed: int, n: int, folder: Path, scenario_file: str | None, first_o
 
 
 def _task_scenario(task: str, seed: int, scenario_file: str | None) -> Scenario:
+    """The scenario of ``task``: a name of :data:`TASKS`, "scenario" (the scenario file's own
+    demonstration), "midi:<path>", each with an optional "@<tempo>bpm" (its notes a beat each)."""
     scenario = _scenario(seed, scenario_file)
-    if task != "scenario":  # "scenario": whatever the scenario file's demonstration says
-        scenario.demonstration.keys = TASKS[task].split()
-        scenario.demonstration.points = 0 if task != "paper" else scenario.demonstration.points
+    name, _, tempo = task.partition("@")
+    demo = scenario.demonstration
+    if name.startswith("midi:"):
+        piece = read_midi_piece(name.removeprefix("midi:"))
+        demo.keys, demo.tempo_bpm, demo.points = piece.tokens, piece.tempo_bpm, 0
+    elif name != "scenario":  # "scenario": whatever the scenario file's demonstration says
+        demo.keys = TASKS[name].split()
+        demo.points = 0 if name != "paper" or tempo else demo.points
+    if tempo:
+        demo.tempo_bpm, demo.points = float(tempo.removesuffix("bpm")), 0
     return scenario
 
 
+def task_label(task: str, tempo: float | None) -> str:
+    """A task's name in the results (and its folder): "mary", "mary@60bpm", "midi:<path>"."""
+    return f"{task}@{tempo:g}bpm" if tempo else task
+
+
+def _folder_name(task: str) -> str:
+    return task.replace("midi:", "midi_").replace("/", "_")
+
+
 def _demonstration(task: str, folder: Path, scenario_file: str | None) -> str:
-    path = folder / task / "demonstration.npz"
+    path = folder / _folder_name(task) / "demonstration.npz"
     if not path.is_file():
         write_demonstration(run_demonstration(_task_scenario(task, 0, scenario_file), progress=False), path.parent)
     return str(path)
@@ -146,6 +175,14 @@ def _pooled_f1(runs: list[dict]) -> float:
     return 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else 1.0
 
 
+def _pooled_note_f1(runs: list[dict], kind: str) -> float | None:
+    """mir_eval's note-level F1 pooled over runs by its counts (kind "onset" or "onset_offset")."""
+    counts = [r["strict"]["note_f1"][kind] for r in runs if "note_f1" in r["strict"]]
+    if not counts:
+        return None
+    return pooled_note_f1(NoteCounts(c["matched"], c["demonstrated"], c["played"]) for c in counts)
+
+
 def _row(task: str, variant: str, runs: list[dict]) -> dict:
     runs = sorted(runs, key=lambda r: r["seed"])
     px = [r["vision_error_px"]["median"] for r in runs]
@@ -153,7 +190,7 @@ def _row(task: str, variant: str, runs: list[dict]) -> dict:
     peaks = [f["peak_press_force_n"] for f in forces]
     return {
         "task": task,
-        "notes": TASKS.get(task, ""),
+        "notes": TASKS.get(task.partition("@")[0], task.removeprefix("midi:")),
         "variant": variant,
         "runs": len(runs),
         "note_accurate": sum(r["strict"]["note_accurate"] for r in runs),
@@ -165,6 +202,9 @@ def _row(task: str, variant: str, runs: list[dict]) -> dict:
         "held_over": sum(sum(w.get("held_over", False) for w in r["strict"]["windows"]) for r in runs),
         "stray_notes": sum(len(r["strict"]["stray_notes"]) for r in runs),
         "pooled_tick_f1": _pooled_f1(runs),
+        "note_f1_onset": _pooled_note_f1(runs, "onset"),
+        "note_f1_onset_offset": _pooled_note_f1(runs, "onset_offset"),
+        "beat_tolerance_s": runs[0]["strict"].get("beat_tolerance_s") if runs else None,
         "median_notes_per_run": float(np.median([len(r["notes_played"]) for r in runs])),
         "median_peak_press_force_n": float(np.median(peaks)),
         "max_peak_press_force_n": float(np.max(peaks)),
@@ -186,17 +226,18 @@ def table(results: dict[tuple[str, str], list[dict]]) -> tuple[list[dict], str]:
     rows = [_row(task, variant, runs) for (task, variant), runs in results.items() if runs]
     md = [
         "| task | variant | note-accurate | on the beat | onset error, median (s) | release error, median (s) "
-        "| windows right | held over | stray notes | pooled key F1 "
+        "| windows right | held over | stray notes | note F1, 50 ms onsets (with offsets) | pooled key F1 "
         "| peak press, median (max) (N) | lenient success | clean | notes/run | fingertip error (px) "
         "| held-joint dev (deg) | learning while playing: columns added (s probing) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        note_f1 = "-" if r["note_f1_onset"] is None else f"{r['note_f1_onset']:.2f} ({r['note_f1_onset_offset']:.2f})"
         md.append(
             f"| {r['task']} ({r['notes']}) | {r['variant']} | {r['note_accurate']}/{r['runs']} | "
             f"{r['on_the_beat']}/{r['runs']} | {_signed(r['median_onset_error_s'])} | "
             f"{_signed(r['median_release_error_s'])} | "
-            f"{r['windows_right']}/{r['windows']} | {r['held_over']} | {r['stray_notes']} | "
+            f"{r['windows_right']}/{r['windows']} | {r['held_over']} | {r['stray_notes']} | {note_f1} | "
             f"{r['pooled_tick_f1']:.2f} | {r['median_peak_press_force_n']:.1f} ({r['max_peak_press_force_n']:.1f}) | "
             f"{r['success']}/{r['runs']} | {r['clean_success']}/{r['runs']} | {r['median_notes_per_run']:g} | "
             f"{r['median_vision_error_px']:.2f} | {r['median_yaw_deviation_deg']:.2f} | "
@@ -213,11 +254,15 @@ def table(results: dict[tuple[str, str], list[dict]]) -> tuple[list[dict], str]:
     md += [f"| {v} | {t[0]}/{t[1]} | {t[2]}/{t[3]} |" for v, t in totals.items()]
     md.append("")
     im = Scenario().imitation
+    tolerances = sorted({r["beat_tolerance_s"] for r in rows if r["beat_tolerance_s"] is not None})
+    beat = " or ".join(f"{t:g}" for t in tolerances) or f"{im.beat_tolerance_s:g}"
     md.append(
-        f"Medians over runs. note-accurate: each teacher press's window (+-{im.score_tolerance_s:g} s) sounds its "
-        "key once, released by the window's end, and nothing else sounds; on the beat: note-accurate with every "
-        f"onset within {im.beat_tolerance_s:g} s of the teacher's; onset and release errors: the robot's less the "
-        "teacher's, over every window's note."
+        f"Medians over runs. note-accurate: each teacher press's window (+-{im.score_tolerance_s:g} s, never past "
+        "the middle of the gap to the next press) sounds its key once, released by the window's end, and nothing "
+        f"else sounds; on the beat: note-accurate with every onset within {beat} s of the teacher's (0.25 s, or a "
+        "semiquaver at a tempo); onset and release errors: the robot's less the teacher's, over every window's "
+        "note; note F1: mir_eval's note-level F1, onsets within 50 ms of the teacher's (with offsets: released "
+        "within 20% of the press too), pooled over the runs."
     )
     return rows, "\n".join(md) + "\n"
 
@@ -225,7 +270,9 @@ def table(results: dict[tuple[str, str], list[dict]]) -> tuple[list[dict], str]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", default="0-9", help="seeds, e.g. 0-9 or 0,3,5")
-    parser.add_argument("--tasks", nargs="+", default=["paper"], choices=[*TASKS, "scenario"])
+    parser.add_argument("--tasks", nargs="+", default=None, choices=[*TASKS, "scenario"], help="default: paper")
+    parser.add_argument("--tempo", type=float, default=None, help="play every task at this many beats a minute")
+    parser.add_argument("--midi", nargs="+", default=[], help="MIDI files whose lines are tasks too")
     parser.add_argument(
         "--variants", nargs="+", default=[*VARIANT_NAMES, *BASELINES], choices=[*VARIANT_NAMES, *BASELINES]
     )
@@ -241,6 +288,14 @@ def main() -> None:
     parser.add_argument("--scenario", default=None, help="scenario YAML for every run (default: built-in)")
     parser.add_argument("--out", default="out/variants")
     args = parser.parse_args()
+    if args.tempo is not None:
+        check_tempo("--tempo", args.tempo)
+    for path in args.midi:
+        read_midi_piece(path)  # a file that cannot be played: one line, before any run
+    chosen = args.tasks if args.tasks is not None else ([] if args.midi else ["paper"])
+    args.tasks = [task_label(t, args.tempo) for t in chosen + [f"midi:{m}" for m in args.midi]]
+    for task in args.tasks:  # every task's piece checked before any run (its bounds, its speeds)
+        ValidateScenario(_task_scenario(task, 0, args.scenario))
     out = ensure_output_dir(args.out)
     seeds = _seeds(args.seeds)
     datasets = Path(args.datasets) if args.datasets else out / "datasets"
@@ -265,7 +320,7 @@ def main() -> None:
         for task in args.tasks:
             for variant in args.variants:
                 for seed in seeds:
-                    path = out / task / variant / f"seed{seed}.json"
+                    path = out / _folder_name(task) / variant / f"seed{seed}.json"
                     if path.is_file():
                         results[(task, variant)].append(json.loads(path.read_text()))
                         continue
@@ -295,4 +350,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except InputError as e:  # bad input: one line, as the CLI says it
+        raise SystemExit(f"imitation_variants.py: error: {e}") from None
