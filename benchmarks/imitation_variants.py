@@ -35,6 +35,7 @@ import numpy as np
 from tqdm import tqdm
 
 from drake_mmimit.errors import InputError
+from drake_mmimit.experiments.success import pooled_note_f1_of
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_text_atomic
@@ -44,7 +45,6 @@ from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstr
 from drake_mmimit.pipelines.explore import run_exploration, write_exploration
 from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import LoadScenario, Scenario, ValidateScenario
-from drake_mmimit.score import NoteCounts, pooled_note_f1
 from drake_mmimit.settings import VARIANT_NAMES, Variant
 
 #: The tasks, by name: what the teacher plays. The paper's pair is where the variants were
@@ -175,14 +175,6 @@ def _pooled_f1(runs: list[dict]) -> float:
     return 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else 1.0
 
 
-def _pooled_note_f1(runs: list[dict], kind: str) -> float | None:
-    """mir_eval's note-level F1 pooled over runs by its counts (kind "onset" or "onset_offset")."""
-    counts = [r["strict"]["note_f1"][kind] for r in runs if "note_f1" in r["strict"]]
-    if not counts:
-        return None
-    return pooled_note_f1(NoteCounts(c["matched"], c["demonstrated"], c["played"]) for c in counts)
-
-
 def _row(task: str, variant: str, runs: list[dict]) -> dict:
     runs = sorted(runs, key=lambda r: r["seed"])
     px = [r["vision_error_px"]["median"] for r in runs]
@@ -202,8 +194,8 @@ def _row(task: str, variant: str, runs: list[dict]) -> dict:
         "held_over": sum(sum(w.get("held_over", False) for w in r["strict"]["windows"]) for r in runs),
         "stray_notes": sum(len(r["strict"]["stray_notes"]) for r in runs),
         "pooled_tick_f1": _pooled_f1(runs),
-        "note_f1_onset": _pooled_note_f1(runs, "onset"),
-        "note_f1_onset_offset": _pooled_note_f1(runs, "onset_offset"),
+        "note_f1_onset": pooled_note_f1_of(runs, "onset"),
+        "note_f1_onset_offset": pooled_note_f1_of(runs, "onset_offset"),
         "beat_tolerance_s": runs[0]["strict"].get("beat_tolerance_s") if runs else None,
         "median_notes_per_run": float(np.median([len(r["notes_played"]) for r in runs])),
         "median_peak_press_force_n": float(np.median(peaks)),

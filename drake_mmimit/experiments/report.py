@@ -51,8 +51,8 @@ def _success_section(runs: list[dict]) -> list[str]:
         "success: the paper's lenient criterion, the demonstrated notes in order among those played.",
         "",
         "| run (folder) | controller | N | note-accurate (95% Wilson) | on the beat | median onset error "
-        "| pooled key F1 | success | 95% Wilson | clean | paper (lenient) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| pooled key F1 | note F1, 50 ms (with offsets) | success | 95% Wilson | clean | paper (lenient) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in runs:
         w = s["wilson95"]
@@ -60,9 +60,11 @@ def _success_section(runs: list[dict]) -> list[str]:
         beat = f"{s['on_the_beat']}/{s['repetitions']}" if "on_the_beat" in s else "-"
         onset = s.get("median_onset_error_s")
         onset = "-" if onset is None else f"{onset:+.2f} s"
+        notes = s.get("pooled_note_f1_onset")
+        notes = "-" if notes is None else f"{notes:.2f} ({s['pooled_note_f1_onset_offset']:.2f})"
         lines.append(
             f"| {s['folder']} | {s['controller']} | {s['primitives'] or '-'} | {_strict(s)} | {beat} | {onset} | "
-            f"{f1} | "
+            f"{f1} | {notes} | "
             f"{s['successes']}/{s['repetitions']} ({100 * s['rate']:.0f}%) | {100 * w[0]:.0f}-{100 * w[1]:.0f}% | "
             f"{s['clean_successes']}/{s['repetitions']} | 45/50 (90%, Wilson {100 * lo:.0f}-{100 * hi:.0f}%) |"
         )

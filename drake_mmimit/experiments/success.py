@@ -30,6 +30,7 @@ from drake_mmimit.experiments.stats import wilson_interval
 from drake_mmimit.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from drake_mmimit.pipelines.figures import figure_5_repetitions
 from drake_mmimit.scenario import Scenario
+from drake_mmimit.score import NOTE_ONSET_TOLERANCE_S, NoteCounts, pooled_note_f1
 
 PAPER = {"successes": 45, "repetitions": 50, "rate": 0.9}
 
@@ -49,6 +50,8 @@ def per_repetition_row(result: dict) -> dict:
         "windows": " / ".join(" ".join(w["sounded"]) or "-" for w in strict["windows"]),
         "stray_notes": len(strict["stray_notes"]),
         "tick_f1": strict["tick_f1"],
+        "note_f1_onset": strict["note_f1"]["onset"]["f1"] if "note_f1" in strict else float("nan"),
+        "note_f1_onset_offset": strict["note_f1"]["onset_offset"]["f1"] if "note_f1" in strict else float("nan"),
         "peak_press_force_n": result["press_forces"]["peak_press_force_n"],
         "largest_other_force_n": result["press_forces"]["largest_other_force_n"],
         "success": int(result["success"]),
@@ -73,6 +76,15 @@ def csv_text(rows: list[dict]) -> str:
     return buffer.getvalue()
 
 
+def pooled_note_f1_of(results: list[dict], kind: str) -> float | None:
+    """mir_eval's note-level F1 (``kind``: "onset" or "onset_offset") pooled over the
+    results (their summaries) by its counts (issue #27); None when any was written before it."""
+    counts = [r["strict"]["note_f1"][kind] for r in results if "note_f1" in r["strict"]]
+    if len(counts) < len(results) or not counts:
+        return None
+    return pooled_note_f1(NoteCounts(c["matched"], c["demonstrated"], c["played"]) for c in counts)
+
+
 def success_summary(results: list[dict]) -> dict:
     """Successes, clean successes and their 95% Wilson intervals."""
     n = len(results)
@@ -91,6 +103,8 @@ def success_summary(results: list[dict]) -> dict:
         "on_the_beat_wilson95": list(wilson_interval(beat, n)),
         "median_onset_error_s": float(np.median(onsets)) if onsets else None,
         "pooled_tick_f1": 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else 1.0,
+        "pooled_note_f1_onset": pooled_note_f1_of(results, "onset"),
+        "pooled_note_f1_onset_offset": pooled_note_f1_of(results, "onset_offset"),
         "median_peak_press_force_n": float(np.median(forces)) if forces else 0.0,
         "repetitions": n,
         "successes": wins,
@@ -181,6 +195,8 @@ def success_line(summary: dict) -> str:
         f"on the beat {summary.get('on_the_beat', 0)}/{summary['repetitions']}, median onset error "
         f"{_seconds(summary.get('median_onset_error_s'))}; "
         f"pooled key F1 {summary['pooled_tick_f1']:.2f}, "
+        f"note F1 (mir_eval, 50 ms onsets) {_f1(summary.get('pooled_note_f1_onset'))}, "
+        f"with offsets {_f1(summary.get('pooled_note_f1_onset_offset'))}, "
         f"median peak press {summary['median_peak_press_force_n']:.1f} N)"
         f"; lenient, beside it: the paper's success {summary['successes']}/{summary['repetitions']} = "
         f"{100 * summary['rate']:.0f}% "
@@ -191,6 +207,10 @@ def success_line(summary: dict) -> str:
 
 def _seconds(value) -> str:
     return "-" if value is None else f"{value:+.2f} s"
+
+
+def _f1(value) -> str:
+    return "-" if value is None else f"{value:.2f}"
 
 
 def success_markdown(summary: dict, rows: list[dict]) -> str:
@@ -222,18 +242,21 @@ def success_markdown(summary: dict, rows: list[dict]) -> str:
         f"| paper (III-A) | 45/50 | 90% | {100 * wilson_interval(45, 50)[0]:.0f}-"
         f"{100 * wilson_interval(45, 50)[1]:.0f}% |",
         "",
-        f"Pooled per-tick key F1 {summary['pooled_tick_f1']:.2f}; median onset error (the robot's less the "
+        f"Pooled per-tick key F1 {summary['pooled_tick_f1']:.2f}; note-level F1 (mir_eval, onsets within "
+        f"{1000 * NOTE_ONSET_TOLERANCE_S:.0f} ms of the teacher's, pooled) {_f1(summary.get('pooled_note_f1_onset'))}, "
+        f"with offsets {_f1(summary.get('pooled_note_f1_onset_offset'))}; median onset error (the robot's less the "
         f"teacher's) {_seconds(summary.get('median_onset_error_s'))}; median peak press force "
         f"{summary['median_peak_press_force_n']:.1f} N.",
         "",
-        "| seed | note-accurate | on the beat | median onset error | in the windows | stray | success | clean "
-        "| notes played | vision error median (px) | held joint max dev (deg) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| seed | note-accurate | on the beat | median onset error | in the windows | stray | note F1 (offsets) "
+        "| success | clean | notes played | vision error median (px) | held joint max dev (deg) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['seed']} | {'yes' if r['note_accurate'] else 'no'} | {'yes' if r.get('on_the_beat') else 'no'} | "
             f"{_seconds(r.get('median_onset_error_s'))} | {r['windows']} | {r['stray_notes']} | "
+            f"{r.get('note_f1_onset', float('nan')):.2f} ({r.get('note_f1_onset_offset', float('nan')):.2f}) | "
             f"{'yes' if r['success'] else 'no'} | {'yes' if r['clean_success'] else 'no'} | "
             f"{r['notes_played'] or '(none)'} | {r['vision_error_median_px']:.1f} | "
             f"{r['held_joint_max_deviation_deg']:.1f} |"

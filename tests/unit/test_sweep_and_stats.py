@@ -104,7 +104,7 @@ def test_the_report_reads_the_experiments_summaries_and_names_a_missing_folder(t
     report = write_report(tmp_path)
     # A summary from before the strict score has no strict column to show ("-"), nor one from
     # before the beat (#23) its on-the-beat count and onset error.
-    assert "| success | diffik | - | - | - | - | - | 3/4 (75%) |" in report["text"]
+    assert "| success | diffik | - | - | - | - | - | - | 3/4 (75%) |" in report["text"]
     assert (tmp_path / "results.md").read_text() == report["text"]
     summary.update({"note_accurate": 1, "note_accurate_wilson95": list(wilson_interval(1, 4)), "pooled_tick_f1": 0.5})
     (tmp_path / "success" / "success.json").write_text(json.dumps(summary))
