@@ -26,7 +26,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.sensors import CameraConfig
 
 from drake_mmimit import icub_constants as K
-from drake_mmimit.bounds import MAX_PIECE_S, MAX_RATE_HZ
+from drake_mmimit.bounds import MAX_PIECE_S, MAX_PRIMITIVE_S, MAX_RATE_HZ
 from drake_mmimit.errors import ConfigError, ScenarioError
 from drake_mmimit.geometry import X_WEye, intrinsics, keyboard_centre
 from drake_mmimit.imitation.demonstration import TEACHER_MAX_SPEED_M_S, teacher_speeds, tempo_schedule
@@ -405,8 +405,8 @@ class ExplorationConfig:
                 _fail(prefix, f"vmin_deg_s[{j}]/vmax_deg_s[{j}]", "finite deg/s", (lo, hi))
             if lo > hi:
                 _fail(prefix, f"vmin_deg_s[{j}]", f"<= vmax_deg_s[{j}] = {hi}", lo)
-        if not self.duration > 0:
-            _fail(prefix, "duration", "d > 0 s", self.duration)
+        if not 0 < self.duration <= MAX_PRIMITIVE_S:
+            _fail(prefix, "duration", f"d in (0, {MAX_PRIMITIVE_S:g}] s", self.duration)
         if not 0 < self.send_period <= self.duration / 2:
             _fail(prefix, "send_period", f"in (0, d/2 = {self.duration / 2}] s", self.send_period)
         if not self.start >= 0:

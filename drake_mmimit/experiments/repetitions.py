@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from drake_mmimit.bounds import MAX_REPETITIONS, check_at_most
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.experiments.sweep import RunSweep, Trial, check_config
 from drake_mmimit.exploration.dataset import SensorimotorDataset
@@ -178,6 +179,7 @@ def explore_all(
 def check_repetitions(repetitions: int) -> int:
     if int(repetitions) != repetitions or repetitions < 1:
         raise ConfigError(f"repetitions: expected a whole number >= 1, got {repetitions!r}")
+    check_at_most("repetitions", repetitions, MAX_REPETITIONS, "repetitions", "each babbles and imitates anew")
     return int(repetitions)
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from tqdm import tqdm
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.bounds import MAX_PRIMITIVES, check_at_most
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
@@ -65,6 +66,7 @@ def run_exploration(
         raise ConfigError(f"modalities: unknown {unknown}, the station senses {list(ICUB_MODALITIES)}")
     if not modalities:
         raise ConfigError("modalities: expected at least one modality")
+    check_at_most("n_primitives", n_primitives, MAX_PRIMITIVES, "primitives", "about an hour of babbling here")
     primitives = sample_primitives(scenario, n_primitives)
     segments = babbling_segments(scenario, n_primitives)
     if len(segments) == 1:

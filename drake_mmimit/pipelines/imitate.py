@@ -167,6 +167,22 @@ class ImitationResult:
             out["inferred_agrees_with_reference"] = 100.0 - out["inferred"]
         return out
 
+    def other_contact(self) -> dict:
+        """What touched the keyboard besides the playing fingertip, and how hard (issue #28): the
+        largest such force over the run (N), its geometry and when (on the imitation's clock),
+        and the clause the verdict ends with."""
+        forces = self.press_forces
+        force = float(forces.get("largest_other_force_n", 0.0))
+        who = forces.get("largest_other_presser")
+        if not who or force <= 0.0:
+            said = "nothing but the playing fingertip touched the keys"
+        else:
+            said = (
+                f"besides the playing fingertip, {who.split('::')[-1]} touched the keys "
+                f"({force:.1f} N at {forces.get('largest_other_time_s', float('nan')):.1f} s)"
+            )
+        return {"largest_force_n": force, "geometry": who if force > 0.0 else None, "said": said}
+
     def summary(self) -> dict:
         px = self.vision_error_px()
         score = self.score
@@ -176,8 +192,8 @@ class ImitationResult:
             "note_f1_onset": score.notes_onset.f1,
             "note_f1_onset_offset": score.notes_onset_offset.f1,
             "tempo_bpm": self.tempo_bpm,
-            "strict": score.to_dict(),
-            "verdict": score.verdict(),
+            "strict": {**score.to_dict(), "other_contact": self.other_contact()},
+            "verdict": f"{score.verdict()}; {self.other_contact()['said']}",
             "press_forces": self.press_forces,
             "fingertip_seen_percent": 100.0 * float(self.fingertip_seen.mean()) if len(self.fingertip_seen) else None,
             "notes_demonstrated": self.notes_demonstrated,

@@ -114,6 +114,7 @@ def test_the_report_reads_the_experiments_summaries_and_names_a_missing_folder(t
     summary.update({"on_the_beat": 1, "median_onset_error_s": 0.12})
     (tmp_path / "success" / "success.json").write_text(json.dumps(summary))
     text = write_report(tmp_path)["text"]
-    assert f"| success | diffik | - | 1/4 ({100 * lo:.0f}-{100 * hi:.0f}%) | 1/4 | +0.12 s | 0.50 | - | 3/4 (75%) |" in text
+    row = f"| success | diffik | - | 1/4 ({100 * lo:.0f}-{100 * hi:.0f}%) | 1/4 | +0.12 s | 0.50 | - | 3/4 (75%) |"
+    assert row in text
     with pytest.raises(InputFileError, match="not a folder"):
         write_report(tmp_path / "missing")
