@@ -57,6 +57,7 @@ TASKS = {
     "black_high": "A#4 G#4",  # two black keys, high
     "jump": "D4 A4",  # four white keys apart
     "wide_jump": "C4 G4",  # a fifth apart, from the edge
+    "black_melody": MELODIES["black"],  # shipped ("black"): black keys only, at the keys' back, a rest
     "mary": MELODIES["mary"],  # shipped: repeated notes, C4 at the edge
     "scale": MELODIES["scale"],  # shipped: every white key, C4 to C5
     "ode": "E4 E4 F4 G4 G4 F4 E4 D4",  # not shipped: "Ode to Joy", its first phrase

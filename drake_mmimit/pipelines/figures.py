@@ -392,7 +392,8 @@ def figure_table1(rows: list[dict], modalities) -> bytes:
 def figure_piano_roll(score, played, note_names, t_end: float | None = None, title: str = "") -> bytes:
     """The piano roll of one run (issue "Play the piece"): key against time on one axis.
     Each demonstrated press is a grey bar on its key (its window, widened by the score's
-    tolerance, a lighter band around it); each note the robot played is a bar on its key,
+    tolerance but never past the middle of the gap to the next press, a lighter band around
+    it); each note the robot played is a bar on its key,
     green when it is its window's one right note, red otherwise (a wrong key, a re-strike,
     a stray note). ``score`` is a :class:`~drake_mmimit.score.StrictScore`, ``played`` the
     robot's :class:`~drake_mmimit.score.NoteSpan` list, on the same clock. Each window's
@@ -407,7 +408,7 @@ def figure_piano_roll(score, played, note_names, t_end: float | None = None, tit
     for w in score.windows:
         k = names.index(w.key)
         ax.barh(k, w.end - w.start, left=w.start, height=0.9, color="0.88", zorder=1)
-        ax.barh(k, w.end - w.start - 2 * tol, left=w.start + tol, height=0.9, color="0.55", zorder=2)
+        ax.barh(k, w.press_off - w.press_on, left=w.press_on, height=0.9, color="0.55", zorder=2)
     for s in played:
         off = min(s.off, t_end)
         colour = "tab:green" if any(s is r for r in right) else "tab:red"
@@ -430,7 +431,7 @@ def figure_piano_roll(score, played, note_names, t_end: float | None = None, tit
         )
     handles = [
         matplotlib.patches.Patch(color="0.55", label="teacher's press"),
-        matplotlib.patches.Patch(color="0.88", label=f"its window (+-{tol:g} s)"),
+        matplotlib.patches.Patch(color="0.88", label=f"its window (+-{tol:g} s, never past mid-gap)"),
         matplotlib.patches.Patch(color="tab:green", label="robot: the window's right note"),
         matplotlib.patches.Patch(color="tab:red", label="robot: wrong, extra or stray"),
     ]
