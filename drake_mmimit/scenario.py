@@ -15,6 +15,7 @@ import dataclasses
 import math
 import types
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -198,6 +199,19 @@ class EyeConfig:
                 _fail(prefix, f"camera.{name}", "> 0 px", getattr(cam, name))
         if not cam.fps > 0:
             _fail(prefix, "camera.fps", "> 0 Hz", cam.fps)
+        # The intrinsics against the image size (Drake's CameraInfo would refuse them deep in
+        # MakeStation: "Center X (174.742) should lie in the range (0, 160)").
+        for name, size in (("center_x", cam.width), ("center_y", cam.height)):
+            centre = getattr(cam, name)
+            if centre is not None and not 0 < centre < size:
+                side = "width" if name == "center_x" else "height"
+                raise ConfigError(
+                    f"{prefix}camera.{name}: expected in (0, camera.{side} = {size}) px (set it with the image size), "
+                    f"got {centre:g}"
+                )
+        focal = cam.focal_x(), cam.focal_y()
+        if not all(np.isfinite(f) and f > 0 for f in focal):
+            _fail(prefix, "camera.focal", "focal lengths > 0 px", focal)
         if not np.allclose(cam.X_PB.GetDeterministicValue().GetAsMatrix4(), np.eye(4)):
             raise ConfigError(f"{prefix}camera.X_PB: expected identity (the eye's pose comes from the head angles)")
         if self.renderer_backend not in ("", "EGL", "GLX"):
@@ -588,10 +602,16 @@ class ImitationConfig:
     lookahead: str = field(default_factory=lambda: Variant(DEFAULT_VARIANT).lookahead)
     beat_tolerance_s: float = DEFAULT_BEAT_TOLERANCE_S
 
-    def validate(self, prefix: str = "imitation.") -> None:
+    def validate(self, prefix: str = "imitation.", joint_names: Sequence[str] = K.ARM_JOINT_NAMES) -> None:
+        """Raises a one-line ConfigError naming the field; ``joint_names``: the robot's joints
+        (the iCub arm's by default; :func:`~drake_mmimit.imitation.wiring.AddImitation` passes
+        its robot's)."""
         allowed = ("proprioception", "vision", "touch", "orientation", "fingertip", "fingertip_depth")
-        if not self.modalities or any(m not in allowed for m in self.modalities):
+        if not self.modalities:
             _fail(prefix, "modalities", f"some of {list(allowed)}", self.modalities)
+        unknown = [m for m in self.modalities if m not in allowed]
+        if unknown:
+            raise ConfigError(f"{prefix}modalities: {unknown} not known; the known ones are {list(allowed)}")
         if "vision" not in self.modalities and "fingertip" not in self.modalities:
             _fail(
                 prefix,
@@ -602,8 +622,8 @@ class ImitationConfig:
         if "fingertip_depth" in self.modalities and "fingertip" not in self.modalities:
             _fail(prefix, "modalities", "fingertip beside fingertip_depth (the depth is the marker's)", self.modalities)
         for name in self.constrained_joints:
-            if name not in K.ARM_JOINT_NAMES:
-                _fail(prefix, "constrained_joints", f"names from {list(K.ARM_JOINT_NAMES)}", name)
+            if name not in joint_names:
+                _fail(prefix, "constrained_joints", f"names from {list(joint_names)}", name)
         if "proprioception" in self.modalities and not self.constrained_joints:
             _fail(prefix, "constrained_joints", "at least one joint when proprioception is imitated", [])
         if self.controller not in ("range_search", "diffik"):
