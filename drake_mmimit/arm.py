@@ -92,6 +92,11 @@ class JointVelocityInterface(LeafSystem):
         self.DeclareStateOutputPort("velocity_commanded", self._applied)
 
     @property
+    def locked(self) -> np.ndarray:
+        """(J,) which joints are braked (a copy)."""
+        return self._locked.copy()
+
+    @property
     def period(self) -> float:
         return self._period
 

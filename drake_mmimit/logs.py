@@ -9,6 +9,8 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Multiplexer, VectorLogSink
 
+from drake_mmimit.naming import add_named
+
 
 class PortLog:
     """One Multiplexer and one VectorLogSink for ``ports`` (name -> OutputPort)."""
@@ -17,10 +19,10 @@ class PortLog:
         self.names = list(ports)
         sizes = [ports[n].size() for n in self.names]
         self._cuts = np.cumsum([0, *sizes])
-        mux = builder.AddNamedSystem(f"{name}_mux", Multiplexer(sizes))
+        mux = add_named(builder, f"{name}_mux", Multiplexer(sizes))
         for i, n in enumerate(self.names):
             builder.Connect(ports[n], mux.get_input_port(i))
-        self._sink = builder.AddNamedSystem(name, VectorLogSink(int(self._cuts[-1]), publish_period=period))
+        self._sink = add_named(builder, name, VectorLogSink(int(self._cuts[-1]), publish_period=period))
         builder.Connect(mux.get_output_port(), self._sink.get_input_port())
 
     def read(self, root_context) -> dict[str, np.ndarray]:

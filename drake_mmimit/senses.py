@@ -4,7 +4,8 @@ vocabulary of modalities that the dataset, the demonstration and imitation share
 ``AddSenses(builder=..., station=..., scenario=...)`` adds the HandTracker (vision),
 TactileSkin and TactileBinarizer (touch) and Proprioception, connected to the station's
 ports, and exports ``hand_position``, ``touch``, ``taxels``, ``proprioception`` (and
-``pressure``, ``hand_position_valid``, ``num_features``).
+``pressure``, ``hand_position_valid``, ``num_features``). ``prefix`` names every system it
+adds (two rigs in one diagram); ``hand_tracker`` is the swap point for one's own tracker.
 
 Each modality is normalised as the paper does; :func:`ModalityNormalisation` gives that
 normalisation as data (the joint limits, the image size, the touch filter), so that a
@@ -17,9 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import GeometryId, Meshcat
-from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.errors import ConfigError
+from drake_mmimit.naming import add_named, check_prefix, prefixed
 from drake_mmimit.perception.hand_tracking import FingertipTracker, HandTracker, PixelNoise
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.tactile import TactileBinarizer, TactileSkin
@@ -111,25 +114,71 @@ class Senses:
     fingertip_tracker: FingertipTracker
 
     def modality_ports(self) -> dict[str, OutputPort]:
-        """Each modality of :data:`ICUB_MODALITIES` -> the output port that senses it."""
-        return {
+        """Each modality of :data:`ICUB_MODALITIES` -> the output port that senses it (no
+        orientation when one's own tracker has no ``hand_orientation`` output)."""
+        ports = {
             "proprioception": self.proprioception.GetOutputPort("proprioception"),
             "vision": self.hand_tracker.GetOutputPort("hand_position"),
             "touch": self.tactile_binarizer.GetOutputPort("touch"),
-            "orientation": self.hand_tracker.GetOutputPort("hand_orientation"),
+            "orientation": None,
             "fingertip": self.fingertip_tracker.GetOutputPort("fingertip_position"),
             "fingertip_depth": self.fingertip_tracker.GetOutputPort("fingertip_depth"),
         }
+        if self.hand_tracker.HasOutputPort("hand_orientation"):
+            ports["orientation"] = self.hand_tracker.GetOutputPort("hand_orientation")
+        else:
+            del ports["orientation"]
+        return ports
 
     def validity_ports(self) -> dict[str, OutputPort]:
         """The modalities whose sample can be invalid -> the port that says so (1 = valid)."""
         valid = self.hand_tracker.GetOutputPort("valid")
-        return {
+        ports = {
             "vision": valid,
             "orientation": valid,
             "fingertip": self.fingertip_tracker.GetOutputPort("fingertip_valid"),
             "fingertip_depth": self.fingertip_tracker.GetOutputPort("fingertip_valid"),
         }
+        return {m: p for m, p in ports.items() if m in self.modality_ports()}
+
+
+#: What one's own hand tracker must have (:func:`AddSenses`'s ``hand_tracker``): an input
+#: ``color_image`` (the eye's ImageRgba8U) and outputs ``hand_position`` (2: the hand's centre
+#: / (width, height), in [0, 1]) and ``valid`` (1: 1 when tracked); ``hand_orientation`` (1) and
+#: ``num_features`` (1) are optional.
+TRACKER_OUTPUTS: dict[str, int] = {"hand_position": 2, "valid": 1}
+
+#: The station's ports the senses read (:func:`~drake_mmimit.station.MakeStation` exports them).
+STATION_OUTPUTS = (
+    "camera.rgb_image",
+    "camera.depth_image",
+    "contact_results",
+    "body_poses",
+    f"{ARM_INSTANCE}.position_measured",
+)
+
+
+def _check_station(station) -> None:
+    if not isinstance(station, Diagram):
+        raise ConfigError(
+            f"station: expected the MakeStation diagram added to the builder, got {type(station).__name__}"
+        )
+    missing = [p for p in STATION_OUTPUTS if not station.HasOutputPort(p)]
+    if missing:
+        raise ConfigError(f"station: expected a MakeStation diagram, it has no output ports {missing}")
+
+
+def _check_tracker(tracker) -> None:
+    if not isinstance(tracker, LeafSystem):
+        raise ConfigError(f"hand_tracker: expected a LeafSystem, got {type(tracker).__name__}")
+    if not tracker.HasInputPort("color_image"):
+        raise ConfigError("hand_tracker: expected an input port 'color_image' (the eye's image)")
+    for name, size in TRACKER_OUTPUTS.items():
+        if not tracker.HasOutputPort(name):
+            raise ConfigError(f"hand_tracker: expected an output port {name!r} of size {size} (see TRACKER_OUTPUTS)")
+        got = tracker.GetOutputPort(name).size()
+        if got != size:
+            raise ConfigError(f"hand_tracker.{name}: expected a {size}-vector, got a {got}-vector")
 
 
 def FingertipGeometries(plant, scene_graph, hand_body, parts) -> dict[GeometryId, str]:
@@ -159,16 +208,30 @@ def AddSenses(
     scenario: Scenario,
     meshcat: Meshcat | None = None,
     export: bool = True,
+    prefix: str = "",
+    hand_tracker: LeafSystem | None = None,
 ) -> Senses:
-    """Adds and wires the senses of ``scenario`` to ``station`` (a MakeStation diagram
-    already added to ``builder``); exports their outputs when ``export``."""
+    """Adds and wires the senses of ``scenario`` (paper II-A) to ``station`` (a MakeStation
+    diagram already added to ``builder``); exports their outputs when ``export``.
+
+    ``prefix`` names every system added (and every exported port): ``"<prefix>.hand_tracker"``,
+    so that two rigs build in one diagram. ``hand_tracker``: one's own tracker in place of the
+    HandTracker (its ports: :data:`TRACKER_OUTPUTS`); it is added to ``builder`` here, fed the
+    eye's image (after the trial's pixel noise), and the fingertip's marker is carried with its
+    ``hand_position``."""
+    check_prefix(prefix)
+    _check_station(station)
+    if hand_tracker is not None:
+        _check_tracker(hand_tracker)
+    name = lambda n: prefixed(prefix, n)  # noqa: E731
     cfg = scenario.senses
     cam = scenario.eye.camera
     noise = scenario.noise
     image = station.GetOutputPort("camera.rgb_image")
     if noise.pixel_std > 0:  # the trial's pixel noise (#15), between the eye and both trackers
-        pixels = builder.AddNamedSystem(
-            "eye_noise",
+        pixels = add_named(
+            builder,
+            name("eye_noise"),
             PixelNoise(
                 cam.width,
                 cam.height,
@@ -179,12 +242,13 @@ def AddSenses(
         )
         builder.Connect(image, pixels.get_input_port())
         image = pixels.get_output_port()
-    tracker = builder.AddNamedSystem(
-        "hand_tracker", HandTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.flow, cfg.tracker.offset)
-    )
+    if hand_tracker is None:
+        hand_tracker = HandTracker(cam.width, cam.height, cfg.tracker.period, cfg.tracker.flow, cfg.tracker.offset)
+    tracker = add_named(builder, name("hand_tracker"), hand_tracker)
     builder.Connect(image, tracker.GetInputPort("color_image"))
-    fingertip = builder.AddNamedSystem(
-        "fingertip_tracker",
+    fingertip = add_named(
+        builder,
+        name("fingertip_tracker"),
         FingertipTracker(
             cam.width,
             cam.height,
@@ -205,8 +269,9 @@ def AddSenses(
     scene_graph = station.GetSubsystemByName("scene_graph")
     table = TaxelTable.load(models_dir() / TAXEL_TABLE).select(cfg.skin.include_palm)
     hand = plant.GetBodyByName("hand", plant.GetModelInstanceByName(ARM_INSTANCE))
-    skin = builder.AddNamedSystem(
-        "tactile_skin",
+    skin = add_named(
+        builder,
+        name("tactile_skin"),
         TactileSkin(
             table,
             FingertipGeometries(plant, scene_graph, hand, set(table.parts)),
@@ -219,14 +284,15 @@ def AddSenses(
     )
     builder.Connect(station.GetOutputPort("contact_results"), skin.GetInputPort("contact_results"))
     builder.Connect(station.GetOutputPort("body_poses"), skin.GetInputPort("body_poses"))
-    binarizer = builder.AddNamedSystem(
-        "tactile_binarizer", TactileBinarizer(cfg.skin.period, cfg.skin.window, cfg.skin.threshold)
+    binarizer = add_named(
+        builder, name("tactile_binarizer"), TactileBinarizer(cfg.skin.period, cfg.skin.window, cfg.skin.threshold)
     )
     builder.Connect(skin.GetOutputPort("pressure"), binarizer.GetInputPort("pressure"))
 
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
-    proprioception = builder.AddNamedSystem(
-        "proprioception",
+    proprioception = add_named(
+        builder,
+        name("proprioception"),
         Proprioception(
             lim[:, 0],
             lim[:, 1],
@@ -237,19 +303,20 @@ def AddSenses(
     builder.Connect(station.GetOutputPort(f"{ARM_INSTANCE}.position_measured"), proprioception.get_input_port())
 
     if meshcat is not None:
-        viz = builder.AddNamedSystem("taxel_visualizer", TaxelVisualizer(meshcat, skin.table, plant))
+        viz = add_named(builder, name("taxel_visualizer"), TaxelVisualizer(meshcat, skin.table, plant))
         builder.Connect(skin.GetOutputPort("taxels"), viz.GetInputPort("taxels"))
         builder.Connect(station.GetOutputPort("body_poses"), viz.GetInputPort("body_poses"))
 
     if export:
-        builder.ExportOutput(tracker.GetOutputPort("hand_position"), "hand_position")
-        builder.ExportOutput(tracker.GetOutputPort("valid"), "hand_position_valid")
-        builder.ExportOutput(tracker.GetOutputPort("num_features"), "num_features")
-        builder.ExportOutput(binarizer.GetOutputPort("touch"), "touch")
-        builder.ExportOutput(skin.GetOutputPort("taxels"), "taxels")
-        builder.ExportOutput(skin.GetOutputPort("pressure"), "pressure")
-        builder.ExportOutput(proprioception.GetOutputPort("proprioception"), "proprioception")
-        builder.ExportOutput(fingertip.GetOutputPort("fingertip_position"), "fingertip_position")
-        builder.ExportOutput(fingertip.GetOutputPort("fingertip_valid"), "fingertip_valid")
-        builder.ExportOutput(fingertip.GetOutputPort("fingertip_depth"), "fingertip_depth")
+        builder.ExportOutput(tracker.GetOutputPort("hand_position"), name("hand_position"))
+        builder.ExportOutput(tracker.GetOutputPort("valid"), name("hand_position_valid"))
+        if tracker.HasOutputPort("num_features"):
+            builder.ExportOutput(tracker.GetOutputPort("num_features"), name("num_features"))
+        builder.ExportOutput(binarizer.GetOutputPort("touch"), name("touch"))
+        builder.ExportOutput(skin.GetOutputPort("taxels"), name("taxels"))
+        builder.ExportOutput(skin.GetOutputPort("pressure"), name("pressure"))
+        builder.ExportOutput(proprioception.GetOutputPort("proprioception"), name("proprioception"))
+        builder.ExportOutput(fingertip.GetOutputPort("fingertip_position"), name("fingertip_position"))
+        builder.ExportOutput(fingertip.GetOutputPort("fingertip_valid"), name("fingertip_valid"))
+        builder.ExportOutput(fingertip.GetOutputPort("fingertip_depth"), name("fingertip_depth"))
     return Senses(tracker, skin, binarizer, proprioception, fingertip)

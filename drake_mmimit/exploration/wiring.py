@@ -20,6 +20,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.exploration.recorder import SensorimotorRecorder
 from drake_mmimit.logs import PortLog
+from drake_mmimit.naming import add_named, check_prefix, prefixed
 from drake_mmimit.perception.proprioception import denormalise_joints
 
 
@@ -184,6 +185,7 @@ def AddExploration(
     send_period: float = 0.05,
     log_period: float | None = None,
     applied_command: OutputPort | None = None,
+    prefix: str = "",
 ) -> Exploration:
     """Adds the babbling source and the recorder for any robot.
 
@@ -193,22 +195,34 @@ def AddExploration(
     rounded down to a divisor of d/2 (:func:`send_period_for`; the result is
     ``Exploration.send_period``). With ``log_period``, every modality, its validity, the
     command (``applied_command``, the robot's echo of what it applied, if given; else the
-    source's) and the primitive index are logged for :meth:`Exploration.run`.
+    source's) and the primitive index are logged for :meth:`Exploration.run`. ``prefix`` names
+    every system added (``"<prefix>.babbling"``, ...), so that two rigs build in one diagram.
     """
+    check_prefix(prefix)
     if not modality_ports:
         raise ConfigError("modality_ports: expected at least one modality")
     validity_ports = dict(validity_ports or {})
     unknown = [m for m in validity_ports if m not in modality_ports]
     if unknown:
         raise ConfigError(f"validity_ports: {unknown} are not modalities {list(modality_ports)}")
+    if velocity_input.size() != primitives.J:
+        raise ConfigError(
+            f"velocity_input: expected a {primitives.J}-vector (one velocity per primitive joint), "
+            f"got a {velocity_input.size()}-vector"
+        )
+    invalid = [m for m, p in validity_ports.items() if p.size() != 1]
+    if invalid:
+        raise ConfigError(f"validity_ports: expected 1-vectors (1 = valid), got {invalid} of other sizes")
     period = send_period_for(primitives.duration, send_period)
-    babbling = builder.AddNamedSystem("babbling", BabblingSource(primitives, period))
+    babbling = add_named(builder, prefixed(prefix, "babbling"), BabblingSource(primitives, period))
     builder.Connect(babbling.GetOutputPort("velocity"), velocity_input)
     if timestamp_input is not None:
         builder.Connect(babbling.GetOutputPort("command_timestamp"), timestamp_input)
     sizes = {name: port.size() for name, port in modality_ports.items()}
-    recorder = builder.AddNamedSystem(
-        "recorder", SensorimotorRecorder(sizes, primitives.J, primitives, validity=list(validity_ports))
+    recorder = add_named(
+        builder,
+        prefixed(prefix, "recorder"),
+        SensorimotorRecorder(sizes, primitives.J, primitives, validity=list(validity_ports)),
     )
     for name, port in modality_ports.items():
         builder.Connect(port, recorder.GetInputPort(name))
@@ -223,5 +237,5 @@ def AddExploration(
             **dict(modality_ports),
             **{f"{m}_valid": p for m, p in validity_ports.items()},
         }
-        log = PortLog(builder, "exploration_log", ports, log_period)
+        log = PortLog(builder, prefixed(prefix, "exploration_log"), ports, log_period)
     return Exploration(babbling, recorder, period, log, tuple(modality_ports), tuple(validity_ports))

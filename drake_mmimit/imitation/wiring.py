@@ -14,6 +14,11 @@ The slots, by port name: a controller's input ``<m>`` takes the sensed modality 
 (``modality_ports``), ``<m>_reference`` its reference, ``<m>_valid`` its validity
 (``validity_ports``), and any other input a port of ``extra_inputs``; its outputs
 ``velocity`` and ``command_timestamp`` go to ``velocity_input`` and ``timestamp_input``.
+
+What the iCub's ``imitate`` did beyond wiring happens here, for any caller: the settings are
+validated, every port's size and name checked (a one-line :class:`ConfigError` naming it), the
+start posture checked to be normalised, and the references read ahead by the variant's
+lookahead (:func:`imitation_lookahead`, paper II-B's playback led by the arm's learned lag).
 """
 
 from __future__ import annotations
@@ -30,9 +35,12 @@ from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.demonstration import Demonstration
+from drake_mmimit.imitation.diffik import DiffIKImitationController
 from drake_mmimit.imitation.inference import ModalityInference
-from drake_mmimit.imitation.timing import Lookahead, aim_where_pressed, lead_touch_rises
+from drake_mmimit.imitation.timing import Lookahead, aim_where_pressed, lead_touch_rises, response_lag_s
+from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.logs import PortLog
+from drake_mmimit.naming import add_named, check_prefix, prefixed
 from drake_mmimit.scenario import ImitationConfig
 
 #: The rows a demonstration can give a reference for (proprioception's comes from the held joints).
@@ -104,7 +112,15 @@ def imitated_rows(settings: ImitationConfig, joint_names: Sequence[str]) -> tupl
 
 
 def _references(
-    builder, demonstration, rows, held, start, start_proprioception, lookahead: Lookahead, suffix: str = "reference"
+    builder,
+    demonstration,
+    rows,
+    held,
+    start,
+    start_proprioception,
+    lookahead: Lookahead,
+    suffix: str = "reference",
+    prefix: str = "",
 ) -> dict[str, LeafSystem]:
     references = {}
     touch = None  # the touch reference at its own time and as read ahead, on its breaks
@@ -129,26 +145,29 @@ def _references(
                 if touch is not None and name in VISUAL:  # a press begun early aims where the teacher's was
                     values = aim_where_pressed(values, touch[1], touch[2])
             trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, values)
-            references[name] = builder.AddNamedSystem(f"{name}_{suffix}", TrajectorySource(trajectory))
+            references[name] = add_named(builder, prefixed(prefix, f"{name}_{suffix}"), TrajectorySource(trajectory))
     if "proprioception" in rows:
         if start_proprioception is None:
             raise ConfigError("start_proprioception: expected the start posture (normalised) to hold joints at")
         q_star = np.asarray(start_proprioception, float)[held]  # held at their start angles (paper III)
-        references["proprioception"] = builder.AddNamedSystem(f"proprioception_{suffix}", ConstantVectorSource(q_star))
+        references["proprioception"] = add_named(
+            builder, prefixed(prefix, f"proprioception_{suffix}"), ConstantVectorSource(q_star)
+        )
     return references
 
 
-def _touch_source(builder, dataset, settings, modality_ports, start) -> tuple[OutputPort | None, object]:
+def _touch_source(builder, dataset, settings, modality_ports, start, prefix="") -> tuple[OutputPort | None, object]:
     """What the controller's touch input reads: the skin, nothing (dead skin), or the touch
     inferred from proprioception (paper II-C)."""
     if not settings.dead_skin:
         return modality_ports.get("touch"), None
     if not settings.infer_touch:
-        return builder.AddNamedSystem("dead_skin", ConstantVectorSource([0.0])).get_output_port(), None
+        return add_named(builder, prefixed(prefix, "dead_skin"), ConstantVectorSource([0.0])).get_output_port(), None
     if dataset is None or "proprioception" not in modality_ports:
         raise ConfigError("infer_touch: expected a dataset and a proprioception port to infer touch from")
-    inference = builder.AddNamedSystem(
-        "touch_inference",
+    inference = add_named(
+        builder,
+        prefixed(prefix, "touch_inference"),
         ModalityInference(
             dataset, {"proprioception": None}, "touch", settings.inference, period=settings.period, start=start
         ),
@@ -158,6 +177,10 @@ def _touch_source(builder, dataset, settings, modality_ports, start) -> tuple[Ou
 
 
 def _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch) -> None:
+    inputs = [controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())]
+    unused = [name for name in extra_inputs if name not in inputs]
+    if unused:
+        raise ConfigError(f"extra_inputs: {unused} are not inputs of the controller; its inputs are {inputs}")
     for k in range(controller.num_input_ports()):
         port = controller.get_input_port(k)
         name = port.get_name()
@@ -166,14 +189,86 @@ def _connect_slots(builder, controller, modality_ports, validity_ports, referenc
         elif name in modality_ports:
             source = modality_ports[name]
         elif name.endswith("_reference") and name.removesuffix("_reference") in references:
-            source = references[name.removesuffix("_reference")].get_output_port()
+            source = references[name.removesuffix("_reference")]
         elif name.endswith("_valid") and name.removesuffix("_valid") in validity_ports:
             source = validity_ports[name.removesuffix("_valid")]
         elif name in extra_inputs:
             source = extra_inputs[name]
         else:
             raise ConfigError(f"controller input {name!r}: no port to connect it to (give it in extra_inputs)")
+        if source.size() != port.size():
+            raise ConfigError(
+                f"controller input {name!r}: expected a {port.size()}-vector, got a {source.size()}-vector"
+            )
         builder.Connect(source, port)
+
+
+def imitation_lookahead(settings: ImitationConfig, dataset, controller: LeafSystem | None) -> Lookahead:
+    """How far ahead the controller reads its references (#23): none with ``lookahead`` "off";
+    with "learned", one control period plus the arm's response lag learned from ``dataset``'s
+    babbling for the range search, and one period, its touch rises its descent time further, for
+    the model-based baseline (``controller`` a DiffIKImitationController, calibrated from its own
+    model). What :func:`AddImitation` reads ahead by when it is given no ``lookahead``."""
+    im = settings
+    if im.lookahead == "off":
+        return Lookahead()
+    if isinstance(controller, DiffIKImitationController):
+        # One period; the touch rises further by the time its pad takes to come down from above
+        # the keys to its press.
+        return Lookahead(references_s=im.period, press_s=controller.planner.descent_seconds())
+    if dataset is None:
+        return Lookahead(references_s=im.period)
+    return Lookahead(references_s=im.period + response_lag_s(dataset))
+
+
+def check_start_proprioception(start_proprioception, joint_names: Sequence[str]) -> np.ndarray:
+    """The start posture as :func:`AddImitation` takes it: one value per joint of the robot,
+    normalised to [0, 1] ((q - lower) / (upper - lower), paper II-A;
+    :func:`~drake_mmimit.perception.proprioception.normalise_joints`), refused in one line
+    otherwise (a posture in degrees or radians is not in [0, 1])."""
+    q = np.asarray(start_proprioception, float).ravel()
+    if len(q) != len(joint_names):
+        raise ConfigError(
+            f"start_proprioception: expected {len(joint_names)} values (one per joint {list(joint_names)}), "
+            f"got {len(q)}"
+        )
+    if not np.all(np.isfinite(q) & (q >= 0.0) & (q <= 1.0)):
+        raise ConfigError(
+            "start_proprioception: expected the posture normalised to [0, 1] per joint "
+            f"((q - lower) / (upper - lower), not degrees or radians), got values in [{q.min():g}, {q.max():g}]"
+        )
+    return q
+
+
+def _check_ports(dataset, rows, modality_ports, validity_ports, references, extra_inputs, keys, velocity_input) -> None:
+    """Every port the caller names is known and of its size (one line naming it)."""
+    unknown = [m for m in validity_ports if m not in modality_ports]
+    if unknown:
+        raise ConfigError(f"validity_ports: {unknown} are not modalities; the modalities are {list(modality_ports)}")
+    for m, port in validity_ports.items():
+        if port.size() != 1:
+            raise ConfigError(f"validity_ports[{m!r}]: expected a 1-vector (1 = valid), got a {port.size()}-vector")
+    unknown = [m for m in references if m not in rows]
+    if unknown:
+        raise ConfigError(f"references: {unknown} are not imitated; the imitated rows are {list(rows)}")
+    if dataset is not None:
+        for m in rows:
+            port = modality_ports.get(m)
+            if port is not None and m in dataset.blocks and port.size() != dataset.blocks[m].shape[0]:
+                raise ConfigError(
+                    f"modality_ports[{m!r}]: expected a {dataset.blocks[m].shape[0]}-vector (the dataset's {m} rows), "
+                    f"got a {port.size()}-vector"
+                )
+        if velocity_input.size() != dataset.J:
+            raise ConfigError(
+                f"velocity_input: expected a {dataset.J}-vector (one velocity per joint of the dataset), "
+                f"got a {velocity_input.size()}-vector"
+            )
+    if "hearing" in extra_inputs and extra_inputs["hearing"].size() != len(keys):
+        raise ConfigError(
+            f"extra_inputs['hearing']: expected a {len(keys)}-vector (one value per key, {keys[0]}..{keys[-1]}: "
+            f"the notes sounding), got a {extra_inputs['hearing'].size()}-vector"
+        )
 
 
 def AddImitation(
@@ -194,6 +289,9 @@ def AddImitation(
     velocity_range: tuple[Sequence[float], Sequence[float]] | None = None,
     seed: int = 0,
     lookahead: Lookahead | None = None,
+    references: Mapping[str, OutputPort] | None = None,
+    keys: Sequence[str] = NOTE_NAMES,
+    prefix: str = "",
 ) -> Imitation:
     """Adds the imitation of ``demonstration`` for any robot (see the module doc).
 
@@ -209,23 +307,45 @@ def AddImitation(
     press a phase of its own (``settings.search.press.mode`` "phase") the controller also hears:
     ``extra_inputs["hearing"]``, the notes sounding (one value per key, 1 sounding).
     ``lookahead`` (:class:`~drake_mmimit.imitation.timing.Lookahead`, #23): the controller reads
-    its references that far ahead (default none: the paper's playback).
+    its references that far ahead; by default as ``settings.lookahead`` says
+    (:func:`imitation_lookahead`: "learned", one period plus the lag learned from ``dataset``;
+    "off", none: the paper's playback). ``references``: one's own reference source for a
+    modality (modality -> OutputPort of its size) in place of the demonstration's (it is read
+    as it is, with no lookahead, and logged as that modality's reference). ``keys``: the names of
+    the ``hearing`` port's entries (the octave's by default). ``prefix`` names every system added
+    (``"<prefix>.imitation_controller"``, ...), so that two rigs build in one diagram.
     """
+    check_prefix(prefix)
     validity_ports = dict(validity_ports or {})
     extra_inputs = dict(extra_inputs or {})
+    own = dict(references or {})
     if controller is None and dataset is None:
         raise DatasetError("dataset: the range-search controller needs one (babble first)")
     names = list(joint_names if joint_names is not None else dataset.joint_names if dataset is not None else [])
+    settings.validate("settings.", joint_names=names)
     rows, held = imitated_rows(settings, names)
     # A dead skin needs no touch port (the controller reads zero or the inferred touch).
     missing = [m for m in rows if m not in modality_ports and not (m == "touch" and settings.dead_skin)]
     if missing:
-        raise ConfigError(f"modality_ports: expected a port for each imitated modality, missing {missing}")
+        raise ConfigError(
+            f"modality_ports: expected a port for each imitated modality, missing {missing} "
+            f"(given {list(modality_ports)})"
+        )
+    _check_ports(dataset, rows, modality_ports, validity_ports, own, extra_inputs, list(keys), velocity_input)
+    if "proprioception" in rows and "proprioception" not in own:
+        if start_proprioception is None:
+            raise ConfigError("start_proprioception: expected the start posture (normalised) to hold joints at")
+        start_proprioception = check_start_proprioception(start_proprioception, names)
     start, period = settings.start_s, settings.period
-    lookahead = lookahead or Lookahead()
-    references = _references(builder, demonstration, rows, held, start, start_proprioception, lookahead)
+    if lookahead is None:
+        lookahead = imitation_lookahead(settings, dataset, controller)
+    demonstrated = {m: r for m, r in rows.items() if m not in own}
+    sources = _references(
+        builder, demonstration, demonstrated, held, start, start_proprioception, lookahead, prefix=prefix
+    )
+    references = {m: s.get_output_port() for m, s in sources.items()} | own
     touch, inference = (
-        _touch_source(builder, dataset, settings, modality_ports, start) if "touch" in rows else (None, None)
+        _touch_source(builder, dataset, settings, modality_ports, start, prefix) if "touch" in rows else (None, None)
     )
     if controller is None:
         if settings.search.press.mode == "phase" and "hearing" not in extra_inputs:
@@ -244,7 +364,7 @@ def AddImitation(
             seed=seed,
             hearing_size=extra_inputs["hearing"].size() if "hearing" in extra_inputs else 1,
         )
-    builder.AddNamedSystem("imitation_controller", controller)
+    add_named(builder, prefixed(prefix, "imitation_controller"), controller)
     _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch)
     builder.Connect(controller.GetOutputPort("velocity"), velocity_input)
     if timestamp_input is not None:
@@ -255,8 +375,11 @@ def AddImitation(
     # compare with); a controller reading ahead reads its own, shifted sources.
     teacher = references
     if lookahead != Lookahead():
-        teacher = _references(builder, demonstration, rows, held, start, start_proprioception, Lookahead(), "teacher")
-    ports |= {f"{m}_reference": s.get_output_port() for m, s in teacher.items()}
+        at_own_time = _references(
+            builder, demonstration, demonstrated, held, start, start_proprioception, Lookahead(), "teacher", prefix
+        )
+        teacher = {m: s.get_output_port() for m, s in at_own_time.items()} | own
+    ports |= {f"{m}_reference": p for m, p in teacher.items()}
     if isinstance(controller, RangeSearchImitationController):
         ports["neighbours"] = controller.GetOutputPort("num_neighbours")
         ports["press_phase"] = controller.GetOutputPort("press_phase")
@@ -266,10 +389,10 @@ def AddImitation(
     if inference is not None:
         ports["touch_inferred"] = inference.GetOutputPort("touch_inferred")
     ports |= dict(log_ports or {})
-    log = PortLog(builder, "imitation_log", ports, period)
+    log = PortLog(builder, prefixed(prefix, "imitation_log"), ports, period)
     return Imitation(
         controller=controller,
-        references=references,
+        references=sources,
         rows=rows,
         held=held,
         start=start,

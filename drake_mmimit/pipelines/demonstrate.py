@@ -1,7 +1,12 @@
 """The teacher's demonstration (paper section III), simulated: the teacher's hand plays two
 notes in front of the robot's left eye; the robot's HandTracker turns the frames into the
 visual reference, the keyboard says when the teacher's key is down (the touch reference)
-and which notes sounded."""
+and which notes sounded.
+
+``run_demonstration`` is built from public pieces a Drake user composes in a diagram of their
+own: :func:`AddDemonstration` (the teacher's command and the eye's records, on a station
+with the teacher's hand) and :func:`ReadDemonstrationRun` (the Demonstration from a context).
+"""
 
 from __future__ import annotations
 
@@ -14,18 +19,20 @@ import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_mmimit.errors import ConfigError
 from drake_mmimit.geometry import X_WKeyboard
 from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path
 from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import NoteEvent, notes_played
 from drake_mmimit.logs import PortLog
+from drake_mmimit.naming import add_named, check_prefix, prefixed
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import TEACHER_INSTANCE
 from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
 from drake_mmimit.score import spans_from_events
 from drake_mmimit.scripted import pad_position
 from drake_mmimit.seeding import rng_for
-from drake_mmimit.senses import ModalityNormalisation
+from drake_mmimit.senses import ModalityNormalisation, Senses
 from drake_mmimit.station import X_WTeacherBase
 from drake_mmimit.viz import EyeFrameRecorder
 
@@ -106,23 +113,48 @@ def _recorded(scenario: Scenario, logged: dict, events) -> Demonstration:
     )
 
 
-def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None) -> DemonstrationRun:
-    """Runs the teacher through the station's camera and the robot's HandTracker and
-    records the Demonstration (``demonstration.record_points()`` samples at ``rate_hz``)."""
-    scenario = teacher_scenario(scenario)
+@dataclass
+class DemonstrationRecorder:
+    """What :func:`AddDemonstration` added: the teacher's command, the eye's frame recorder, the
+    log of the samples at the demonstration's rate and the tracker's log at its own, and what
+    reading them needs (:func:`ReadDemonstrationRun`)."""
+
+    command: TrajectorySource
+    recorder: EyeFrameRecorder
+    samples: PortLog
+    per_frame: PortLog
+    station: object
+    scenario: Scenario
+
+    @property
+    def end_time(self) -> float:
+        """When to stop simulating: the last sample recorded."""
+        return self.scenario.demonstration.record_seconds() + 1e-6
+
+
+def AddDemonstration(
+    *, builder, station, senses: Senses, scenario: Scenario, prefix: str = ""
+) -> DemonstrationRecorder:
+    """The teacher's demonstration (paper III) added to a diagram of one's own: the teacher's
+    hand moved along its path (:func:`MakeTeacherCommand`) on ``station`` (a MakeStation
+    diagram with ``teacher=True``, in ``builder``, built from :func:`teacher_scenario`), seen by
+    the robot's eye through ``senses`` (:func:`~drake_mmimit.senses.AddSenses`), and logged at
+    ``demonstration.rate_hz`` with the keys sounding. Run it to ``end_time`` and read it with
+    :func:`ReadDemonstrationRun`. ``prefix`` names every system added."""
+    check_prefix(prefix)
+    if not station.HasInputPort(f"{TEACHER_INSTANCE}.desired_state"):
+        raise ConfigError("station: expected the teacher's hand in it (MakeStation(scenario, teacher=True))")
     demo = scenario.demonstration
-    rig = StartRig(scenario, meshcat=meshcat, teacher=True)
-    builder, station, senses = rig.builder, rig.station, rig.senses
-    command = builder.AddNamedSystem("teacher_command", MakeTeacherCommand(scenario))
+    command = add_named(builder, prefixed(prefix, "teacher_command"), MakeTeacherCommand(scenario))
     builder.Connect(command.get_output_port(), station.GetInputPort(f"{TEACHER_INSTANCE}.desired_state"))
     cam = scenario.eye.camera
     period = scenario.senses.tracker.period
-    recorder = builder.AddNamedSystem("eye_frames", EyeFrameRecorder(cam.width, cam.height, period))
+    recorder = add_named(builder, prefixed(prefix, "eye_frames"), EyeFrameRecorder(cam.width, cam.height, period))
     builder.Connect(station.GetOutputPort("camera.rgb_image"), recorder.GetInputPort("color_image"))
     tracker = senses.hand_tracker
     samples = PortLog(
         builder,
-        "demonstration_log",
+        prefixed(prefix, "demonstration_log"),
         {
             "vision": tracker.GetOutputPort("hand_position"),
             "valid": tracker.GetOutputPort("valid"),
@@ -136,7 +168,7 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
     )
     per_frame = PortLog(
         builder,
-        "tracker_log",
+        prefixed(prefix, "tracker_log"),
         {
             "centre": tracker.GetOutputPort("hand_position"),
             "valid": tracker.GetOutputPort("valid"),
@@ -145,12 +177,20 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
         },
         period,
     )
-    run = BuildRun(rig, scenario, record=meshcat is not None)
-    t_end = demo.record_seconds() + 1e-6
-    run.advance(t_end, step=1.0 / demo.rate_hz, desc="demonstration", unit="sample", progress=progress)
-    events = station.GetOutputPort("keyboard.note_events").Eval(run.station_context())
-    demonstration = _recorded(scenario, samples.read(run.context), events)
-    tracked = per_frame.read(run.context)
+    return DemonstrationRecorder(command, recorder, samples, per_frame, station, scenario)
+
+
+def ReadDemonstrationRun(
+    demonstration: DemonstrationRecorder, root_context, *, wall_seconds: float = 0.0
+) -> DemonstrationRun:
+    """The Demonstration (``demonstration.record_points()`` samples at ``rate_hz``), the eye's
+    frames with the tracked centre at each and the note events of a run of
+    :func:`AddDemonstration`, from the diagram's context after it."""
+    scenario, station, recorder = demonstration.scenario, demonstration.station, demonstration.recorder
+    cam = scenario.eye.camera
+    events = station.GetOutputPort("keyboard.note_events").Eval(station.GetMyContextFromRoot(root_context))
+    recorded = _recorded(scenario, demonstration.samples.read(root_context), events)
+    tracked = demonstration.per_frame.read(root_context)
     size = np.array([cam.width, cam.height], float)
     frame_times = np.array(recorder.times)
     # The tracked centre after each frame: the log's next sample (it publishes before the
@@ -158,17 +198,29 @@ def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None
     index = np.searchsorted(tracked["time"], frame_times + 1e-9)
     index = np.minimum(index, len(tracked["time"]) - 1)
     return DemonstrationRun(
-        demonstration=demonstration,
+        demonstration=recorded,
         frames=list(recorder.frames),
         frame_times=frame_times,
         frame_centres_px=tracked["centre"][index] * size,
         frame_valid=tracked["valid"][index, 0] > 0.5,
         note_events=list(events),
-        wall_seconds=run.wall_seconds,
+        wall_seconds=wall_seconds,
         frame_fingertip_px=np.where(
             tracked["fingertip_valid"][index] > 0.5, tracked["fingertip"][index] * size, np.nan
         ),
     )
+
+
+def run_demonstration(scenario: Scenario, *, progress: bool = True, meshcat=None) -> DemonstrationRun:
+    """Runs the teacher through the station's camera and the robot's HandTracker and
+    records the Demonstration (``demonstration.record_points()`` samples at ``rate_hz``)."""
+    scenario = teacher_scenario(scenario)
+    demo = scenario.demonstration
+    rig = StartRig(scenario, meshcat=meshcat, teacher=True)
+    recording = AddDemonstration(builder=rig.builder, station=rig.station, senses=rig.senses, scenario=scenario)
+    run = BuildRun(rig, scenario, record=meshcat is not None)
+    run.advance(recording.end_time, step=1.0 / demo.rate_hz, desc="demonstration", unit="sample", progress=progress)
+    return ReadDemonstrationRun(recording, run.context, wall_seconds=run.wall_seconds)
 
 
 def demonstrate(scenario: Scenario, **kwargs) -> Demonstration:

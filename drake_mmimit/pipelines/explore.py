@@ -1,6 +1,11 @@
 """The exploration experiment on the iCub station (paper section II-A): babble, record S
 and A, draw Fig. 2 and Fig. 4. The wiring itself is robot-agnostic
 (:func:`drake_mmimit.exploration.wiring.AddExploration`); this is its iCub use.
+
+``run_exploration`` is built from public pieces a Drake user composes in a diagram of their
+own: :func:`babbling_segment` (segment k's scenario, with its start posture, its eye's rate
+and its seed, and its primitives), :func:`AddPianoExploration` (the iCub senses' ports into
+AddExploration) and :func:`ReadExplorationRun` (the dataset and the logs from a context).
 """
 
 from __future__ import annotations
@@ -9,6 +14,7 @@ import copy
 import time
 from collections.abc import Sequence
 from concurrent.futures import Executor
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -18,19 +24,20 @@ from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
-from drake_mmimit.exploration.wiring import AddExploration, ExplorationRun
+from drake_mmimit.exploration.wiring import AddExploration, Exploration, ExplorationRun
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
 from drake_mmimit.imitation.demonstration import key_top_point
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic
 from drake_mmimit.kinematics import palm_pose, project
 from drake_mmimit.layout import NOTE_NAMES, fingertip_marker_point
+from drake_mmimit.naming import check_prefix
 from drake_mmimit.pipelines.figures import figure_2, figure_4
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
 from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, babbling_tracker_offset, babbling_tracker_period
 from drake_mmimit.scripted import pad_point_in_hand
 from drake_mmimit.seeding import derive_seed, rng_for
-from drake_mmimit.senses import ICUB_MODALITIES, ModalityNormalisation
+from drake_mmimit.senses import ICUB_MODALITIES, ModalityNormalisation, Senses
 
 
 def sample_primitives(scenario: Scenario, n_primitives: int) -> ActuationPrimitives:
@@ -60,11 +67,7 @@ def run_exploration(
     The babbling runs in segments of ``exploration.segment_primitives`` primitives
     (:func:`babbling_segments`), each from the arm's start; with ``executor`` the segments
     run side by side on it (the same numbers, bit for bit, as one after the other)."""
-    unknown = [m for m in modalities if m not in ICUB_MODALITIES]
-    if unknown:
-        raise ConfigError(f"modalities: unknown {unknown}, the station senses {list(ICUB_MODALITIES)}")
-    if not modalities:
-        raise ConfigError("modalities: expected at least one modality")
+    _check_modalities(modalities)
     primitives = sample_primitives(scenario, n_primitives)
     segments = babbling_segments(scenario, n_primitives)
     if len(segments) == 1:
@@ -92,6 +95,43 @@ def run_exploration(
     return ExplorationRun.concatenate(
         runs, primitives, provenance=provenance, wall_seconds=time.perf_counter() - started
     )
+
+
+def _check_modalities(modalities) -> None:
+    unknown = [m for m in modalities if m not in ICUB_MODALITIES]
+    if unknown:
+        raise ConfigError(f"modalities: unknown {unknown}, the station senses {list(ICUB_MODALITIES)}")
+    if not modalities:
+        raise ConfigError("modalities: expected at least one modality")
+
+
+@dataclass
+class BabblingSegment:
+    """One segment of a babbling, as :func:`babbling_segment` gives it: the ``scenario`` to
+    build its station and senses from, its ``primitives`` and the ``provenance`` its dataset
+    records (:func:`ReadExplorationRun`)."""
+
+    scenario: Scenario
+    primitives: ActuationPrimitives
+    provenance: dict
+
+
+def babbling_segment(scenario: Scenario, n_primitives: int, k: int = 0) -> BabblingSegment:
+    """Segment ``k`` of a babbling of ``n_primitives`` (paper II-A, in segments as
+    ``run_exploration`` babbles): the scenario to build its station and senses from (its
+    posture, :func:`segment_scenario`; its eye's rate, :func:`babbling_scenario`; its seed), its
+    primitives (the scenario's draw, :func:`sample_primitives`, on a clock of their own) and its
+    provenance. Segment 0 of a babbling of at most ``exploration.segment_primitives`` (10)
+    primitives is the whole babbling, bit for bit what ``explore`` records."""
+    segments = babbling_segments(scenario, n_primitives)
+    if not 0 <= k < len(segments):
+        raise ConfigError(f"k: expected a segment in [0, {len(segments)}) of the babbling of {n_primitives}, got {k}")
+    _, first, n = segments[k]
+    primitives = sample_primitives(scenario, n_primitives)
+    if len(segments) > 1:
+        primitives = _slice(primitives, first, n)
+    segment = segment_scenario(scenario, k)
+    return BabblingSegment(babbling_scenario(segment), primitives, _provenance(segment, primitives.N))
 
 
 def babbling_scenario(scenario: Scenario) -> Scenario:
@@ -156,23 +196,79 @@ def _provenance(scenario: Scenario, n: int) -> dict:
     return {"seed": scenario.random_seed, "n": n, "robot": "icub_left_arm", "scenario_yaml": DumpScenario(scenario)}
 
 
+def AddPianoExploration(
+    *,
+    builder,
+    station,
+    senses: Senses,
+    scenario: Scenario,
+    primitives: ActuationPrimitives,
+    modalities: Sequence[str] = tuple(ICUB_MODALITIES),
+    prefix: str = "",
+) -> Exploration:
+    """The babbling ``run_exploration`` runs (paper II-A), added to a diagram of one's own: the
+    iCub ``station`` (a MakeStation diagram in ``builder``) and its ``senses``
+    (:func:`~drake_mmimit.senses.AddSenses`), both built from ``scenario`` (a segment's, from
+    :func:`babbling_segment`); every modality of ``modalities`` (and its validity) recorded and
+    logged at the eye's period, the command as the arm applied it. Run it past
+    ``primitives.end_time + exploration.send_period`` and read it with
+    :func:`ReadExplorationRun`. ``prefix`` names every system added."""
+    check_prefix(prefix)
+    _check_modalities(modalities)
+    ports = senses.modality_ports()
+    validity = {m: p for m, p in senses.validity_ports().items() if m in modalities}
+    return AddExploration(
+        builder=builder,
+        primitives=primitives,
+        modality_ports={m: ports[m] for m in modalities},
+        velocity_input=station.GetInputPort(f"{ARM_INSTANCE}.velocity"),
+        timestamp_input=station.GetInputPort(f"{ARM_INSTANCE}.command_timestamp"),
+        validity_ports=validity,
+        send_period=scenario.exploration.send_period,
+        log_period=scenario.senses.tracker.period,
+        applied_command=station.GetOutputPort(f"{ARM_INSTANCE}.velocity_commanded"),
+        prefix=prefix,
+    )
+
+
+def ReadExplorationRun(
+    exploration: Exploration,
+    root_context,
+    scenario: Scenario,
+    *,
+    wall_seconds: float = 0.0,
+    final_image=None,
+    provenance: dict | None = None,
+) -> ExplorationRun:
+    """The dataset (S and A, paper Eq. 2-6, normalised as ``scenario`` says) and the logs of a
+    run of :func:`AddPianoExploration`, from the diagram's context after it; ``provenance``: what
+    the dataset records of how it was made (a :class:`BabblingSegment`'s; default ``scenario``'s
+    seed, N and YAML)."""
+    lim = np.deg2rad(K.ARM_LIMITS_DEG)
+    return exploration.run(
+        root_context,
+        wall_seconds=wall_seconds,
+        final_image=final_image,
+        joint_names=K.ARM_JOINT_NAMES,
+        joint_lower=lim[:, 0],
+        joint_upper=lim[:, 1],
+        normalisation=ModalityNormalisation(scenario),
+        provenance=provenance if provenance is not None else _provenance(scenario, exploration.babbling.primitives.N),
+    )
+
+
 def _babble(scenario: Scenario, primitives: ActuationPrimitives, modalities, progress: bool, meshcat) -> ExplorationRun:
     """One babbling run of ``primitives`` on the scenario's station, from the arm's start."""
     provenance = _provenance(scenario, primitives.N)
     scenario = babbling_scenario(scenario)
     rig = StartRig(scenario, meshcat=meshcat)
-    ports = rig.senses.modality_ports()
-    validity = {m: p for m, p in rig.senses.validity_ports().items() if m in modalities}
-    exploration = AddExploration(
+    exploration = AddPianoExploration(
         builder=rig.builder,
+        station=rig.station,
+        senses=rig.senses,
+        scenario=scenario,
         primitives=primitives,
-        modality_ports={m: ports[m] for m in modalities},
-        velocity_input=rig.station.GetInputPort(f"{ARM_INSTANCE}.velocity"),
-        timestamp_input=rig.station.GetInputPort(f"{ARM_INSTANCE}.command_timestamp"),
-        validity_ports=validity,
-        send_period=scenario.exploration.send_period,
-        log_period=scenario.senses.tracker.period,
-        applied_command=rig.station.GetOutputPort(f"{ARM_INSTANCE}.velocity_commanded"),
+        modalities=modalities,
     )
     run = BuildRun(rig, scenario)
     # Past the last sample at t0_N + d, so that its event is processed.
@@ -183,15 +279,12 @@ def _babble(scenario: Scenario, primitives: ActuationPrimitives, modalities, pro
         unit="half-stroke",
         progress=progress,
     )
-    lim = np.deg2rad(K.ARM_LIMITS_DEG)
-    return exploration.run(
+    return ReadExplorationRun(
+        exploration,
         run.context,
+        scenario,
         wall_seconds=run.wall_seconds,
         final_image=run.eye_image(),
-        joint_names=K.ARM_JOINT_NAMES,
-        joint_lower=lim[:, 0],
-        joint_upper=lim[:, 1],
-        normalisation=ModalityNormalisation(scenario),
         provenance=provenance,
     )
 

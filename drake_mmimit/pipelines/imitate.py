@@ -7,6 +7,11 @@ references (Drake's TrajectorySource over the demonstration's zero-order holds, 
 constant for each held joint), the :class:`RangeSearchImitationController` and the
 keyboard's note log; runs the demonstration's length; returns an :class:`ImitationResult`.
 ``write_imitation`` writes result.json, fig5_imitation.png, eye.mp4 and piano.html.
+
+``imitate`` is built from public pieces a Drake user composes in a diagram of their own:
+:func:`AddPianoImitation` (the iCub's ports, the checks, the held joints, the baseline, the press
+log, over :func:`~drake_mmimit.imitation.wiring.AddImitation`) and :func:`ReadImitationResult`
+(the run read back from a context: the same :class:`ImitationResult` the CLI writes).
 """
 
 import copy
@@ -18,18 +23,19 @@ import numpy as np
 from pydrake.geometry import Rgba
 
 from drake_mmimit import icub_constants as K
-from drake_mmimit.errors import DatasetError
+from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, arm_start_deg, intrinsics
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.diffik import DiffIKImitationController
-from drake_mmimit.imitation.timing import Lookahead, response_lag_s
+from drake_mmimit.imitation.timing import Lookahead
 from drake_mmimit.imitation.wiring import AddImitation, Imitation
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import notes_played, press_attribution
 from drake_mmimit.kinematics import palm_pose
 from drake_mmimit.layout import NOTE_NAMES, PLAYING_TIP_GEOMETRY, hand_centre
 from drake_mmimit.logs import PortLog
+from drake_mmimit.naming import add_named, check_prefix, prefixed
 from drake_mmimit.perception.proprioception import normalise_joints
 from drake_mmimit.pipelines.demonstrate import annotate
 from drake_mmimit.pipelines.figures import figure_5, figure_piano_roll
@@ -48,6 +54,7 @@ from drake_mmimit.score import (
     strict_score,
 )
 from drake_mmimit.seeding import derive_seed
+from drake_mmimit.senses import Senses
 from drake_mmimit.settings import variant_name
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
@@ -105,6 +112,8 @@ class ImitationResult:
     # How the run was made (#21): the package version, the seeds, the controller and variant,
     # the trial noise and the whole scenario (LoadScenario(data=run["scenario_yaml"]) rebuilds it).
     run: dict = field(default_factory=dict)
+    # (T, J) rad/s: the velocity command as the arm applied it at each control tick (#29).
+    commands: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
 
     @property
     def score(self) -> StrictScore:
@@ -205,7 +214,9 @@ class ImitationResult:
 
 
 def imitation_scenario(scenario: Scenario) -> Scenario:
-    """The scenario imitation runs in: the held joints also braked when asked."""
+    """The scenario imitation runs in: the held joints also braked when asked
+    (``imitation.lock_constrained_joints``). Build the station from it
+    (``MakeStation(imitation_scenario(scenario))``); :func:`AddPianoImitation` checks it was."""
     im = scenario.imitation
     if not im.lock_constrained_joints:
         return scenario
@@ -260,21 +271,6 @@ def _baseline(scenario: Scenario, senses) -> tuple[ImitationConfig, DiffIKImitat
     return im, controller, {"joint_positions": senses.proprioception.GetOutputPort("position_sensed")}
 
 
-def imitation_lookahead(scenario: Scenario, dataset, baseline: DiffIKImitationController | None) -> Lookahead:
-    """How far ahead the controller reads its references (#23): none with ``lookahead`` "off";
-    with "learned", one control period plus the arm's response lag learned from ``dataset``'s
-    babbling for the range search, and one period, its touch rises its descent time further, for
-    the model-based ``baseline`` (calibrated from its own model)."""
-    im = scenario.imitation
-    if im.lookahead == "off":
-        return Lookahead()
-    if baseline is not None:
-        # One period; the touch rises further by the time its pad takes to come down from above
-        # the keys to its press.
-        return Lookahead(references_s=im.period, press_s=baseline.planner.descent_seconds())
-    return Lookahead(references_s=im.period + response_lag_s(dataset))
-
-
 def _variant(im: ImitationConfig) -> dict:
     return {
         "search": dataclasses.asdict(im.search),
@@ -285,6 +281,139 @@ def _variant(im: ImitationConfig) -> dict:
         "infer_touch": im.infer_touch,
         "lookahead": im.lookahead,
     }
+
+
+@dataclass
+class PianoImitation:
+    """What :func:`AddPianoImitation` added to a diagram, and what reading the run needs
+    (:func:`ReadImitationResult`): the imitation's systems, the press log, the eye's frame
+    recorder (when asked), the station and the scenario the run is made in (its held joints
+    braked when asked), the dataset and the demonstration."""
+
+    imitation: Imitation
+    press_log: PortLog
+    station: object
+    scenario: Scenario
+    dataset: SensorimotorDataset | None
+    demonstration: Demonstration
+    settings: ImitationConfig
+    frames: tuple | None = None
+
+    @property
+    def end_time(self) -> float:
+        """When to stop simulating: one control tick past the demonstration's end."""
+        return self.imitation.end_time
+
+
+def start_proprioception(scenario: Scenario) -> np.ndarray:
+    """Where the arm starts this trial (:func:`~drake_mmimit.geometry.arm_start_deg`: home and
+    the trial's jitter, as the station starts it), normalised as proprioception is (paper
+    II-A): the posture :func:`AddImitation` holds the constrained joints at (paper III)."""
+    lim = np.deg2rad(K.ARM_LIMITS_DEG)
+    return normalise_joints(np.deg2rad(arm_start_deg(scenario)), lim[:, 0], lim[:, 1])
+
+
+def _check_locks(station, scenario: Scenario) -> None:
+    """The station brakes the held joints exactly when the scenario asks it to."""
+    interface = station.GetSubsystemByName(f"{ARM_INSTANCE}.velocity_interface")
+    wanted = [n in imitation_scenario(scenario).arm.locked_joints for n in K.ARM_JOINT_NAMES]
+    if list(interface.locked) != wanted:
+        braked = [n for n, b in zip(K.ARM_JOINT_NAMES, interface.locked, strict=True) if b]
+        expected = [n for n, b in zip(K.ARM_JOINT_NAMES, wanted, strict=True) if b]
+        raise ConfigError(
+            f"station: brakes {braked}, the scenario's imitation expects {expected} "
+            "(build it with MakeStation(imitation_scenario(scenario)))"
+        )
+
+
+def AddPianoImitation(
+    *,
+    builder,
+    station,
+    senses: Senses,
+    scenario: Scenario,
+    dataset: SensorimotorDataset | None,
+    demonstration: Demonstration,
+    controller=None,
+    references=None,
+    record_frames: bool = False,
+    prefix: str = "",
+) -> PianoImitation:
+    """The imitation ``imitate`` runs (paper II-B, III), added to a diagram of one's own: on the
+    iCub ``station`` (a MakeStation diagram in ``builder``, built from
+    :func:`imitation_scenario`) with its ``senses`` (:func:`~drake_mmimit.senses.AddSenses`),
+    as ``scenario.imitation`` says. It checks the inputs (:func:`check_imitation_inputs`),
+    holds the constrained joints at the trial's start posture, hears the keyboard (the press
+    ends on the note heard), plays the model-based baseline when ``imitation.controller`` is
+    "diffik", reads the references ahead by the variant's lookahead, and logs who presses each
+    key how hard. ``controller``: one's own controller in the range search's slots (it is fed
+    the iCub inputs it declares); ``references``: one's own reference sources (modality ->
+    OutputPort, see :func:`~drake_mmimit.imitation.wiring.AddImitation`); ``record_frames``:
+    keep the eye's frames for eye.mp4; ``prefix`` names every system added."""
+    check_prefix(prefix)
+    _check_locks(station, scenario)
+    scenario = imitation_scenario(scenario)
+    check_imitation_inputs(dataset, demonstration, scenario)
+    sensed = senses.modality_ports()
+    joints = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")
+    # The range search hears the notes sounding (its press ends on the key heard).
+    settings, extra = scenario.imitation, {}
+    if scenario.imitation.search.press.mode == "phase":
+        extra["hearing"] = station.GetOutputPort("keyboard.notes_sounding")
+    if controller is None and scenario.imitation.controller == "diffik":
+        settings, controller, extra = _baseline(scenario, senses)
+    elif controller is not None:  # one's own: fed the iCub inputs it declares
+        inputs = {controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())}
+        heard = {"hearing": station.GetOutputPort("keyboard.notes_sounding"), "joint_positions": joints}
+        extra = {n: p for n, p in heard.items() if n in inputs}
+    imitation = AddImitation(
+        builder=builder,
+        dataset=dataset,
+        demonstration=demonstration,
+        modality_ports=sensed,
+        validity_ports=senses.validity_ports(),
+        velocity_input=station.GetInputPort(f"{ARM_INSTANCE}.velocity"),
+        timestamp_input=station.GetInputPort(f"{ARM_INSTANCE}.command_timestamp"),
+        settings=settings,
+        joint_names=K.ARM_JOINT_NAMES,
+        start_proprioception=start_proprioception(scenario),
+        controller=controller,
+        extra_inputs=extra,
+        velocity_range=(np.deg2rad(scenario.exploration.vmin_deg_s), np.deg2rad(scenario.exploration.vmax_deg_s)),
+        seed=derive_seed(scenario.random_seed, "imitation.learning"),
+        log_ports={
+            "joint_positions": joints,
+            "fingertip_seen": senses.fingertip_tracker.GetOutputPort("fingertip_seen"),
+            "commands": station.GetOutputPort(f"{ARM_INSTANCE}.velocity_commanded"),
+        },
+        references=references,
+        prefix=prefix,
+    )
+    press_log = PortLog(
+        builder,
+        prefixed(prefix, "press_log"),
+        {"forces": station.GetOutputPort("keyboard.press_forces")},
+        scenario.keyboard.monitor_period,
+    )
+    visual = "fingertip" if "fingertip" in settings.modalities else "vision"
+    frames = _add_frame_recorder(builder, station, senses, scenario, visual, prefix) if record_frames else None
+    return PianoImitation(imitation, press_log, station, scenario, dataset, demonstration, settings, frames)
+
+
+def ReadImitationResult(piano: PianoImitation, root_context, *, wall_seconds: float = 0.0) -> ImitationResult:
+    """The :class:`ImitationResult` of a run of ``piano`` (:func:`AddPianoImitation`) from the
+    diagram's context after it: the executed and reference trajectories, the notes, the strict
+    score with who pressed what how hard, the eye's frames when recorded; what ``imitate``
+    returns and :func:`write_imitation` writes (figures, result.json, eye.mp4)."""
+    imitation, station = piano.imitation, piano.station
+    events = station.GetOutputPort("keyboard.note_events").Eval(station.GetMyContextFromRoot(root_context))
+    result = _result(imitation, root_context, wall_seconds, piano.scenario, piano.dataset, piano.demonstration, events)
+    forces = piano.press_log.read(root_context)
+    _attach_presses(result, piano.demonstration, events, forces, station, imitation.start)
+    if piano.frames is not None:
+        reference = piano.demonstration.reference(result.visual, start=imitation.start)
+        _attach_frames(result, piano.frames, root_context, reference)
+    return result
 
 
 def imitate(
@@ -300,7 +429,7 @@ def imitate(
     (paper II-B), as ``scenario.imitation`` says; with ``record``, keeps the eye's frames
     and a Meshcat replay for :func:`write_imitation`. With ``imitation.controller`` =
     "diffik" the model-based baseline plays instead (``dataset`` unused, may be None).
-    The wiring is :func:`~drake_mmimit.imitation.wiring.AddImitation`'s."""
+    The wiring is :func:`AddPianoImitation`'s, the reading :func:`ReadImitationResult`'s."""
     scenario = imitation_scenario(scenario)
     check_imitation_inputs(dataset, demonstration, scenario)
     if record and meshcat is None:
@@ -308,64 +437,29 @@ def imitate(
     if meshcat is not None:
         LookAtKeyboard(meshcat, scenario)
     rig = StartRig(scenario, meshcat=meshcat)
-    station, senses = rig.station, rig.senses
-    sensed = senses.modality_ports()
-    joints = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")
-    # The range search hears the notes sounding (its press ends on the key heard).
-    settings, controller, extra = (
-        scenario.imitation,
-        None,
-        {"hearing": station.GetOutputPort("keyboard.notes_sounding")},
-    )
-    if scenario.imitation.controller == "diffik":
-        settings, controller, extra = _baseline(scenario, senses)
-    lookahead = imitation_lookahead(scenario, dataset, controller)
-    lim = np.deg2rad(K.ARM_LIMITS_DEG)
-    imitation = AddImitation(
+    piano = AddPianoImitation(
         builder=rig.builder,
+        station=rig.station,
+        senses=rig.senses,
+        scenario=scenario,
         dataset=dataset,
         demonstration=demonstration,
-        modality_ports=sensed,
-        validity_ports=senses.validity_ports(),
-        velocity_input=station.GetInputPort(f"{ARM_INSTANCE}.velocity"),
-        timestamp_input=station.GetInputPort(f"{ARM_INSTANCE}.command_timestamp"),
-        settings=settings,
-        joint_names=K.ARM_JOINT_NAMES,
-        start_proprioception=normalise_joints(np.deg2rad(arm_start_deg(scenario)), lim[:, 0], lim[:, 1]),
-        controller=controller,
-        extra_inputs=extra,
-        velocity_range=(np.deg2rad(scenario.exploration.vmin_deg_s), np.deg2rad(scenario.exploration.vmax_deg_s)),
-        seed=derive_seed(scenario.random_seed, "imitation.learning"),
-        lookahead=lookahead,
-        log_ports={
-            "joint_positions": joints,
-            "fingertip_seen": senses.fingertip_tracker.GetOutputPort("fingertip_seen"),
-        },
+        record_frames=record,
     )
-    press_log = PortLog(
-        rig.builder,
-        "press_log",
-        {"forces": station.GetOutputPort("keyboard.press_forces")},
-        scenario.keyboard.monitor_period,
-    )
-    visual = "fingertip" if "fingertip" in settings.modalities else "vision"
-    frames = _add_frame_recorder(rig, scenario, visual) if record else None
     run = BuildRun(rig, scenario, record=record)
-    run.advance(imitation.end_time, step=settings.period, desc="imitation", unit="tick", progress=progress)
-    events = station.GetOutputPort("keyboard.note_events").Eval(run.station_context())
-    result = _result(imitation, run, scenario, dataset, demonstration, events)
-    _attach_presses(result, demonstration, events, press_log.read(run.context), station, imitation.start)
-    if frames is not None:
-        _attach_frames(result, frames, run, demonstration.reference(result.visual, start=imitation.start))
+    run.advance(piano.end_time, step=piano.settings.period, desc="imitation", unit="tick", progress=progress)
+    result = ReadImitationResult(piano, run.context, wall_seconds=run.wall_seconds)
     if meshcat is not None and record:
         _draw_paths(meshcat, scenario, result, result.reference_values)
         result.replay = run
     return result
 
 
-def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonstration, events) -> ImitationResult:
+def _result(
+    imitation: Imitation, root_context, wall_seconds: float, scenario: Scenario, dataset, demonstration, events
+) -> ImitationResult:
     """The ImitationResult of a finished run, from the imitation's log and the note events."""
-    logged = imitation.read(run.context)
+    logged = imitation.read(root_context)
     held, rows, start = imitation.held, imitation.rows, imitation.start
     home = np.deg2rad(arm_start_deg(scenario))  # where this trial's arm started
     q = logged["joint_positions"]
@@ -374,7 +468,7 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
     if "proprioception" in rows:
         executed["proprioception"] = logged["proprioception"][:, held]
         reference["proprioception"] = logged["proprioception_reference"]
-    counters = imitation.counters(run.context)
+    counters = imitation.counters(root_context)
     cam = scenario.eye.camera
     inferred = imitation.inference is not None
     return ImitationResult(
@@ -398,7 +492,7 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
         variant=_variant(scenario.imitation),
         inferred_touch=logged["touch_inferred"][:, 0] if inferred else None,
         true_touch=logged["touch"][:, 0] if imitation.touch_dead else None,
-        wall_seconds=run.wall_seconds,
+        wall_seconds=wall_seconds,
         tolerance_s=scenario.imitation.score_tolerance_s,
         beat_tolerance_s=scenario.imitation.beat_tolerance_s,
         fingertip_seen=logged["fingertip_seen"][:, 0] > 0.5,
@@ -414,6 +508,7 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
             else None
         ),
         depth_near_mm=1000.0 * scenario.senses.tracker.depth_range_m[0],
+        commands=logged["commands"] if "commands" in logged else np.zeros((len(q), 0)),
         depth_mm_per_unit=1000.0
         * (scenario.senses.tracker.depth_range_m[1] - scenario.senses.tracker.depth_range_m[0]),
         provenance={
@@ -460,20 +555,22 @@ def _attach_presses(result: ImitationResult, demonstration: Demonstration, event
     )
 
 
-def _add_frame_recorder(rig, scenario: Scenario, visual: str) -> tuple[EyeFrameRecorder, PortLog]:
+def _add_frame_recorder(
+    builder, station, senses: Senses, scenario: Scenario, visual: str, prefix: str = ""
+) -> tuple[EyeFrameRecorder, PortLog]:
     """The eye's frames and the tracked visual point (the hand's centre, or the fingertip's
     marker) at the tracker's rate, for eye.mp4."""
     cam, period = scenario.eye.camera, scenario.senses.tracker.period
-    recorder = rig.builder.AddNamedSystem("eye_frames", EyeFrameRecorder(cam.width, cam.height, period))
-    rig.builder.Connect(rig.station.GetOutputPort("camera.rgb_image"), recorder.GetInputPort("color_image"))
-    ports = {"centre": rig.senses.modality_ports()[visual], "valid": rig.senses.validity_ports()[visual]}
-    return recorder, PortLog(rig.builder, "tracker_log", ports, period)
+    recorder = add_named(builder, prefixed(prefix, "eye_frames"), EyeFrameRecorder(cam.width, cam.height, period))
+    builder.Connect(station.GetOutputPort("camera.rgb_image"), recorder.GetInputPort("color_image"))
+    ports = {"centre": senses.modality_ports()[visual], "valid": senses.validity_ports()[visual]}
+    return recorder, PortLog(builder, prefixed(prefix, "tracker_log"), ports, period)
 
 
-def _attach_frames(result: ImitationResult, frames, run: Run, reference) -> None:
+def _attach_frames(result: ImitationResult, frames, root_context, reference) -> None:
     recorder, frame_log = frames
     size = np.array(result.image_size, float)
-    tracked = frame_log.read(run.context)
+    tracked = frame_log.read(root_context)
     frame_times = np.array(recorder.times)
     index = np.minimum(np.searchsorted(tracked["time"], frame_times + 1e-9), len(tracked["time"]) - 1)
     result.frames = list(recorder.frames)

@@ -261,6 +261,7 @@ def _planar_settings(start: float) -> ImitationConfig:
         search=SearchSettings(NeighbourSettings(k_nearest=20, include_return=True), SolveSettings(solver="jacobian")),
         period=0.2,
         start_s=start,
+        lookahead="off",  # at their own time unless a test says otherwise (AddImitation reads the variant's)
     )
 
 
