@@ -1,0 +1,100 @@
+"""drake_mmimit: Zambelli & Demiris, "Multimodal Imitation using Self-learned Sensorimotor
+Representations" (IROS 2016) as a Drake systems library.
+
+A robot babbles (paper II-A), learns what its motor primitives do to each of its senses, and
+imitates a demonstration given in several senses at once (II-B), by range search over what it
+learned; a missing sense is inferred from the others (II-C). The reference scene is the
+paper's (III): an iCub left arm at a one-octave piano, seen by its left eye, felt by its
+fingertip skin.
+
+The public API, what ``drake-mmimit piano`` is built from and a Drake user composes in a
+``DiagramBuilder`` of their own (every Add* function takes ``builder=`` and an optional
+``prefix=``, so two rigs build in one diagram)::
+
+    import drake_mmimit as dm
+
+    scenario = dm.Scenario()                      # or dm.LoadScenario(filename=...)
+    station = builder.AddNamedSystem("station", dm.MakeStation(dm.imitation_scenario(scenario)))
+    senses = dm.AddSenses(builder=builder, station=station, scenario=scenario)
+    piano = dm.AddPianoImitation(builder=builder, station=station, senses=senses, scenario=scenario,
+                                 dataset=dataset, demonstration=demonstration)
+    ...  # build, simulate to piano.end_time
+    result = dm.ReadImitationResult(piano, simulator.get_context())   # the CLI's ImitationResult
+
+- the station and its scenario: :func:`Scenario`, :func:`LoadScenario`, :func:`DumpScenario`,
+  :func:`ValidateScenario`, :func:`MakeStation`;
+- the senses (II-A): :func:`AddSenses`, :func:`ModalityNormalisation`;
+- exploration (II-A): :func:`AddExploration` (any robot), :func:`AddPianoExploration`,
+  :func:`babbling_segment`, :func:`ReadExplorationRun`, :func:`explore`,
+  :class:`SensorimotorDataset`;
+- the demonstration (III): :func:`AddDemonstration`, :func:`ReadDemonstrationRun`,
+  :func:`demonstrate`, :class:`Demonstration`, :func:`teacher_scenario`;
+- imitation (II-B, II-C): :func:`AddImitation` (any robot), :func:`AddPianoImitation`,
+  :func:`ReadImitationResult`, :func:`imitate`, :func:`write_imitation`, :func:`imitation_scenario`,
+  :func:`start_proprioception`, :func:`imitation_lookahead`, :class:`ImitationResult`, :class:`Variant`;
+- the score (III-A): :func:`strict_score`, :func:`lenient_success`, :func:`clean_success`.
+
+Names are imported on first use (PEP 562), so that ``import drake_mmimit.score`` (a pure
+core) loads no pydrake.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+#: Each public name -> the module that defines it.
+_EXPORTS = {
+    "Scenario": "drake_mmimit.scenario",
+    "LoadScenario": "drake_mmimit.scenario",
+    "DumpScenario": "drake_mmimit.scenario",
+    "ValidateScenario": "drake_mmimit.scenario",
+    "ImitationConfig": "drake_mmimit.scenario",
+    "MakeStation": "drake_mmimit.station",
+    "AddSenses": "drake_mmimit.senses",
+    "ModalityNormalisation": "drake_mmimit.senses",
+    "ICUB_MODALITIES": "drake_mmimit.senses",
+    "AddExploration": "drake_mmimit.exploration.wiring",
+    "ActuationPrimitives": "drake_mmimit.exploration.primitives",
+    "SensorimotorDataset": "drake_mmimit.exploration.dataset",
+    "AddPianoExploration": "drake_mmimit.pipelines.explore",
+    "babbling_segment": "drake_mmimit.pipelines.explore",
+    "ReadExplorationRun": "drake_mmimit.pipelines.explore",
+    "explore": "drake_mmimit.pipelines.explore",
+    "run_exploration": "drake_mmimit.pipelines.explore",
+    "Demonstration": "drake_mmimit.imitation.demonstration",
+    "AddDemonstration": "drake_mmimit.pipelines.demonstrate",
+    "ReadDemonstrationRun": "drake_mmimit.pipelines.demonstrate",
+    "teacher_scenario": "drake_mmimit.pipelines.demonstrate",
+    "demonstrate": "drake_mmimit.pipelines.demonstrate",
+    "run_demonstration": "drake_mmimit.pipelines.demonstrate",
+    "AddImitation": "drake_mmimit.imitation.wiring",
+    "imitation_lookahead": "drake_mmimit.imitation.wiring",
+    "RangeSearchImitationController": "drake_mmimit.imitation.controller",
+    "DiffIKImitationController": "drake_mmimit.imitation.diffik",
+    "AddPianoImitation": "drake_mmimit.pipelines.imitate",
+    "ReadImitationResult": "drake_mmimit.pipelines.imitate",
+    "ImitationResult": "drake_mmimit.pipelines.imitate",
+    "imitation_scenario": "drake_mmimit.pipelines.imitate",
+    "start_proprioception": "drake_mmimit.pipelines.imitate",
+    "imitate": "drake_mmimit.pipelines.imitate",
+    "write_imitation": "drake_mmimit.pipelines.imitate",
+    "Variant": "drake_mmimit.settings",
+    "strict_score": "drake_mmimit.score",
+    "lenient_success": "drake_mmimit.score",
+    "clean_success": "drake_mmimit.score",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'drake_mmimit' has no attribute {name!r}; the public API is {__all__}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # once imported, a plain attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

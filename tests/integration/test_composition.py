@@ -1,0 +1,351 @@
+"""Issue #29: the library a Drake user composes. The README's hand-wired diagram is the run
+``drake-mmimit piano`` makes, bit for bit; two rigs with prefixes build and run in one
+diagram; a mis-wiring is a one-line error naming it; every README snippet runs as written.
+
+One short piece (F4 alone) and N = 6, shared by the tests of this module (the README's own
+snippet makes them)."""
+
+import copy
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.common.value import Value
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.sensors import ImageRgba8U
+
+import drake_mmimit as dm
+from drake_mmimit.cli import main
+from drake_mmimit.errors import ConfigError, DatasetError, ScenarioError
+from drake_mmimit.geometry import arm_start_deg
+
+README = Path(__file__).resolve().parents[2] / "README.md"
+#: The first line of the README's hand-wired piano.
+BY_HAND = "# A diagram of one's own: what drake-mmimit piano runs."
+
+
+def readme_snippets() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+
+
+def _run(code: str) -> dict:
+    namespace = {"__name__": "readme_snippet"}
+    exec(compile(code, str(README), "exec"), namespace)
+    return namespace
+
+
+@pytest.fixture(scope="module")
+def by_hand() -> dict:
+    """The README's hand-wired piano, run as written."""
+    (code,) = [c for c in readme_snippets() if c.startswith(BY_HAND)]
+    return _run(code)
+
+
+@pytest.fixture(scope="module")
+def by_cli(by_hand, tmp_path_factory) -> Path:
+    """``drake-mmimit piano`` on the snippet's scenario (seed 0, N = 6, in this process)."""
+    folder = tmp_path_factory.mktemp("piano")
+    scenario_file = folder / "scenario.yaml"
+    scenario_file.write_text(dm.DumpScenario(by_hand["scenario"]))
+    out = folder / "out"
+    argv = ["piano", "--primitives", "6", "--seed", "0", "--workers", "1", "--scenario", str(scenario_file)]
+    assert main([*argv, "--out", str(out)]) == 0
+    return out
+
+
+def _npz(path: Path) -> dict:
+    with np.load(path, allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+def test_the_readme_diagram_wired_by_hand_is_the_piano_run_bit_for_bit(by_hand, by_cli, tmp_path):
+    """Must-show 1: the dataset, the demonstration, the commands and the verdict."""
+    dataset = by_hand["dataset"]
+    assert dataset.N == 6 and dataset.seed == 0
+    assert dm.SensorimotorDataset.load(by_cli / "exploration" / "dataset.npz").equals(dataset)
+    cli_demo = _npz(by_cli / "demonstration" / "demonstration.npz")
+    hand_demo = _npz(by_hand["demonstration"].save(tmp_path / "demonstration.npz"))
+    assert sorted(cli_demo) == sorted(hand_demo)
+    assert all(np.array_equal(cli_demo[k], hand_demo[k]) for k in cli_demo), [
+        k for k in cli_demo if not np.array_equal(cli_demo[k], hand_demo[k])
+    ]
+    result = by_hand["result"]
+    saved = json.loads((by_cli / "result.json").read_text())
+    written = dm.write_imitation(result, tmp_path / "by_hand")
+    ours = json.loads((tmp_path / "by_hand" / "result.json").read_text())
+    assert ours["series"] == saved["series"]  # every tick's executed and reference, the notes
+    for key in ("verdict", "strict", "note_accurate", "notes_played", "press_forces", "errors_normalised"):
+        assert ours[key] == saved[key], key
+    assert result.score.verdict() == saved["verdict"] and written["notes_played"] == saved["notes_played"]
+    # The commands, tick by tick: imitate() (what the command runs) on the command's own inputs.
+    again = dm.imitate(
+        dm.SensorimotorDataset.load(by_cli / "exploration" / "dataset.npz"),
+        dm.Demonstration.load(by_cli / "demonstration" / "demonstration.npz"),
+        by_hand["scenario"],
+        progress=False,
+        record=False,
+    )
+    assert result.commands.shape == (len(result.times), 7) and np.abs(result.commands).max() > 0
+    assert np.array_equal(again.commands, result.commands)
+    assert np.array_equal(again.joint_positions, result.joint_positions)
+    assert again.score.verdict() == saved["verdict"]
+
+
+def _imitation_rig(builder, scenario, dataset, demonstration, prefix):
+    playing = dm.imitation_scenario(scenario)
+    station = builder.AddNamedSystem(f"{prefix}.station", dm.MakeStation(playing))
+    senses = dm.AddSenses(builder=builder, station=station, scenario=playing, prefix=prefix)
+    return dm.AddPianoImitation(
+        builder=builder,
+        station=station,
+        senses=senses,
+        scenario=playing,
+        dataset=dataset,
+        demonstration=demonstration,
+        prefix=prefix,
+    )
+
+
+def _simulate(builder, t_end: float):
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(t_end)
+    return simulator.get_context()
+
+
+def test_two_rigs_with_their_own_prefixes_build_and_run_in_one_diagram(by_hand):
+    """Must-show 2: two variants side by side (the default and the paper's), 1 s simulated;
+    the default's rig runs as it runs alone."""
+    scenario, dataset, demonstration = by_hand["scenario"], by_hand["dataset"], by_hand["demonstration"]
+    paper = copy.deepcopy(scenario)
+    dm.Variant("paper").apply(paper.imitation)
+    builder = DiagramBuilder()
+    left = _imitation_rig(builder, scenario, dataset, demonstration, "left")
+    right = _imitation_rig(builder, paper, dataset, demonstration, "right")
+    context = _simulate(builder, 1.0)
+    both = left.imitation.read(context), right.imitation.read(context)
+    assert all(len(log["time"]) == 3 for log in both)  # ticks at 0.2, 0.4 and 0.6 s past the start
+    rows = left.imitation.rows, right.imitation.rows
+    assert "fingertip" in rows[0] and "vision" in rows[1] and "fingertip" not in rows[1]  # each its own variant
+    assert not np.array_equal(both[0]["commands"], both[1]["commands"])
+    assert [s.get_name() for s in (left.imitation.controller, right.imitation.controller)] == [
+        "left.imitation_controller",
+        "right.imitation_controller",
+    ]
+    alone = DiagramBuilder()
+    solo = _imitation_rig(alone, scenario, dataset, demonstration, "left")
+    single = solo.imitation.read(_simulate(alone, 1.0))
+    assert all(np.array_equal(single[k], both[0][k]) for k in single)
+
+
+def test_two_rigs_under_one_prefix_are_refused_in_one_line_before_drake_aborts(by_hand):
+    builder = DiagramBuilder()
+    scenario = by_hand["scenario"]
+    station = builder.AddNamedSystem("a.station", dm.MakeStation(scenario))
+    dm.AddSenses(builder=builder, station=station, scenario=scenario, prefix="rig")
+    other = builder.AddNamedSystem("b.station", dm.MakeStation(scenario))
+    with pytest.raises(ConfigError, match=r"^prefix: a system named 'rig.eye_noise' is already in the builder") as e:
+        dm.AddSenses(builder=builder, station=other, scenario=scenario, prefix="rig")
+    assert len(str(e.value).splitlines()) == 1
+
+
+# ---------------------------------------------------------------------------- mis-wirings
+@pytest.fixture(scope="module")
+def wiring(by_hand) -> dict:
+    """What AddImitation is given on the iCub station (nothing simulated)."""
+    scenario = by_hand["scenario"]
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(scenario))
+    senses = dm.AddSenses(builder=builder, station=station, scenario=scenario)
+    return {
+        "builder": builder,
+        "station": station,
+        "senses": senses,
+        "scenario": scenario,
+        "dataset": by_hand["dataset"],
+        "demonstration": by_hand["demonstration"],
+    }
+
+
+def _add_imitation(w, **changes):
+    scenario, station, senses = w["scenario"], w["station"], w["senses"]
+    norm = dm.ModalityNormalisation(scenario)["proprioception"]
+    kwargs = dict(
+        builder=DiagramBuilder(),  # the errors are raised before any port is connected
+        dataset=w["dataset"],
+        demonstration=w["demonstration"],
+        modality_ports=senses.modality_ports(),
+        validity_ports=senses.validity_ports(),
+        velocity_input=station.GetInputPort("icub.velocity"),
+        settings=copy.deepcopy(scenario.imitation),
+        joint_names=norm["joint_names"],
+        start_proprioception=dm.start_proprioception(scenario),
+        extra_inputs={"hearing": station.GetOutputPort("keyboard.notes_sounding")},
+    )
+    kwargs.update(changes)
+    return dm.AddImitation(**kwargs)
+
+
+def _one_line(excinfo) -> str:
+    message = str(excinfo.value)
+    assert len(message.splitlines()) == 1, message
+    return message
+
+
+def test_the_wiring_on_the_station_is_accepted_as_the_pipeline_gives_it(wiring):
+    dut = _add_imitation(wiring, builder=wiring["builder"])
+    assert dut.lookahead.references_s > wiring["scenario"].imitation.period  # the variant's learned lead
+
+
+def test_a_start_posture_in_degrees_or_of_three_values_is_refused_in_one_line(wiring):
+    degrees = arm_start_deg(wiring["scenario"])
+    with pytest.raises(ConfigError, match=r"^start_proprioception: expected the posture normalised to \[0, 1\]") as e:
+        _add_imitation(wiring, start_proprioception=degrees)
+    assert "not degrees" in _one_line(e)
+    with pytest.raises(ConfigError, match=r"^start_proprioception: expected 7 values .* got 3$") as e:
+        _add_imitation(wiring, start_proprioception=[0.5, 0.5, 0.5])
+    _one_line(e)
+
+
+def test_hearing_wired_to_the_joint_positions_is_refused_in_one_line(wiring):
+    joints = wiring["station"].GetOutputPort("icub.position_measured")
+    with pytest.raises(ConfigError, match=r"^extra_inputs\['hearing'\]: expected a 13-vector .* got a 7-vector$") as e:
+        _add_imitation(wiring, extra_inputs={"hearing": joints})
+    _one_line(e)
+
+
+def test_a_misspelt_modality_beside_valid_ones_is_refused_listing_the_known_ones(wiring):
+    settings = copy.deepcopy(wiring["scenario"].imitation)
+    settings.modalities = [*settings.modalities, "vison"]
+    with pytest.raises(ConfigError, match=r"^settings.modalities: \['vison'\] not known; the known ones are \[") as e:
+        _add_imitation(wiring, settings=settings)
+    assert "'vision'" in _one_line(e)
+
+
+def test_the_settings_are_validated_where_the_wiring_happens(wiring):
+    settings = copy.deepcopy(wiring["scenario"].imitation)
+    settings.period = -0.2
+    with pytest.raises(ConfigError, match=r"^settings.period: expected > 0 s, got -0.2$") as e:
+        _add_imitation(wiring, settings=settings)
+    _one_line(e)
+
+
+def test_a_port_of_the_wrong_size_or_a_name_nothing_reads_is_refused_in_one_line(wiring):
+    senses, station = wiring["senses"], wiring["station"]
+    ports = senses.modality_ports()
+    wrong = {**ports, "fingertip": ports["proprioception"]}
+    with pytest.raises(ConfigError, match=r"^modality_ports\['fingertip'\]: expected a 2-vector .* got a 7-vector$"):
+        _add_imitation(wiring, modality_ports=wrong)
+    valid = {**senses.validity_ports(), "vison": senses.validity_ports()["vision"]}
+    with pytest.raises(ConfigError, match=r"^validity_ports: \['vison'\] are not modalities; the modalities are \["):
+        _add_imitation(wiring, validity_ports=valid)
+    extra = {"hearing": station.GetOutputPort("keyboard.notes_sounding"), "heering": ports["touch"]}
+    with pytest.raises(ConfigError, match=r"^extra_inputs: \['heering'\] are not inputs of the controller; its inputs"):
+        _add_imitation(wiring, extra_inputs=extra)
+    with pytest.raises(ConfigError, match=r"^references: \['vison'\] are not imitated; the imitated rows are \["):
+        _add_imitation(wiring, references={"vison": ports["vision"]})
+    with pytest.raises(ConfigError, match=r"^velocity_input: expected a 7-vector"):
+        _add_imitation(wiring, velocity_input=station.GetInputPort("icub.command_timestamp"))
+
+
+def test_a_station_built_without_the_brakes_the_imitation_asks_for_is_refused(wiring):
+    scenario = copy.deepcopy(wiring["scenario"])
+    scenario.imitation.lock_constrained_joints = True
+    expected = r"^station: brakes \[\], the scenario's imitation expects \['shoulder_yaw'\]"
+    with pytest.raises(ConfigError, match=expected):
+        dm.AddPianoImitation(
+            builder=DiagramBuilder(),
+            station=wiring["station"],
+            senses=wiring["senses"],
+            scenario=scenario,
+            dataset=wiring["dataset"],
+            demonstration=wiring["demonstration"],
+        )
+
+
+def test_a_dataset_of_another_robot_is_refused_before_wiring(wiring):
+    dataset = copy.deepcopy(wiring["dataset"])
+    dataset.joint_names = [f"j{k}" for k in range(7)]
+    with pytest.raises(DatasetError, match=r"^joint_names: expected the iCub arm's"):
+        dm.AddPianoImitation(
+            builder=DiagramBuilder(),
+            station=wiring["station"],
+            senses=wiring["senses"],
+            scenario=wiring["scenario"],
+            dataset=dataset,
+            demonstration=wiring["demonstration"],
+        )
+
+
+def test_exploration_and_demonstration_are_refused_a_modality_or_a_station_they_cannot_use(wiring):
+    segment = dm.babbling_segment(wiring["scenario"], 6)
+    with pytest.raises(ConfigError, match=r"^modalities: unknown \['vison'\], the station senses \["):
+        dm.AddPianoExploration(
+            builder=DiagramBuilder(),
+            station=wiring["station"],
+            senses=wiring["senses"],
+            scenario=segment.scenario,
+            primitives=segment.primitives,
+            modalities=["proprioception", "vison"],
+        )
+    with pytest.raises(ConfigError, match=r"^station: expected the teacher's hand in it"):
+        dm.AddDemonstration(
+            builder=DiagramBuilder(), station=wiring["station"], senses=wiring["senses"], scenario=wiring["scenario"]
+        )
+    with pytest.raises(ConfigError, match=r"^k: expected a segment in \[0, 1\) of the babbling of 6, got 1$"):
+        dm.babbling_segment(wiring["scenario"], 6, 1)
+
+
+class _StillTracker(LeafSystem):
+    """One's own tracker: the hand always at the image's centre (for the swap point)."""
+
+    def __init__(self, with_valid: bool = True):
+        super().__init__()
+        self.DeclareAbstractInputPort("color_image", Value(ImageRgba8U()))
+        self.DeclareVectorOutputPort("hand_position", 2, lambda context, out: out.SetFromVector([0.5, 0.5]))
+        if with_valid:
+            self.DeclareVectorOutputPort("valid", 1, lambda context, out: out.SetFromVector([1.0]))
+
+
+def test_one_s_own_tracker_swaps_in_and_one_without_its_ports_is_refused(wiring):
+    scenario = wiring["scenario"]
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(scenario))
+    own = _StillTracker()
+    senses = dm.AddSenses(builder=builder, station=station, scenario=scenario, hand_tracker=own)
+    assert senses.hand_tracker is own and "orientation" not in senses.modality_ports()
+    context = _simulate(builder, 0.3)
+    assert np.array_equal(senses.modality_ports()["vision"].Eval(own.GetMyContextFromRoot(context)), [0.5, 0.5])
+    with pytest.raises(ConfigError, match=r"^hand_tracker: expected an output port 'valid' of size 1") as e:
+        dm.AddSenses(builder=DiagramBuilder(), station=station, scenario=scenario, hand_tracker=_StillTracker(False))
+    _one_line(e)
+
+
+def test_a_camera_whose_size_breaks_its_intrinsics_is_a_scenario_error_naming_the_field():
+    with pytest.raises(ScenarioError, match=r"^eye.camera.center_x: expected in \(0, camera.width = 160\) px") as e:
+        dm.LoadScenario(data="eye: {camera: {width: 160}}")
+    _one_line(e)
+    with pytest.raises(ScenarioError, match=r"^eye.camera.center_y: expected in \(0, camera.height = 100\) px"):
+        dm.LoadScenario(data="eye: {camera: {height: 100}}")
+
+
+def test_import_drake_mmimit_gives_the_public_api_with_its_docstring():
+    assert "Zambelli & Demiris" in dm.__doc__ and "AddPianoImitation" in dm.__doc__
+    for name in ("MakeStation", "AddSenses", "AddExploration", "AddImitation", "AddDemonstration"):
+        assert name in dm.__all__ and callable(getattr(dm, name))
+    assert dm.SensorimotorDataset.__name__ == "SensorimotorDataset"
+    assert dm.strict_score.__module__ == "drake_mmimit.score"
+    with pytest.raises(AttributeError, match="the public API is"):
+        dm.AddImitaton  # noqa: B018
+
+
+def test_every_python_snippet_of_the_readme_runs_as_written(by_hand):
+    """Must-show 4: each snippet in a fresh namespace (the hand-wired piano ran in ``by_hand``)."""
+    snippets = readme_snippets()
+    assert len(snippets) >= 3 and any(c.startswith(BY_HAND) for c in snippets)
+    for code in snippets:
+        if not code.startswith(BY_HAND):
+            _run(code)
+    assert by_hand["summary"]["verdict"] == by_hand["result"].score.verdict()
