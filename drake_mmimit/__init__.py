@@ -25,7 +25,7 @@ The public API, what ``drake-mmimit piano`` is built from and a Drake user compo
   :func:`ValidateScenario`, :func:`MakeStation`;
 - the senses (II-A): :func:`AddSenses`, :func:`ModalityNormalisation`;
 - exploration (II-A): :func:`AddExploration` (any robot), :func:`AddPianoExploration`,
-  :func:`babbling_segment`, :func:`ReadExplorationRun`, :func:`explore`,
+  :func:`babbling_segment`, :func:`ReadExplorationRun`, :func:`join_babbling_segments`, :func:`explore`,
   :class:`SensorimotorDataset`;
 - the demonstration (III): :func:`AddDemonstration`, :func:`ReadDemonstrationRun`,
   :func:`demonstrate`, :class:`Demonstration`, :func:`teacher_scenario`;
@@ -59,6 +59,7 @@ _EXPORTS = {
     "AddPianoExploration": "drake_mmimit.pipelines.explore",
     "babbling_segment": "drake_mmimit.pipelines.explore",
     "ReadExplorationRun": "drake_mmimit.pipelines.explore",
+    "join_babbling_segments": "drake_mmimit.pipelines.explore",
     "explore": "drake_mmimit.pipelines.explore",
     "run_exploration": "drake_mmimit.pipelines.explore",
     "Demonstration": "drake_mmimit.imitation.demonstration",

@@ -87,13 +87,27 @@ def run_exploration(
             for sc, prims in parts
         ]
         runs = [f.result() for f in tqdm(futures, desc="babbling segments", unit="segment", disable=not progress)]
+    return join_babbling_segments(scenario, n_primitives, runs, wall_seconds=time.perf_counter() - started)
+
+
+def join_babbling_segments(
+    scenario: Scenario, n_primitives: int, runs: Sequence[ExplorationRun], *, wall_seconds: float = 0.0
+) -> ExplorationRun:
+    """One babbling of ``n_primitives`` from the runs of its segments, in order (segment k's
+    from :func:`babbling_segment` (scenario, n_primitives, k), read by
+    :func:`ReadExplorationRun`): their columns in order, their logs on one clock, and the
+    provenance ``run_exploration`` records (each segment's first primitive, count and seed)."""
+    segments = babbling_segments(scenario, n_primitives)
+    if len(runs) != len(segments):
+        raise ConfigError(
+            f"runs: expected one per segment of the babbling of {n_primitives}, {len(segments)}, got {len(runs)}"
+        )
     provenance = _provenance(scenario, n_primitives)
     provenance["segments"] = [
-        {"first": first, "n": n, "noise_seed": sc.random_seed}
-        for (_, first, n), (sc, _) in zip(segments, parts, strict=True)
+        {"first": first, "n": n, "noise_seed": segment_scenario(scenario, k).random_seed} for k, first, n in segments
     ]
     return ExplorationRun.concatenate(
-        runs, primitives, provenance=provenance, wall_seconds=time.perf_counter() - started
+        runs, sample_primitives(scenario, n_primitives), provenance=provenance, wall_seconds=wall_seconds
     )
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pydrake.common.value import Value
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
@@ -92,6 +92,37 @@ def test_the_readme_diagram_wired_by_hand_is_the_piano_run_bit_for_bit(by_hand, 
     assert np.array_equal(again.commands, result.commands)
     assert np.array_equal(again.joint_positions, result.joint_positions)
     assert again.score.verdict() == saved["verdict"]
+
+
+def test_a_babbling_in_segments_wired_by_hand_is_run_exploration_bit_for_bit():
+    """What explore() adds beyond wiring (each segment's posture, eye rate and seed, and the
+    join) is public: two segments babbled by hand and joined equal run_exploration's."""
+    scenario = dm.Scenario()
+    scenario.exploration.segment_primitives = 2  # 3 primitives: segments of 2 and 1
+    runs = []
+    for k in range(2):
+        segment = dm.babbling_segment(scenario, 3, k)
+        builder = DiagramBuilder()
+        station = builder.AddNamedSystem("station", dm.MakeStation(segment.scenario))
+        senses = dm.AddSenses(builder=builder, station=station, scenario=segment.scenario)
+        babbling = dm.AddPianoExploration(
+            builder=builder, station=station, senses=senses, scenario=segment.scenario, primitives=segment.primitives
+        )
+        simulator = Simulator(builder.Build())
+        ApplySimulatorConfig(segment.scenario.simulator_config, simulator)
+        simulator.Initialize()
+        simulator.AdvanceTo(segment.primitives.end_time + babbling.send_period)
+        runs.append(
+            dm.ReadExplorationRun(babbling, simulator.get_context(), segment.scenario, provenance=segment.provenance)
+        )
+    assert [r.dataset.N for r in runs] == [2, 1]
+    joined = dm.join_babbling_segments(scenario, 3, runs)
+    expected = dm.run_exploration(scenario, 3, progress=False)
+    assert joined.dataset.equals(expected.dataset)
+    assert np.array_equal(joined.times, expected.times) and np.array_equal(joined.command, expected.command)
+    assert all(np.array_equal(joined.signals[m], expected.signals[m], equal_nan=True) for m in expected.signals)
+    with pytest.raises(ConfigError, match=r"^runs: expected one per segment of the babbling of 3, 2, got 1$"):
+        dm.join_babbling_segments(scenario, 3, runs[:1])
 
 
 def _imitation_rig(builder, scenario, dataset, demonstration, prefix):
