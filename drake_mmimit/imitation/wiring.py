@@ -177,10 +177,7 @@ def _touch_source(builder, dataset, settings, modality_ports, start, prefix="") 
 
 
 def _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch) -> None:
-    inputs = [controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())]
-    unused = [name for name in extra_inputs if name not in inputs]
-    if unused:
-        raise ConfigError(f"extra_inputs: {unused} are not inputs of the controller; its inputs are {inputs}")
+    slots = []
     for k in range(controller.num_input_ports()):
         port = controller.get_input_port(k)
         name = port.get_name()
@@ -200,6 +197,16 @@ def _connect_slots(builder, controller, modality_ports, validity_ports, referenc
             raise ConfigError(
                 f"controller input {name!r}: expected a {port.size()}-vector, got a {source.size()}-vector"
             )
+        slots.append((name, source, port))
+    # Every port checked before any is connected (Drake's own refusal is a paragraph).
+    for name, source, _ in slots:
+        owner = source.get_system().get_name()
+        if owner != controller.get_name() and not builder.HasSubsystemNamed(owner):
+            raise ConfigError(
+                f"controller input {name!r}: its source {source.get_name()!r} is on {owner!r}, "
+                "a system not in this builder (add it to the builder first)"
+            )
+    for _, source, port in slots:
         builder.Connect(source, port)
 
 
@@ -240,8 +247,15 @@ def check_start_proprioception(start_proprioception, joint_names: Sequence[str])
     return q
 
 
-def _check_ports(dataset, rows, modality_ports, validity_ports, references, extra_inputs, keys, velocity_input) -> None:
+def _check_ports(
+    builder_has, dataset, rows, modality_ports, validity_ports, references, extra_inputs, keys, velocity_input
+) -> None:
     """Every port the caller names is known and of its size (one line naming it)."""
+    owner = velocity_input.get_system().get_name()
+    if not builder_has(owner):
+        raise ConfigError(
+            f"velocity_input: {velocity_input.get_name()!r} is on {owner!r}, a system not in this builder"
+        )
     unknown = [m for m in validity_ports if m not in modality_ports]
     if unknown:
         raise ConfigError(f"validity_ports: {unknown} are not modalities; the modalities are {list(modality_ports)}")
@@ -331,22 +345,22 @@ def AddImitation(
             f"modality_ports: expected a port for each imitated modality, missing {missing} "
             f"(given {list(modality_ports)})"
         )
-    _check_ports(dataset, rows, modality_ports, validity_ports, own, extra_inputs, list(keys), velocity_input)
+    _check_ports(
+        builder.HasSubsystemNamed,
+        dataset,
+        rows,
+        modality_ports,
+        validity_ports,
+        own,
+        extra_inputs,
+        list(keys),
+        velocity_input,
+    )
     if "proprioception" in rows and "proprioception" not in own:
         if start_proprioception is None:
             raise ConfigError("start_proprioception: expected the start posture (normalised) to hold joints at")
         start_proprioception = check_start_proprioception(start_proprioception, names)
     start, period = settings.start_s, settings.period
-    if lookahead is None:
-        lookahead = imitation_lookahead(settings, dataset, controller)
-    demonstrated = {m: r for m, r in rows.items() if m not in own}
-    sources = _references(
-        builder, demonstration, demonstrated, held, start, start_proprioception, lookahead, prefix=prefix
-    )
-    references = {m: s.get_output_port() for m, s in sources.items()} | own
-    touch, inference = (
-        _touch_source(builder, dataset, settings, modality_ports, start, prefix) if "touch" in rows else (None, None)
-    )
     if controller is None:
         if settings.search.press.mode == "phase" and "hearing" not in extra_inputs:
             raise ConfigError("extra_inputs: expected 'hearing' (the notes the robot hears) for press.mode 'phase'")
@@ -364,6 +378,20 @@ def AddImitation(
             seed=seed,
             hearing_size=extra_inputs["hearing"].size() if "hearing" in extra_inputs else 1,
         )
+    inputs = [controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())]
+    unused = [name for name in extra_inputs if name not in inputs]
+    if unused:  # refused before anything is added to the builder
+        raise ConfigError(f"extra_inputs: {unused} are not inputs of the controller; its inputs are {inputs}")
+    if lookahead is None:
+        lookahead = imitation_lookahead(settings, dataset, controller)
+    demonstrated = {m: r for m, r in rows.items() if m not in own}
+    sources = _references(
+        builder, demonstration, demonstrated, held, start, start_proprioception, lookahead, prefix=prefix
+    )
+    references = {m: s.get_output_port() for m, s in sources.items()} | own
+    touch, inference = (
+        _touch_source(builder, dataset, settings, modality_ports, start, prefix) if "touch" in rows else (None, None)
+    )
     add_named(builder, prefixed(prefix, "imitation_controller"), controller)
     _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch)
     builder.Connect(controller.GetOutputPort("velocity"), velocity_input)

@@ -15,6 +15,7 @@ import pytest
 from pydrake.common.value import Value
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource
 from pydrake.systems.sensors import ImageRgba8U
 
 import drake_mmimit as dm
@@ -171,6 +172,42 @@ def test_two_rigs_with_their_own_prefixes_build_and_run_in_one_diagram(by_hand):
     assert all(np.array_equal(single[k], both[0][k]) for k in single)
 
 
+def test_one_s_own_reference_source_stands_in_for_the_demonstration_s(by_hand):
+    """The swap point of AddImitation (through AddPianoImitation): the fingertip's reference
+    from a source of one's own, read as it is and logged as the reference."""
+    scenario = by_hand["scenario"]
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(scenario))
+    senses = dm.AddSenses(builder=builder, station=station, scenario=scenario)
+    target = builder.AddNamedSystem("my_target", ConstantVectorSource([0.40, 0.55]))
+    piano = dm.AddPianoImitation(
+        builder=builder,
+        station=station,
+        senses=senses,
+        scenario=scenario,
+        dataset=by_hand["dataset"],
+        demonstration=by_hand["demonstration"],
+        references={"fingertip": target.get_output_port()},
+    )
+    assert "fingertip" not in piano.imitation.references and "touch" in piano.imitation.references
+    logged = piano.imitation.read(_simulate(builder, 1.0))
+    assert len(logged["time"]) == 3 and np.all(logged["fingertip_reference"] == [0.40, 0.55])
+    wrong = r"^controller input 'fingertip_reference': expected a 2-vector, got a 1-vector$"
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(scenario))
+    senses = dm.AddSenses(builder=builder, station=station, scenario=scenario)
+    with pytest.raises(ConfigError, match=wrong):
+        dm.AddPianoImitation(
+            builder=builder,
+            station=station,
+            senses=senses,
+            scenario=scenario,
+            dataset=by_hand["dataset"],
+            demonstration=by_hand["demonstration"],
+            references={"fingertip": senses.modality_ports()["touch"]},
+        )
+
+
 def test_two_rigs_under_one_prefix_are_refused_in_one_line_before_drake_aborts(by_hand):
     builder = DiagramBuilder()
     scenario = by_hand["scenario"]
@@ -183,9 +220,10 @@ def test_two_rigs_under_one_prefix_are_refused_in_one_line_before_drake_aborts(b
 
 
 # ---------------------------------------------------------------------------- mis-wirings
-@pytest.fixture(scope="module")
+@pytest.fixture
 def wiring(by_hand) -> dict:
-    """What AddImitation is given on the iCub station (nothing simulated)."""
+    """What AddImitation is given on the iCub station, in a builder of its own (nothing
+    simulated)."""
     scenario = by_hand["scenario"]
     builder = DiagramBuilder()
     station = builder.AddNamedSystem("station", dm.MakeStation(scenario))
@@ -204,7 +242,7 @@ def _add_imitation(w, **changes):
     scenario, station, senses = w["scenario"], w["station"], w["senses"]
     norm = dm.ModalityNormalisation(scenario)["proprioception"]
     kwargs = dict(
-        builder=DiagramBuilder(),  # the errors are raised before any port is connected
+        builder=w["builder"],
         dataset=w["dataset"],
         demonstration=w["demonstration"],
         modality_ports=senses.modality_ports(),
@@ -226,7 +264,7 @@ def _one_line(excinfo) -> str:
 
 
 def test_the_wiring_on_the_station_is_accepted_as_the_pipeline_gives_it(wiring):
-    dut = _add_imitation(wiring, builder=wiring["builder"])
+    dut = _add_imitation(wiring)
     assert dut.lookahead.references_s > wiring["scenario"].imitation.period  # the variant's learned lead
 
 
@@ -279,6 +317,21 @@ def test_a_port_of_the_wrong_size_or_a_name_nothing_reads_is_refused_in_one_line
         _add_imitation(wiring, references={"vison": ports["vision"]})
     with pytest.raises(ConfigError, match=r"^velocity_input: expected a 7-vector"):
         _add_imitation(wiring, velocity_input=station.GetInputPort("icub.command_timestamp"))
+    # The ports of a station that is not in the builder wired to (Drake's refusal is a paragraph).
+    outside = r"^velocity_input: 'icub.velocity' is on 'station', a system not in this builder$"
+    with pytest.raises(ConfigError, match=outside) as e:
+        _add_imitation(wiring, builder=DiagramBuilder())  # a fresh builder, the senses of another
+    _one_line(e)
+    other = DiagramBuilder()
+    elsewhere = dm.AddSenses(
+        builder=other,
+        station=other.AddNamedSystem("station", dm.MakeStation(wiring["scenario"])),
+        scenario=wiring["scenario"],
+        prefix="other",
+    )
+    outside = r"^controller input 'proprioception': its source 'proprioception' is on 'other.proprioception', a system"
+    with pytest.raises(ConfigError, match=outside):
+        _add_imitation(wiring, modality_ports=elsewhere.modality_ports())
 
 
 def test_a_station_built_without_the_brakes_the_imitation_asks_for_is_refused(wiring):
