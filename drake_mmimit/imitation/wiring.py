@@ -248,7 +248,16 @@ def check_start_proprioception(start_proprioception, joint_names: Sequence[str])
 
 
 def _check_ports(
-    builder_has, dataset, rows, modality_ports, validity_ports, references, extra_inputs, keys, velocity_input
+    builder_has,
+    dataset,
+    rows,
+    modality_ports,
+    validity_ports,
+    references,
+    extra_inputs,
+    keys,
+    velocity_input,
+    velocity_range=None,
 ) -> None:
     """Every port the caller names is known and of its size (one line naming it)."""
     owner = velocity_input.get_system().get_name()
@@ -277,6 +286,14 @@ def _check_ports(
             raise ConfigError(
                 f"velocity_input: expected a {dataset.J}-vector (one velocity per joint of the dataset), "
                 f"got a {velocity_input.size()}-vector"
+            )
+    if velocity_range is not None:
+        J = velocity_input.size()
+        shapes = [np.shape(np.asarray(v, float)) for v in velocity_range]
+        if len(shapes) != 2 or any(shape != (J,) for shape in shapes) or np.any(np.greater(*velocity_range)):
+            raise ConfigError(
+                f"velocity_range: expected (vmin, vmax), {J} values each in rad/s with vmin <= vmax, "
+                f"got shapes {shapes}"
             )
     if "hearing" in extra_inputs and extra_inputs["hearing"].size() != len(keys):
         raise ConfigError(
@@ -355,6 +372,7 @@ def AddImitation(
         extra_inputs,
         list(keys),
         velocity_input,
+        velocity_range,
     )
     if "proprioception" in rows and "proprioception" not in own:
         if start_proprioception is None:

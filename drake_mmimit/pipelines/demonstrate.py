@@ -144,6 +144,10 @@ def AddDemonstration(
     check_prefix(prefix)
     if not station.HasInputPort(f"{TEACHER_INSTANCE}.desired_state"):
         raise ConfigError("station: expected the teacher's hand in it (MakeStation(scenario, teacher=True))")
+    if not senses.hand_tracker.HasOutputPort("hand_orientation"):
+        raise ConfigError(
+            "senses.hand_tracker: expected an output port 'hand_orientation' (the demonstration records it)"
+        )
     demo = scenario.demonstration
     command = add_named(builder, prefixed(prefix, "teacher_command"), MakeTeacherCommand(scenario))
     builder.Connect(command.get_output_port(), station.GetInputPort(f"{TEACHER_INSTANCE}.desired_state"))

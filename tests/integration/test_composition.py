@@ -81,6 +81,8 @@ def test_the_readme_diagram_wired_by_hand_is_the_piano_run_bit_for_bit(by_hand, 
     for key in ("verdict", "strict", "note_accurate", "notes_played", "press_forces", "errors_normalised"):
         assert ours[key] == saved[key], key
     assert result.score.verdict() == saved["verdict"] and written["notes_played"] == saved["notes_played"]
+    assert set(written["files"]) == set(saved["files"]) - {"replay"}  # the Meshcat replay is the command's own
+    assert len(result.frames) == len(result.frame_times) > 10
     # The commands, tick by tick: imitate() (what the command runs) on the command's own inputs.
     again = dm.imitate(
         dm.SensorimotorDataset.load(by_cli / "exploration" / "dataset.npz"),
@@ -315,6 +317,8 @@ def test_a_port_of_the_wrong_size_or_a_name_nothing_reads_is_refused_in_one_line
         _add_imitation(wiring, extra_inputs=extra)
     with pytest.raises(ConfigError, match=r"^references: \['vison'\] are not imitated; the imitated rows are \["):
         _add_imitation(wiring, references={"vison": ports["vision"]})
+    with pytest.raises(ConfigError, match=r"^velocity_range: expected \(vmin, vmax\), 7 values each in rad/s"):
+        _add_imitation(wiring, velocity_range=([0.0] * 3, [1.0] * 3))
     with pytest.raises(ConfigError, match=r"^velocity_input: expected a 7-vector"):
         _add_imitation(wiring, velocity_input=station.GetInputPort("icub.command_timestamp"))
     # The ports of a station that is not in the builder wired to (Drake's refusal is a paragraph).
