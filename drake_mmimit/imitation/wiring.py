@@ -302,6 +302,43 @@ def _check_ports(
         )
 
 
+def _range_search(dataset, rows, held, settings, validity_ports, extra_inputs, velocity_range, seed):
+    """The range search over ``dataset`` (paper II-B) in the controller's slot."""
+    if settings.search.press.mode == "phase" and "hearing" not in extra_inputs:
+        raise ConfigError("extra_inputs: expected 'hearing' (the notes the robot hears) for press.mode 'phase'")
+    return RangeSearchImitationController(
+        dataset,
+        rows,
+        settings.search,
+        period=settings.period,
+        send_period=settings.send_period,
+        start=settings.start_s,
+        validity=[m for m in validity_ports if m in rows],
+        learning=settings.learning,
+        velocity_range=velocity_range,
+        held=held,
+        seed=seed,
+        hearing_size=extra_inputs["hearing"].size() if "hearing" in extra_inputs else 1,
+    )
+
+
+def _log(builder, controller, modality_ports, validity_ports, teacher, inference, settings, log_ports, prefix):
+    """The log at the control period: every sensed modality, its validity, every reference (the
+    teacher's, at its own time), the range search's counts and the inferred touch."""
+    ports = {**dict(modality_ports), **{f"{m}_valid": p for m, p in validity_ports.items()}}
+    ports |= {f"{m}_reference": p for m, p in teacher.items()}
+    if isinstance(controller, RangeSearchImitationController):
+        ports["neighbours"] = controller.GetOutputPort("num_neighbours")
+        ports["press_phase"] = controller.GetOutputPort("press_phase")
+        if settings.learning.enabled:
+            ports["learned_columns"] = controller.GetOutputPort("learned_columns")
+            ports["learning_ticks"] = controller.GetOutputPort("learning_ticks")
+    if inference is not None:
+        ports["touch_inferred"] = inference.GetOutputPort("touch_inferred")
+    ports |= dict(log_ports or {})
+    return PortLog(builder, prefixed(prefix, "imitation_log"), ports, settings.period)
+
+
 def AddImitation(
     *,
     builder: DiagramBuilder,
@@ -380,22 +417,7 @@ def AddImitation(
         start_proprioception = check_start_proprioception(start_proprioception, names)
     start, period = settings.start_s, settings.period
     if controller is None:
-        if settings.search.press.mode == "phase" and "hearing" not in extra_inputs:
-            raise ConfigError("extra_inputs: expected 'hearing' (the notes the robot hears) for press.mode 'phase'")
-        controller = RangeSearchImitationController(
-            dataset,
-            rows,
-            settings.search,
-            period=period,
-            send_period=settings.send_period,
-            start=start,
-            validity=[m for m in validity_ports if m in rows],
-            learning=settings.learning,
-            velocity_range=velocity_range,
-            held=held,
-            seed=seed,
-            hearing_size=extra_inputs["hearing"].size() if "hearing" in extra_inputs else 1,
-        )
+        controller = _range_search(dataset, rows, held, settings, validity_ports, extra_inputs, velocity_range, seed)
     inputs = [controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())]
     unused = [name for name in extra_inputs if name not in inputs]
     if unused:  # refused before anything is added to the builder
@@ -416,7 +438,6 @@ def AddImitation(
     if timestamp_input is not None:
         builder.Connect(controller.GetOutputPort("command_timestamp"), timestamp_input)
 
-    ports = {**dict(modality_ports), **{f"{m}_valid": p for m, p in validity_ports.items()}}
     # The log keeps the teacher's references at their own time (what the errors and figures
     # compare with); a controller reading ahead reads its own, shifted sources.
     teacher = references
@@ -425,17 +446,7 @@ def AddImitation(
             builder, demonstration, demonstrated, held, start, start_proprioception, Lookahead(), "teacher", prefix
         )
         teacher = {m: s.get_output_port() for m, s in at_own_time.items()} | own
-    ports |= {f"{m}_reference": p for m, p in teacher.items()}
-    if isinstance(controller, RangeSearchImitationController):
-        ports["neighbours"] = controller.GetOutputPort("num_neighbours")
-        ports["press_phase"] = controller.GetOutputPort("press_phase")
-        if settings.learning.enabled:
-            ports["learned_columns"] = controller.GetOutputPort("learned_columns")
-            ports["learning_ticks"] = controller.GetOutputPort("learning_ticks")
-    if inference is not None:
-        ports["touch_inferred"] = inference.GetOutputPort("touch_inferred")
-    ports |= dict(log_ports or {})
-    log = PortLog(builder, prefixed(prefix, "imitation_log"), ports, period)
+    log = _log(builder, controller, modality_ports, validity_ports, teacher, inference, settings, log_ports, prefix)
     return Imitation(
         controller=controller,
         references=sources,
