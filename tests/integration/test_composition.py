@@ -8,6 +8,8 @@ snippet makes them)."""
 import copy
 import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -427,6 +429,10 @@ def test_import_drake_mmimit_gives_the_public_api_with_its_docstring():
     assert dm.strict_score.__module__ == "drake_mmimit.score"
     with pytest.raises(AttributeError, match="the public API is"):
         dm.AddImitaton  # noqa: B018
+    # The API is imported on first use: a pure core still loads no pydrake.
+    code = "import sys, drake_mmimit, drake_mmimit.score; assert 'pydrake' not in sys.modules, 'pydrake loaded'"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-500:]
 
 
 def test_every_python_snippet_of_the_readme_runs_as_written(by_hand):
