@@ -201,29 +201,8 @@ def FingertipGeometries(plant, scene_graph, hand_body, parts) -> dict[GeometryId
     return found
 
 
-def AddSenses(
-    *,
-    builder: DiagramBuilder,
-    station,
-    scenario: Scenario,
-    meshcat: Meshcat | None = None,
-    export: bool = True,
-    prefix: str = "",
-    hand_tracker: LeafSystem | None = None,
-) -> Senses:
-    """Adds and wires the senses of ``scenario`` (paper II-A) to ``station`` (a MakeStation
-    diagram already added to ``builder``); exports their outputs when ``export``.
-
-    ``prefix`` names every system added (and every exported port): ``"<prefix>.hand_tracker"``,
-    so that two rigs build in one diagram. ``hand_tracker``: one's own tracker in place of the
-    HandTracker (its ports: :data:`TRACKER_OUTPUTS`); it is added to ``builder`` here, fed the
-    eye's image (after the trial's pixel noise), and the fingertip's marker is carried with its
-    ``hand_position``."""
-    check_prefix(prefix)
-    _check_station(station)
-    if hand_tracker is not None:
-        _check_tracker(hand_tracker)
-    name = lambda n: prefixed(prefix, n)  # noqa: E731
+def _add_eye(builder, station, scenario: Scenario, hand_tracker, name):
+    """The eye (II-A's vision): the trial's pixel noise, the hand's tracker and the fingertip's."""
     cfg = scenario.senses
     cam = scenario.eye.camera
     noise = scenario.noise
@@ -264,7 +243,13 @@ def AddSenses(
     builder.Connect(station.GetOutputPort("camera.depth_image"), fingertip.GetInputPort("depth_image"))
     builder.Connect(tracker.GetOutputPort("hand_position"), fingertip.GetInputPort("hand_position"))
     builder.Connect(tracker.GetOutputPort("valid"), fingertip.GetInputPort("hand_valid"))
+    return tracker, fingertip
 
+
+def _add_skin(builder, station, scenario: Scenario, name):
+    """Touch (II-A): the fingertip taxels and the paper's binarised, filtered p~."""
+    cfg = scenario.senses
+    noise = scenario.noise
     plant = station.GetSubsystemByName("plant")
     scene_graph = station.GetSubsystemByName("scene_graph")
     table = TaxelTable.load(models_dir() / TAXEL_TABLE).select(cfg.skin.include_palm)
@@ -288,7 +273,50 @@ def AddSenses(
         builder, name("tactile_binarizer"), TactileBinarizer(cfg.skin.period, cfg.skin.window, cfg.skin.threshold)
     )
     builder.Connect(skin.GetOutputPort("pressure"), binarizer.GetInputPort("pressure"))
+    return skin, binarizer, plant
 
+
+def _export(builder, name, tracker, skin, binarizer, proprioception, fingertip) -> None:
+    """The senses' outputs as the diagram's own ports (named with the rig's prefix)."""
+    builder.ExportOutput(tracker.GetOutputPort("hand_position"), name("hand_position"))
+    builder.ExportOutput(tracker.GetOutputPort("valid"), name("hand_position_valid"))
+    if tracker.HasOutputPort("num_features"):
+        builder.ExportOutput(tracker.GetOutputPort("num_features"), name("num_features"))
+    builder.ExportOutput(binarizer.GetOutputPort("touch"), name("touch"))
+    builder.ExportOutput(skin.GetOutputPort("taxels"), name("taxels"))
+    builder.ExportOutput(skin.GetOutputPort("pressure"), name("pressure"))
+    builder.ExportOutput(proprioception.GetOutputPort("proprioception"), name("proprioception"))
+    builder.ExportOutput(fingertip.GetOutputPort("fingertip_position"), name("fingertip_position"))
+    builder.ExportOutput(fingertip.GetOutputPort("fingertip_valid"), name("fingertip_valid"))
+    builder.ExportOutput(fingertip.GetOutputPort("fingertip_depth"), name("fingertip_depth"))
+
+
+def AddSenses(
+    *,
+    builder: DiagramBuilder,
+    station,
+    scenario: Scenario,
+    meshcat: Meshcat | None = None,
+    export: bool = True,
+    prefix: str = "",
+    hand_tracker: LeafSystem | None = None,
+) -> Senses:
+    """Adds and wires the senses of ``scenario`` (paper II-A) to ``station`` (a MakeStation
+    diagram already added to ``builder``); exports their outputs when ``export``.
+
+    ``prefix`` names every system added (and every exported port): ``"<prefix>.hand_tracker"``,
+    so that two rigs build in one diagram. ``hand_tracker``: one's own tracker in place of the
+    HandTracker (its ports: :data:`TRACKER_OUTPUTS`); it is added to ``builder`` here, fed the
+    eye's image (after the trial's pixel noise), and the fingertip's marker is carried with its
+    ``hand_position``."""
+    check_prefix(prefix)
+    _check_station(station)
+    if hand_tracker is not None:
+        _check_tracker(hand_tracker)
+    name = lambda n: prefixed(prefix, n)  # noqa: E731
+    noise = scenario.noise
+    tracker, fingertip = _add_eye(builder, station, scenario, hand_tracker, name)
+    skin, binarizer, plant = _add_skin(builder, station, scenario, name)
     lim = np.deg2rad(K.ARM_LIMITS_DEG)
     proprioception = add_named(
         builder,
@@ -308,15 +336,5 @@ def AddSenses(
         builder.Connect(station.GetOutputPort("body_poses"), viz.GetInputPort("body_poses"))
 
     if export:
-        builder.ExportOutput(tracker.GetOutputPort("hand_position"), name("hand_position"))
-        builder.ExportOutput(tracker.GetOutputPort("valid"), name("hand_position_valid"))
-        if tracker.HasOutputPort("num_features"):
-            builder.ExportOutput(tracker.GetOutputPort("num_features"), name("num_features"))
-        builder.ExportOutput(binarizer.GetOutputPort("touch"), name("touch"))
-        builder.ExportOutput(skin.GetOutputPort("taxels"), name("taxels"))
-        builder.ExportOutput(skin.GetOutputPort("pressure"), name("pressure"))
-        builder.ExportOutput(proprioception.GetOutputPort("proprioception"), name("proprioception"))
-        builder.ExportOutput(fingertip.GetOutputPort("fingertip_position"), name("fingertip_position"))
-        builder.ExportOutput(fingertip.GetOutputPort("fingertip_valid"), name("fingertip_valid"))
-        builder.ExportOutput(fingertip.GetOutputPort("fingertip_depth"), name("fingertip_depth"))
+        _export(builder, name, tracker, skin, binarizer, proprioception, fingertip)
     return Senses(tracker, skin, binarizer, proprioception, fingertip)
