@@ -17,7 +17,6 @@ import numpy as np
 from drake_mmimit.errors import ConfigError
 
 SOLVERS = ("pinv", "nnls", "jacobian")
-POSTURE_PULLS = ("always", "following")
 
 
 @dataclass
@@ -105,16 +104,13 @@ class SolveSettings:
     paper's), "nnls" (w >= 0) or "jacobian" (the neighbours fit a local linear model S~ = M A~
     with a ``ridge``, and v* = M+ e: the least joint motion that makes the wanted change).
     ``gain`` scales the command (1: reach the wanted displacement in one control period).
-    ``posture_gain`` (1/s, jacobian only): the null-space pull towards the start posture;
-    ``posture_pull`` "always", or "following" (with a press phase: only while the fingertip
-    follows its references between presses, never against a press under way; #28)."""
+    ``posture_gain`` (1/s, jacobian only): the null-space pull towards the start posture."""
 
     solver: str = "pinv"
     gain: float = 1.0
     rcond: float = 1e-6
     ridge: float = 1e-4
     posture_gain: float = 0.0
-    posture_pull: str = "always"
 
     def validate(self, prefix: str = "") -> None:
         if self.solver not in SOLVERS:
@@ -127,8 +123,6 @@ class SolveSettings:
             raise ConfigError(f"{prefix}ridge: expected a number >= 0, got {self.ridge!r}")
         if not (np.isfinite(self.posture_gain) and self.posture_gain >= 0):
             raise ConfigError(f"{prefix}posture_gain: expected a number >= 0 (1/s), got {self.posture_gain!r}")
-        if self.posture_pull not in POSTURE_PULLS:
-            raise ConfigError(f"{prefix}posture_pull: expected one of {list(POSTURE_PULLS)}, got {self.posture_pull!r}")
         if self.posture_gain > 0 and self.solver != "jacobian":
             raise ConfigError(
                 f"{prefix}posture_gain: expected 0 unless solver is 'jacobian', got {self.posture_gain!r}"
@@ -202,8 +196,6 @@ class SearchSettings:
         self.neighbours.validate(f"{prefix}neighbours.")
         self.solve.validate(f"{prefix}solve.")
         self.press.validate(f"{prefix}press.")
-        if self.solve.posture_pull == "following" and self.press.mode != "phase":
-            raise ConfigError(f"{prefix}solve.posture_pull: expected 'always' unless press.mode is 'phase'")
         if self.press.mode == "phase" and "touch" in self.neighbours.row_weights:
             raise ConfigError(
                 f"{prefix}neighbours.row_weights['touch']: expected none with press.mode 'phase' "

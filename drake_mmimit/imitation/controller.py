@@ -119,7 +119,6 @@ class RangeSearchImitationController(LeafSystem):
         if self.core.by_posture and self._proprioception is None:
             raise ConfigError("neighbours.near 'posture': expected proprioception among the active modalities")
         self._posture = self.core.settings.solve.posture_gain > 0
-        self._pull_following = self.core.settings.solve.posture_pull == "following"
         if self._posture and ("proprioception" not in self.core.rows or dataset.blocks["proprioception"].shape[0] != J):
             raise ConfigError("posture_gain: expected proprioception of every joint among the active modalities")
         self._hold = self.core.settings.press.hold_in_contact
@@ -239,8 +238,6 @@ class RangeSearchImitationController(LeafSystem):
             if e is None:  # hold still
                 x[:J] = 0.0
                 return
-            if self._pull_following and x[2 * J + 5] != press.FOLLOW:
-                posture_error = None  # the posture is pulled back between presses, never against one
         if self._learning is not None:
             learned = discrete_state.get_mutable_vector(self._learned).get_mutable_value()
             probe = self._learning.probe_command(context, learned, self._sensed_rows(context))
