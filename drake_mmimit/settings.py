@@ -25,9 +25,9 @@ class LearningSettings:
     go back to exploring"; #17). Off by default (``enabled``).
 
     When a search is void, or the wanted displacement's norm has not fallen below
-    (1 - ``stall_fraction``) of its best for ``stall_ticks`` control ticks (2 s at 5 Hz), the
-    controller babbles ``probes`` small primitives around the current posture: each
-    +v for ``half_stroke_ticks`` control ticks, then -v as long (so it returns), with v
+    (1 - ``stall_fraction``) of its best for ``stall_s`` seconds, the controller babbles
+    ``probes`` small primitives around the current posture: each +v for ``half_stroke_s``
+    seconds, then -v as long (so it returns), with v
     drawn uniformly within babbling's velocity ranges (``exploration.vmin_deg_s`` ...
     ``vmax_deg_s``) times ``scale`` and the held joints at 0. Each stroke's effect on the
     active rows, with its velocity scaled to babbling's half-stroke, becomes a column of S
@@ -37,22 +37,33 @@ class LearningSettings:
     """
 
     enabled: bool = False
-    stall_ticks: int = 10
+    stall_s: float = 2.0
     stall_fraction: float = 0.05
     probes: int = 2
-    half_stroke_ticks: int = 3
+    half_stroke_s: float = 0.6
     scale: float = 0.5
     max_columns: int = 40
 
     def validate(self, prefix: str = "") -> None:
-        for name, low in (("stall_ticks", 1), ("probes", 1), ("half_stroke_ticks", 1), ("max_columns", 1)):
+        for name, low in (("probes", 1), ("max_columns", 1)):
             value = getattr(self, name)
             if int(value) != value or value < low:
                 raise ConfigError(f"{prefix}{name}: expected a whole number >= {low}, got {value!r}")
+        # Seconds, not control ticks (#30: a change of rate is not a change of behaviour).
+        for name in ("stall_s", "half_stroke_s"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0 < value <= 60.0):
+                raise ConfigError(f"{prefix}{name}: expected seconds in (0, 60], got {value!r}")
+
         if not (np.isfinite(self.stall_fraction) and 0 <= self.stall_fraction < 1):
             raise ConfigError(f"{prefix}stall_fraction: expected in [0, 1), got {self.stall_fraction!r}")
         if not (np.isfinite(self.scale) and 0 < self.scale <= 1):
             raise ConfigError(f"{prefix}scale: expected in (0, 1] (of babbling's ranges), got {self.scale!r}")
+
+    @staticmethod
+    def ticks(seconds: float, period: float) -> int:
+        """``seconds`` as whole control ticks of ``period`` (at least one)."""
+        return max(1, int(round(seconds / period)))
 
 
 NEAR = ("displacement", "posture")

@@ -323,9 +323,12 @@ class _Learner:
         self.seed = int(seed)
         self.touch = touch_reference
         M, J, L = core.M, core.J, settings.max_columns
+        # The stall and the probe's half-stroke in control ticks of this controller's period.
+        self.stall_ticks = settings.ticks(settings.stall_s, period)
+        self.half_stroke_ticks = settings.ticks(settings.half_stroke_s, period)
         # A column learned from a stroke of h control ticks at velocity v moved the rows as
         # babbling's primitive of velocity v * (h T) / (d / 2) would in its half-stroke d/2.
-        self.to_primitive = settings.half_stroke_ticks * period / (duration / 2)
+        self.to_primitive = self.half_stroke_ticks * period / (duration / 2)
         self.returns = core.settings.neighbours.include_return
         names = ["mode", "tick", "probes_left", "probe", "best", "stall", "columns", "ticks"]
         self.at = {n: i for i, n in enumerate(names)}
@@ -367,7 +370,7 @@ class _Learner:
             x[at["stall"]] = 1
         else:
             x[at["stall"]] += 1
-        stuck = void or x[at["stall"]] > s.stall_ticks
+        stuck = void or x[at["stall"]] > self.stall_ticks
         room = x[at["columns"]] + (2 if self.returns else 1) <= self.L
         if stuck and room and not self._key_wanted(context):
             x[at["mode"]], x[at["tick"]], x[at["probes_left"]] = 1, 0, s.probes
@@ -384,7 +387,7 @@ class _Learner:
 
     def probe_command(self, context, x, sensed: np.ndarray) -> np.ndarray | None:
         """While probing, the stroke's velocity (and the columns of finished strokes)."""
-        at, h = self.at, self.settings.half_stroke_ticks
+        at, h = self.at, self.half_stroke_ticks
         if x[at["mode"]] < 0.5:
             return None
         if self._key_wanted(context):  # a key should be held: stop, record the stroke nothing

@@ -35,7 +35,7 @@ def _run(small, enabled: bool, **learning):
 
 
 def test_stuck_the_robot_babbles_probes_and_adds_their_columns_counted_in_the_result(small):
-    dut = _run(small, True, stall_ticks=2, probes=2, half_stroke_ticks=2)
+    dut = _run(small, True, stall_s=0.4, probes=2, half_stroke_s=0.4)
     summary = dut.summary()
     learning = summary["learning_while_playing"]
     assert learning["mode"] == "on" and dut.learned_columns >= 2
@@ -45,7 +45,7 @@ def test_stuck_the_robot_babbles_probes_and_adds_their_columns_counted_in_the_re
 
 def test_it_never_probes_while_a_key_should_be_held_and_respects_babblings_ranges(small):
     scenario = small[0]
-    dut = _run(small, True, stall_ticks=2, probes=3, half_stroke_ticks=2, scale=1.0)
+    dut = _run(small, True, stall_s=0.4, probes=3, half_stroke_s=0.4, scale=1.0)
     assert dut.learned_columns > 0
     touch_reference = dut.reference["touch"][:, 0]
     # The log samples each tick before the controller's update at that instant: a probe tick
@@ -97,3 +97,34 @@ def test_a_probes_velocity_lies_within_babblings_ranges_times_its_scale_with_the
 def test_off_it_adds_nothing_and_says_so(small):
     dut = _run(small, False)
     assert dut.summary()["learning_while_playing"] == {"mode": "off", "columns_added": 0, "seconds_probing": 0.0}
+
+
+@pytest.mark.parametrize("period", [0.2, 0.1, 0.05])
+def test_the_stall_and_the_probes_stroke_are_seconds_whatever_the_control_rate(period):
+    # Issue #30: a change of rate is not a change of behaviour (2 s of no progress, 0.6 s strokes).
+    from drake_mmimit.imitation.controller import RangeSearchImitationController
+    from drake_mmimit.settings import LearningSettings, NeighbourSettings, SearchSettings
+
+    rng = np.random.default_rng(0)
+    J, n = 7, 30
+    dataset = SensorimotorDataset(
+        blocks={"proprioception": rng.normal(0, 0.03, (J, n)), "touch": rng.choice([-1.0, 0.0, 1.0], (1, n))},
+        A=rng.uniform(-0.1, 0.1, (J, n)),
+        joint_names=[f"j{k}" for k in range(J)],
+        joint_lower=-np.ones(J),
+        joint_upper=np.ones(J),
+        duration=2.0,
+    )
+    dut = RangeSearchImitationController(
+        dataset,
+        {"proprioception": [2], "touch": None},
+        SearchSettings(NeighbourSettings(k_nearest=5)),
+        period=period,
+        learning=LearningSettings(enabled=True),
+        velocity_range=(-np.ones(J), np.ones(J)),
+        held=[2],
+        seed=3,
+    )._learning
+    assert dut.stall_ticks * period == pytest.approx(2.0)
+    assert dut.half_stroke_ticks * period == pytest.approx(0.6)
+    assert dut.to_primitive == pytest.approx(0.6)  # a 0.6 s stroke is 0.6 of babbling's 1 s half-stroke
