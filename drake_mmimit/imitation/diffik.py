@@ -83,7 +83,15 @@ class DiffIKPlanner:
     """The baseline's computation, one tick at a time (no Drake system: benchmarks call it
     directly): the pad target from the references, then one DiffIK solve."""
 
-    def __init__(self, scenario: Scenario, period: float, constrained: list[int], aim: str = "vision"):
+    def __init__(
+        self,
+        scenario: Scenario,
+        period: float,
+        constrained: list[int],
+        aim: str = "vision",
+        clearance_m: float = CLEARANCE_M,
+        max_descent_m_s: float = MAX_DESCENT_M_S,
+    ):
         if aim not in AIM_POINTS:
             raise ConfigError(f"aim: expected one of {list(AIM_POINTS)}, got {aim!r}")
         self.plant = _arm_plant()
@@ -115,7 +123,8 @@ class DiffIKPlanner:
         self.fx, self.fy, self.cx, self.cy = intrinsics(scenario)
         self.size = np.array([scenario.eye.camera.width, scenario.eye.camera.height], float)
         key_top = float(X_WKeyboard(scenario).translation()[2])  # the white keys' top (keyboard frame z = 0)
-        self.pad_height = {0: key_top + CLEARANCE_M, 1: key_top - depth}
+        self.pad_height = {0: key_top + clearance_m, 1: key_top - depth}
+        self.max_descent_m_s = float(max_descent_m_s)
         self.plant.SetPositions(self.context, self.home)
         X_WH = self.hand.CalcPoseInWorld(self.context)
         self.home_centre_minus_pad = X_WH.multiply(self.centre_in_hand) - X_WH.multiply(self.pad_in_hand)
@@ -123,7 +132,7 @@ class DiffIKPlanner:
     def descent_seconds(self) -> float:
         """How long the pad takes to come down from above the keys to its press (s), at its
         fastest descent: the baseline's own lead for the touch reference's rises (#23)."""
-        return (self.pad_height[0] - self.pad_height[1]) / MAX_DESCENT_M_S
+        return (self.pad_height[0] - self.pad_height[1]) / self.max_descent_m_s
 
     def pixel(self, p_W: np.ndarray) -> np.ndarray:
         """The eye's pinhole projection of the world point p_W (px)."""
@@ -162,7 +171,7 @@ class DiffIKPlanner:
             self.context, JacobianWrtVariable.kV, self.hand, self.pad_in_hand, world, world
         )
         V = GAIN * (target - pad) / self.period
-        V[2] = max(V[2], -MAX_DESCENT_M_S)
+        V[2] = max(V[2], -self.max_descent_m_s)
         speed = np.linalg.norm(V)
         if speed > MAX_PAD_SPEED_M_S:
             V *= MAX_PAD_SPEED_M_S / speed
@@ -205,10 +214,14 @@ class DiffIKImitationController(LeafSystem):
         start: float,
         constrained: list[int],
         visual: str = "vision",
+        clearance_m: float = CLEARANCE_M,
+        max_descent_m_s: float = MAX_DESCENT_M_S,
     ):
         super().__init__()
         # Its model, public: a caller calibrates from it (the lookahead, #23).
-        self.planner = DiffIKPlanner(scenario, period, constrained, aim=visual)
+        self.planner = DiffIKPlanner(
+            scenario, period, constrained, aim=visual, clearance_m=clearance_m, max_descent_m_s=max_descent_m_s
+        )
         n = self.planner.plant.num_positions()
         self._q = self.DeclareVectorInputPort("joint_positions", n)
         self._tracked = self.DeclareVectorInputPort(visual, 2)

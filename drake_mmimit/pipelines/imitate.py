@@ -273,10 +273,26 @@ def check_imitation_inputs(dataset: SensorimotorDataset | None, demonstration: D
             raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
 
 
-def _baseline(scenario: Scenario, senses) -> tuple[ImitationConfig, DiffIKImitationController, dict]:
+def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[str, float]:
+    """The model-based baseline's pad heights and descent speed (a model-based user picks the
+    ones the task needs, as the teacher's path does): the slow task's (25 mm above the keys,
+    3 cm/s down); at a tempo (the demonstration's ``tempo_bpm``, #30) the teacher's own: its
+    finger ``tempo_clearance_m`` above the keys, coming down in its press time (a
+    ``tempo_press_beats`` of a beat)."""
+    if demonstration.tempo_bpm <= 0:
+        return {}
+    d = scenario.demonstration
+    press_s = d.tempo_press_beats * 60.0 / demonstration.tempo_bpm
+    return {"clearance_m": d.tempo_clearance_m, "max_descent_m_s": (d.tempo_clearance_m + d.press_depth_m) / press_s}
+
+
+def _baseline(
+    scenario: Scenario, senses, demonstration: Demonstration
+) -> tuple[ImitationConfig, DiffIKImitationController, dict]:
     """The model-based baseline in the range search's slots: its settings (it reads the
-    touch reference, press or not, never the skin), the controller and its extra input
-    (the joint angles as the encoders sense them)."""
+    touch reference, press or not, never the skin), the controller (its heights
+    :func:`baseline_heights`) and its extra input (the joint angles as the encoders sense
+    them)."""
     im = copy.deepcopy(scenario.imitation)
     im.modalities = list(dict.fromkeys([*im.modalities, "touch"]))
     im.dead_skin = im.infer_touch = False
@@ -289,6 +305,7 @@ def _baseline(scenario: Scenario, senses) -> tuple[ImitationConfig, DiffIKImitat
         start=im.start_s,
         constrained=held,
         visual=visual,
+        **baseline_heights(scenario, demonstration),
     )
     return im, controller, {"joint_positions": senses.proprioception.GetOutputPort("position_sensed")}
 
@@ -383,7 +400,7 @@ def AddPianoImitation(
     if scenario.imitation.search.press.mode == "phase":
         extra["hearing"] = station.GetOutputPort("keyboard.notes_sounding")
     if controller is None and scenario.imitation.controller == "diffik":
-        settings, controller, extra = _baseline(scenario, senses)
+        settings, controller, extra = _baseline(scenario, senses, demonstration)
     elif controller is not None:  # one's own: fed the iCub inputs it declares
         inputs = {controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())}
         heard = {"hearing": station.GetOutputPort("keyboard.notes_sounding"), "joint_positions": joints}
