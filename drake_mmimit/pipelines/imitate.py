@@ -286,6 +286,24 @@ def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[s
     return {"clearance_m": d.tempo_clearance_m, "max_descent_m_s": (d.tempo_clearance_m + d.press_depth_m) / press_s}
 
 
+def press_at_tempo(settings: ImitationConfig, scenario: Scenario, demonstration: Demonstration) -> ImitationConfig:
+    """The learned press at a tempo (#30): its approach, descent and lift at the teacher's own
+    pace (its finger's stroke in its press time: 123 mm/s at 60 beats a minute, at most the
+    press's bound of 200), not the slow task's 40, 15 and 25 mm/s; a copy of ``settings``.
+    Measured at 60 beats a minute (mary and scale, seeds 0-4): windows right 9/75 -> 45/75,
+    peak presses up to 10 N; the descent at a third of the pace: 8/75, 7.4 N."""
+    d = scenario.demonstration
+    pace_mm_s = (
+        1000.0 * (d.tempo_clearance_m + d.press_depth_m) / (d.tempo_press_beats * 60.0 / demonstration.tempo_bpm)
+    )
+    out = copy.deepcopy(settings)
+    press = out.search.press
+    press.approach_mm_s = max(press.approach_mm_s, min(pace_mm_s, 200.0))
+    press.descent_mm_s = max(press.descent_mm_s, min(pace_mm_s, 200.0))
+    press.lift_mm_s = max(press.lift_mm_s, min(pace_mm_s, 200.0))
+    return out
+
+
 def _baseline(
     scenario: Scenario, senses, demonstration: Demonstration
 ) -> tuple[ImitationConfig, DiffIKImitationController, dict]:
@@ -401,6 +419,8 @@ def AddPianoImitation(
         extra["hearing"] = station.GetOutputPort("keyboard.notes_sounding")
     if controller is None and scenario.imitation.controller == "diffik":
         settings, controller, extra = _baseline(scenario, senses, demonstration)
+    elif controller is None and settings.search.press.mode == "phase" and demonstration.tempo_bpm > 0:
+        settings = press_at_tempo(settings, scenario, demonstration)
     elif controller is not None:  # one's own: fed the iCub inputs it declares
         inputs = {controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())}
         heard = {"hearing": station.GetOutputPort("keyboard.notes_sounding"), "joint_positions": joints}
