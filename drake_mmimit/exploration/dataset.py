@@ -184,6 +184,31 @@ class SensorimotorDataset:
             S0 = np.hstack([S0, np.vstack([self.return_start_blocks[n] for n in names])])
         return S0
 
+    def states(self, modalities: Sequence[str] | None = None) -> np.ndarray:
+        """The sensed states babbling visited (paper II-C infers "the state s_m2 given s_m1"
+        from them): each valid stroke's start, middle and end (the middle is the return's
+        start, the end the return's start plus its change), stacked like :meth:`S` (rows x K),
+        one column per distinct state (the end of a stroke is the next one's start). These are
+        the eye's frames while babbling (one before each half-stroke's sample). A DatasetError
+        (babble again) when the dataset does not record where its strokes started."""
+        if not self.has_starts or not self.return_start_blocks:
+            raise DatasetError(
+                "start_blocks: the dataset does not record the states its strokes visited (babble again)"
+            )
+        names = self.modalities if modalities is None else list(modalities)
+        unknown = [n for n in names if n not in self.blocks]
+        if unknown:
+            raise DatasetError(f"modalities: unknown {unknown}, expected some of {self.modalities}")
+        n = self.A_return.shape[1]
+        start = np.vstack([self.start_blocks[m][:, :n] for m in names])
+        middle = np.vstack([self.return_start_blocks[m] for m in names])
+        end = middle + np.vstack([self.return_blocks[m] for m in names])
+        keep = np.r_[self.valid[:n], self.valid[:n] | self.return_valid, self.return_valid]
+        states = np.hstack([start, middle, end])[:, keep]
+        if states.shape[1] == 0:
+            raise DatasetError("valid: no valid babbled state to infer from (babble again)")
+        return np.unique(states, axis=1)
+
     def actions(self, include_return: bool = False) -> np.ndarray:
         """A (Eq. 6), with the return strokes' -v appended when ``include_return``."""
         return np.hstack([self.A, self.A_return]) if include_return else self.A

@@ -104,6 +104,7 @@ LAYERS = {
         "exploration.dataset",
         "imitation.search",
         "imitation.press",
+        "imitation.state_inference",
         "imitation.timing",
         "imitation.demonstration",
     ],
