@@ -160,6 +160,10 @@ def _apply_imitation_options(scenario: Scenario, args) -> None:
     if getattr(args, "dead_skin", False):
         scenario.imitation.dead_skin = True
         scenario.imitation.infer_touch = True
+    if getattr(args, "deaf", False):
+        scenario.imitation.deaf = True
+    if getattr(args, "blind", None) is not None:
+        scenario.imitation.blind_s = args.blind
     if getattr(args, "learn", None) is not None:
         scenario.imitation.learning.enabled = args.learn == "on"
 
@@ -473,7 +477,16 @@ IMITATION = [
     _option(
         "--dead-skin",
         action="store_true",
-        help="the skin is dead: the controller uses touch inferred from proprioception",
+        help="the skin is dead: the controller uses touch inferred from the senses left (paper II-C)",
+    ),
+    _option("--deaf", action="store_true", help="nothing heard: the press is made on touch alone (issue #31)"),
+    _option(
+        "--blind",
+        type=_positive_float,
+        default=None,
+        metavar="SECONDS",
+        help="the eye blind from SECONDS before to SECONDS after each teacher key-down, the fingertip inferred "
+        "from proprioception there (e.g. 0.5)",
     ),
     _option(
         "--learn",
@@ -490,6 +503,8 @@ NO_IMITATION_OPTIONS = {
     "radius": None,
     "lock_joint": False,
     "dead_skin": False,
+    "deaf": False,
+    "blind": None,
     "learn": None,
 }
 

@@ -623,7 +623,13 @@ class ImitationConfig:
     Faults: ``lock_constrained_joints`` also brakes those joints physically (the station's
     brake); ``dead_skin`` gives the controller an all-zero touch (the true touch is still
     measured, hidden, for the errors), and ``infer_touch`` then feeds it the touch inferred
-    from proprioception instead (section II-C), found by the range search ``inference``.
+    instead (section II-C): ``inference_method`` "state" (the default, issue #31) infers
+    touch's state afresh each tick from the fingertip's image point, its depth and the posture
+    over the states babbling visited; "change" (the paper's variant) integrates the change
+    inferred from proprioception's, found by the range search ``inference``. ``deaf``: the
+    robot hears nothing, its press made on touch alone. ``blind_s``: the eye is blind from
+    ``blind_s`` before to ``blind_s`` after each teacher key-down (0: never), the fingertip's
+    image point and depth inferred from proprioception there.
     ``score_tolerance_s``: the strict score widens each teacher press by this on each side
     (the robot may lag; :mod:`drake_mmimit.score`). ``learning``: learning while playing
     (paper III-B, off by default; :class:`~drake_mmimit.settings.LearningSettings`): stuck
@@ -646,6 +652,9 @@ class ImitationConfig:
     lock_constrained_joints: bool = False
     dead_skin: bool = False
     infer_touch: bool = False
+    inference_method: str = "state"
+    deaf: bool = False
+    blind_s: float = 0.0
     inference: SearchSettings = field(
         default_factory=lambda: SearchSettings(NeighbourSettings(k_nearest=10, include_return=True))
     )
@@ -723,6 +732,10 @@ class ImitationConfig:
                 "fingertip, fingertip_depth and touch with search.press.mode 'phase'",
                 self.modalities,
             )
+        if self.inference_method not in ("state", "change"):
+            _fail(prefix, "inference_method", "'state' or 'change' (the paper's)", self.inference_method)
+        if not (np.isfinite(self.blind_s) and 0.0 <= self.blind_s <= 10.0):
+            _fail(prefix, "blind_s", "a number of seconds in [0, 10]", self.blind_s)
         if self.infer_touch and not self.dead_skin:
             _fail(prefix, "infer_touch", "only with dead_skin (inference stands in for a missing sense)", True)
 

@@ -94,13 +94,16 @@ def _table1_section(t: dict) -> list[str]:
 
 
 def _inference_section(i: dict) -> list[str]:
+    dead, deaf = i["skin dead"], i["skin dead and deaf"]
     return [
         "## Inference on a missing modality (III-C)",
         "",
-        f"| ticks with touch error != 0 | ours (mean of {i['repetitions']}) | paper |",
-        "|---|---|---|",
-        f"| executed touch | {i['executed_percent_mean']:.1f}% | {i['paper']['executed_percent']}% |",
-        f"| inferred touch | {i['inferred_percent_mean']:.1f}% | {i['paper']['inferred_percent']}% |",
+        f"| ticks with touch error != 0 | skin dead (mean of {dead['repetitions']}) | skin dead and deaf | paper |",
+        "|---|---|---|---|",
+        f"| executed touch | {dead['executed_percent_mean']:.1f}% | {deaf['executed_percent_mean']:.1f}% | "
+        f"{i['paper']['executed_percent']}% |",
+        f"| inferred touch | {dead['inferred_percent_mean']:.1f}% | {deaf['inferred_percent_mean']:.1f}% | "
+        f"{i['paper']['inferred_percent']}% |",
         "",
     ]
 

@@ -36,7 +36,8 @@ class RangeSearchImitationController(LeafSystem):
     (:mod:`drake_mmimit.imitation.press`: follow, descend, hold, lift): touch is not a row of
     the search; the phase is made from ``touch_reference``, the sensed ``touch`` and
     ``hearing`` (the notes the robot hears sounding, one per key), along the press direction
-    learned from the dataset, and kept in the Context (``press_phase``).
+    learned from the dataset, and kept in the Context (``press_phase``). ``deaf``: the press
+    is made on touch alone (its ``hearing`` input is then connected to silence; issue #31).
 
     .. pydrake_system::
 
@@ -83,6 +84,7 @@ class RangeSearchImitationController(LeafSystem):
         held: Sequence[int] = (),
         seed: int = 0,
         hearing_size: int = 1,
+        deaf: bool = False,
     ):
         super().__init__()
         if not (np.isfinite(period) and period > 0):
@@ -94,6 +96,7 @@ class RangeSearchImitationController(LeafSystem):
         settings = settings or SearchSettings()
         settings.validate()
         self._phased = settings.press.mode == "phase"
+        self._deaf = bool(deaf)  # the press made on touch alone (press.next_phase, issue #31)
         # With the press a phase of its own, touch is no row of the search: it (with its
         # reference and what the robot hears) makes the phase.
         searched = {m: r for m, r in rows.items() if not (self._phased and m == "touch")}
@@ -288,6 +291,7 @@ class RangeSearchImitationController(LeafSystem):
             lateral_px=geometry.lateral_px(self._wanted),
             overshoot_mm=-along / direction.per_mm,
             settings=settings,
+            deaf=self._deaf,
         )
         if phase == press.DESCEND and before == press.FOLLOW and settings.direction == "teacher":
             # A press begins: the way the teacher came down onto its key.

@@ -4,7 +4,11 @@ With modality m2 missing (e.g. the skin is dead) and m1 sensed (e.g. propriocept
 measured change of m1 over one tick is compared with what the primitives did: the columns
 of S_m1 near it (range search, kd-tree) give w = pinv(S~_m1) ds_m1, and the change of m2
 is inferred as S~_m2 w; integrated over the ticks it is the inferred state of m2 (touch
-clipped to [0, 1]).
+clipped to [0, 1]). That is the paper's variant ("change"); the default with the skin dead is
+the state inferred afresh each tick from the states babbling visited (:class:`StateInference`
+over :class:`~drake_mmimit.imitation.state_inference.StateInferenceCore`, issue #31), and
+:class:`BlindEye` stands in for the eye's image point and depth from proprioception over a
+stated stretch of the run.
 """
 
 from collections.abc import Mapping, Sequence
@@ -16,6 +20,7 @@ from scipy.spatial import cKDTree
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.search import ActiveRows
+from drake_mmimit.imitation.state_inference import StateInferenceCore
 from drake_mmimit.settings import NeighbourSettings, SearchSettings
 
 
@@ -144,3 +149,152 @@ class ModalityInference(LeafSystem):
     def _calc_estimate(self, context, output) -> None:
         x = context.get_discrete_state(self._state).value()
         output.SetFromVector(x[self._m1 : self._m1 + self._m2])
+
+
+class StateInference(LeafSystem):
+    """The state of a missing modality inferred from the sensed ones (paper II-C: "infer the
+    state s_m2 given s_m1"), afresh whenever it is read, by ``core`` over babbled states.
+    ``<target>_estimate`` is the core's value; ``<target>_inferred`` that value thresholded at
+    0.5 when ``binary`` (touch), else the value itself.
+
+    .. pydrake_system::
+
+        name: StateInference
+        input_ports:
+        - <modality> (each sensed source modality, in order)
+        output_ports:
+        - <target>_inferred
+        - <target>_estimate
+    """
+
+    def __init__(self, core: StateInferenceCore, sizes: Mapping[str, int], target: str, binary: bool):
+        super().__init__()
+        total = sum(int(n) for n in sizes.values())
+        if total != core.S1.shape[0]:
+            raise ConfigError(f"sizes: expected {core.S1.shape[0]} source rows (the core's), got {total}")
+        self.core, self.binary = core, bool(binary)
+        self._inputs = [self.DeclareVectorInputPort(name, int(n)) for name, n in sizes.items()]
+        self._s = np.zeros(total)
+        m2 = core.S2.shape[0]
+        self.DeclareVectorOutputPort(f"{target}_inferred", m2, self._calc_inferred)
+        self.DeclareVectorOutputPort(f"{target}_estimate", m2, self._calc_estimate)
+
+    def _estimate(self, context) -> np.ndarray:
+        k = 0
+        for port in self._inputs:
+            v = port.Eval(context)
+            self._s[k : k + len(v)] = v
+            k += len(v)
+        return self.core.infer(self._s)
+
+    def _calc_inferred(self, context, output) -> None:
+        value = self._estimate(context)
+        output.SetFromVector((value > 0.5).astype(float) if self.binary else value)
+
+    def _calc_estimate(self, context, output) -> None:
+        output.SetFromVector(self._estimate(context))
+
+
+class BlindEye(LeafSystem):
+    """An eye blind over stated stretches of time (issue #31): its frames dropped there, the
+    visual modalities it senses are inferred from proprioception instead (paper II-C), by a
+    local linear map over the babbled states (``core``: proprioception -> the visual rows,
+    stacked in the order of ``visual``), anchored on the last frame seen: every ``period`` s
+    outside the stretches the eye's senses and the posture are kept (when the eye saw the
+    marker), and inside, the inferred value is the kept one moved by the map's change from the
+    kept posture to the current one (the map's offset from the eye, a few pixels away from the
+    babbled states, cancels). Outside the stretches it passes the eye's senses and their
+    validity through; inside, it gives the inferred ones, valid. ``<m>_inferred`` is the
+    inference at every time (to compare with what the eye rendered); ``blind`` is 1 inside.
+    ``stretches``: (start, end) pairs in s of simulated time.
+
+    .. pydrake_system::
+
+        name: BlindEye
+        input_ports:
+        - proprioception
+        - <m> (each visual modality, in order)
+        - <m>_valid
+        output_ports:
+        - <m> (each visual modality)
+        - <m>_valid
+        - <m>_inferred
+        - blind
+    """
+
+    def __init__(
+        self,
+        core: StateInferenceCore,
+        joints: int,
+        visual: Mapping[str, int],
+        stretches: Sequence[tuple[float, float]],
+        period: float = 0.05,
+    ):
+        super().__init__()
+        if core.S1.shape[0] != joints or core.S2.shape[0] != sum(visual.values()):
+            raise ConfigError(
+                f"core: expected proprioception ({joints}) -> the visual rows ({sum(visual.values())}), "
+                f"got {core.S1.shape[0]} -> {core.S2.shape[0]}"
+            )
+        spans = np.asarray(stretches, float).reshape(-1, 2)
+        if not (np.all(np.isfinite(spans)) and np.all(spans[:, 1] > spans[:, 0])):
+            raise ConfigError(f"stretches: expected (start, end) pairs with end > start (s), got {stretches!r}")
+        if not (np.isfinite(period) and period > 0):
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
+        self.core, self.stretches = core, spans
+        self._J, self._M = int(joints), core.S2.shape[0]
+        self._q = self.DeclareVectorInputPort("proprioception", joints)
+        self._rows = {}
+        k = 0
+        for name, n in visual.items():
+            sensed = self.DeclareVectorInputPort(name, n)
+            valid = self.DeclareVectorInputPort(f"{name}_valid", 1)
+            self._rows[name] = (slice(k, k + n), sensed, valid)
+            k += n
+        # [the last frame's visual rows (M), the posture then (J), kept flag]
+        self._anchor = self.DeclareDiscreteState(self._M + self._J + 1)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._keep)
+        self._v = np.zeros(self._M)
+        for name, n in visual.items():
+            self.DeclareVectorOutputPort(name, n, lambda c, o, name=name: self._calc(c, o, name))
+            self.DeclareVectorOutputPort(f"{name}_valid", 1, lambda c, o, name=name: self._calc_valid(c, o, name))
+            self.DeclareVectorOutputPort(
+                f"{name}_inferred", n, lambda c, o, name=name: o.SetFromVector(self._inferred(c)[self._rows[name][0]])
+            )
+        self.DeclareVectorOutputPort("blind", 1, lambda c, o: o.SetFromVector([float(self.blind_at(c.get_time()))]))
+
+    def blind_at(self, t: float) -> bool:
+        """Whether the eye is blind at time ``t`` (s)."""
+        return bool(np.any((self.stretches[:, 0] <= t) & (t < self.stretches[:, 1])))
+
+    def _keep(self, context, discrete_state) -> None:
+        if self.blind_at(context.get_time()):
+            return
+        for rows, sensed, valid in self._rows.values():
+            if valid.Eval(context)[0] < 0.5:
+                return
+            self._v[rows] = sensed.Eval(context)
+        if not np.all(np.isfinite(self._v)):
+            return
+        x = discrete_state.get_mutable_vector(self._anchor).get_mutable_value()
+        x[: self._M] = self._v
+        x[self._M : -1] = self._q.Eval(context)
+        x[-1] = 1.0
+
+    def _inferred(self, context) -> np.ndarray:
+        q = self._q.Eval(context)
+        value = self.core.infer(q)
+        x = context.get_discrete_state(self._anchor).value()
+        if x[-1] > 0.5:  # moved from the last frame seen by the map's change since
+            value = x[: self._M] + value - self.core.infer(x[self._M : -1])
+        return value
+
+    def _calc(self, context, output, name: str) -> None:
+        if self.blind_at(context.get_time()):
+            output.SetFromVector(self._inferred(context)[self._rows[name][0]])
+        else:
+            output.SetFromVector(self._rows[name][1].Eval(context))
+
+    def _calc_valid(self, context, output, name: str) -> None:
+        blind = self.blind_at(context.get_time())
+        output.SetFromVector([1.0] if blind else self._rows[name][2].Eval(context))

@@ -164,6 +164,7 @@ def next_phase(
     lateral_px: float,
     overshoot_mm: float,
     settings: PressSettings,
+    deaf: bool = False,
 ) -> int:
     """The phase after this tick's senses (see the module doc). ``lateral_px``: how far the
     fingertip is off its reference across the press direction (px); ``overshoot_mm``: how
@@ -172,7 +173,11 @@ def next_phase(
     A touch counts only within ``contact_band_mm`` above the reference's depth (or deeper): one
     sensed far above where the teacher's fingertip is cannot be the key it goes to (a wrong
     reading, such as an inferred touch's, section II-C), and a lift ends once the fingertip is
-    back above the reference's depth with nothing heard, whatever touch says."""
+    back above the reference's depth with nothing heard, whatever touch says.
+
+    ``deaf`` (issue #31: nothing heard, the press made on touch alone): a descent holds once
+    the fingertip touches on its key at the reference's depth (the teacher's fingertip with its
+    key down) or deeper, where a hearing press would hold on the note heard."""
     far_off = lateral_px > 2 * settings.lateral_tolerance_px
     touching = touching and overshoot_mm > -settings.contact_band_mm
     if phase == FOLLOW:
@@ -184,7 +189,7 @@ def next_phase(
     if phase == DESCEND:
         if not touch_reference:
             return LIFT if (touching or heard) else FOLLOW
-        if heard:
+        if heard or (deaf and touching and not far_off and overshoot_mm >= 0):
             return HOLD
         if touching and far_off:  # touched down off the key: lift and come again
             return LIFT

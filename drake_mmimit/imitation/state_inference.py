@@ -25,6 +25,7 @@ weight (``weights``; e.g. the seven joints of a posture counted less than the im
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -33,6 +34,34 @@ from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 
 STATE_INFERENCE_METHODS = ("vote", "local_linear")
+
+
+@dataclass(frozen=True)
+class StateInferenceRecipe:
+    """Which senses infer which (``source``: modality -> its weight in the distance;
+    ``targets``: the modalities inferred), by which ``method`` over the ``k`` nearest."""
+
+    source: Mapping[str, float]
+    targets: tuple[str, ...]
+    method: str
+    k: int
+
+
+#: Touch from the fingertip's image point, its depth and the posture: the 5 nearest babbled
+#: states' vote, the depth counted five times the image point (the eye looks down on the keys:
+#: depth is mostly the fingertip's height, which decides a touch) and the seven joints a tenth
+#: (the fingertip's place, not the arm's, touches). Chosen on seed 0's III-C-like two-key run
+#: (touch wrong on 2.2% of its ticks; the depth counted as the image point, 60%: the imitation
+#: passes through states babbling never visited, whose nearest babbled neighbours in the image
+#: touched a key at another depth).
+TOUCH_FROM_SENSES = StateInferenceRecipe(
+    {"fingertip": 1.0, "fingertip_depth": 5.0, "proprioception": 0.1}, ("touch",), "vote", 5
+)
+#: The fingertip's image point and depth from the posture: an affine map over the 30 babbled
+#: states nearest it (seed 0, leave-one-out over its babbled states: the image point's median
+#: error 0.6 px; on the imitation's postures, farther from them, 4.3 px, hence the
+#: :class:`~drake_mmimit.imitation.inference.BlindEye`'s anchoring on the last frame seen).
+IMAGE_FROM_POSTURE = StateInferenceRecipe({"proprioception": 1.0}, ("fingertip", "fingertip_depth"), "local_linear", 30)
 
 
 class StateInferenceCore:
@@ -99,15 +128,23 @@ class StateInferenceCore:
         return StateInferenceCore(states[:n1], states[n1:], method=method, k=k, weights=weights)
 
     def infer(self, s_source: Sequence[float]) -> np.ndarray:
-        """s^_m2, the missing modality's state, at the sensed state ``s_source`` (n1 values)."""
+        """s^_m2, the missing modality's state, at the sensed state ``s_source`` (n1 values; a
+        value that is not finite, a sense not sensed this tick, is left out of the distance)."""
         s = np.asarray(s_source, float)
         if s.shape != (self.S1.shape[0],):
             raise ConfigError(f"s_source: expected {self.S1.shape[0]} values, got shape {s.shape}")
-        _, idx = self._tree.query(s * self.weights, k=self.k)
-        idx = np.atleast_1d(idx)
+        seen = np.isfinite(s)
+        if seen.all():
+            _, idx = self._tree.query(s * self.weights, k=self.k)
+            idx = np.atleast_1d(idx)
+        elif seen.any():  # a sense not sensed this tick (a hidden marker): the distance over the rest
+            d = np.linalg.norm((self.S1[seen] - s[seen, None]) * self.weights[seen, None], axis=0)
+            idx = np.argsort(d, kind="stable")[: self.k]
+        else:
+            raise ConfigError("s_source: expected at least one finite value (nothing is sensed)")
         if self.method == "vote":
             return self.S2[:, idx].mean(axis=1)
         # An affine fit around s: the intercept is the value at s (the sources centred on it).
-        X = np.vstack([self.S1[:, idx] - s[:, None], np.ones(len(idx))]).T
+        X = np.vstack([self.S1[seen][:, idx] - s[seen, None], np.ones(len(idx))]).T
         B, *_ = np.linalg.lstsq(X, self.S2[:, idx].T, rcond=None)
         return B[-1]

@@ -30,7 +30,8 @@ from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.demonstration import Demonstration
-from drake_mmimit.imitation.inference import ModalityInference
+from drake_mmimit.imitation.inference import BlindEye, ModalityInference, StateInference
+from drake_mmimit.imitation.state_inference import IMAGE_FROM_POSTURE, TOUCH_FROM_SENSES, StateInferenceCore
 from drake_mmimit.imitation.timing import Lookahead, aim_where_pressed, lead_touch_rises
 from drake_mmimit.logs import PortLog
 from drake_mmimit.scenario import ImitationConfig
@@ -54,8 +55,9 @@ class Imitation:
     period: float
     duration: float
     log: PortLog
-    inference: ModalityInference | None = None
+    inference: ModalityInference | StateInference | None = None
     touch_dead: bool = False
+    blind_eye: BlindEye | None = None
     lookahead: Lookahead = Lookahead()
 
     @property
@@ -147,6 +149,16 @@ def _touch_source(builder, dataset, settings, modality_ports, start) -> tuple[Ou
         return builder.AddNamedSystem("dead_skin", ConstantVectorSource([0.0])).get_output_port(), None
     if dataset is None or "proprioception" not in modality_ports:
         raise ConfigError("infer_touch: expected a dataset and a proprioception port to infer touch from")
+    if settings.inference_method == "state":  # issue #31: the state, from the senses left
+        sources = {m: w for m, w in TOUCH_FROM_SENSES.source.items() if m in modality_ports}
+        core = StateInferenceCore.from_dataset(
+            dataset, sources, "touch", method=TOUCH_FROM_SENSES.method, k=TOUCH_FROM_SENSES.k
+        )
+        sizes = {m: dataset.blocks[m].shape[0] for m in sources}
+        inference = builder.AddNamedSystem("touch_inference", StateInference(core, sizes, "touch", binary=True))
+        for m in sources:
+            builder.Connect(modality_ports[m], inference.GetInputPort(m))
+        return inference.GetOutputPort("touch_inferred"), inference
     inference = builder.AddNamedSystem(
         "touch_inference",
         ModalityInference(
@@ -155,6 +167,41 @@ def _touch_source(builder, dataset, settings, modality_ports, start) -> tuple[Ou
     )
     builder.Connect(modality_ports["proprioception"], inference.GetInputPort("proprioception"))
     return inference.GetOutputPort("touch_inferred"), inference
+
+
+def _blind_eye(builder, dataset, settings, demonstration, modality_ports, validity_ports, start):
+    """With ``settings.blind_s`` > 0, the eye blind from that long before to that long after
+    each teacher key-down (issue #31): the visual senses the controller reads (and their
+    validity) pass through a :class:`BlindEye` that infers them from proprioception there.
+    Returns the ports to read from then on and the BlindEye (None when not blind)."""
+    if settings.blind_s <= 0:
+        return modality_ports, validity_ports, None
+    visual = [m for m in IMAGE_FROM_POSTURE.targets if m in modality_ports]
+    if dataset is None or "proprioception" not in modality_ports or not visual:
+        raise ConfigError("blind_s: expected a dataset, proprioception and the eye's fingertip to stand in for")
+    presses = demonstration.presses()
+    if not presses:
+        raise ConfigError("blind_s: expected a demonstration with key presses to be blind around")
+    stretches = [(start + p.on - settings.blind_s, start + p.on + settings.blind_s) for p in presses]
+    states = dataset.states(["proprioception", *visual])
+    J = dataset.blocks["proprioception"].shape[0]
+    core = StateInferenceCore(states[:J], states[J:], method=IMAGE_FROM_POSTURE.method, k=IMAGE_FROM_POSTURE.k)
+    sizes = {m: dataset.blocks[m].shape[0] for m in visual}
+    eye = builder.AddNamedSystem("blind_eye", BlindEye(core, J, sizes, stretches))
+    builder.Connect(modality_ports["proprioception"], eye.GetInputPort("proprioception"))
+    ports, valid = dict(modality_ports), dict(validity_ports)
+    for m in visual:
+        builder.Connect(modality_ports[m], eye.GetInputPort(m))
+        if m in validity_ports:
+            builder.Connect(validity_ports[m], eye.GetInputPort(f"{m}_valid"))
+        else:
+            builder.Connect(
+                builder.AddSystem(ConstantVectorSource([1.0])).get_output_port(), eye.GetInputPort(f"{m}_valid")
+            )
+        ports[m] = eye.GetOutputPort(m)
+        if m in validity_ports:
+            valid[m] = eye.GetOutputPort(f"{m}_valid")
+    return ports, valid, eye
 
 
 def _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch) -> None:
@@ -223,6 +270,13 @@ def AddImitation(
         raise ConfigError(f"modality_ports: expected a port for each imitated modality, missing {missing}")
     start, period = settings.start_s, settings.period
     lookahead = lookahead or Lookahead()
+    eye_ports, eye_valid = dict(modality_ports), dict(validity_ports)
+    modality_ports, validity_ports, blind = _blind_eye(
+        builder, dataset, settings, demonstration, modality_ports, validity_ports, start
+    )
+    if settings.deaf and "hearing" in extra_inputs:  # issue #31: nothing heard
+        silence = np.zeros(extra_inputs["hearing"].size())
+        extra_inputs["hearing"] = builder.AddNamedSystem("deaf", ConstantVectorSource(silence)).get_output_port()
     references = _references(builder, demonstration, rows, held, start, start_proprioception, lookahead)
     touch, inference = (
         _touch_source(builder, dataset, settings, modality_ports, start) if "touch" in rows else (None, None)
@@ -243,6 +297,7 @@ def AddImitation(
             held=held,
             seed=seed,
             hearing_size=extra_inputs["hearing"].size() if "hearing" in extra_inputs else 1,
+            deaf=settings.deaf,
         )
     builder.AddNamedSystem("imitation_controller", controller)
     _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch)
@@ -265,6 +320,14 @@ def AddImitation(
             ports["learning_ticks"] = controller.GetOutputPort("learning_ticks")
     if inference is not None:
         ports["touch_inferred"] = inference.GetOutputPort("touch_inferred")
+    if blind is not None:  # what the eye rendered beside what was inferred (issue #31)
+        ports["blind"] = blind.GetOutputPort("blind")
+        for m in IMAGE_FROM_POSTURE.targets:
+            if m in eye_ports:
+                ports[f"{m}_eye"] = eye_ports[m]
+                ports[f"{m}_inferred"] = blind.GetOutputPort(f"{m}_inferred")
+                if m in eye_valid:
+                    ports[f"{m}_eye_valid"] = eye_valid[m]
     ports |= dict(log_ports or {})
     log = PortLog(builder, "imitation_log", ports, period)
     return Imitation(
@@ -278,5 +341,6 @@ def AddImitation(
         log=log,
         inference=inference,
         touch_dead=settings.dead_skin and "touch" in rows,
+        blind_eye=blind,
         lookahead=lookahead,
     )

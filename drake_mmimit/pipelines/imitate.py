@@ -75,6 +75,7 @@ class ImitationResult:
     variant: dict
     inferred_touch: np.ndarray | None = None
     true_touch: np.ndarray | None = None
+    blind_eye: dict | None = None  # issue #31: the blind stretches and the inferred image point's error
     wall_seconds: float = 0.0
     frames: list[np.ndarray] = field(default_factory=list, repr=False)
     frame_times: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
@@ -205,6 +206,7 @@ class ImitationResult:
             "errors_normalised": self.errors(),
             "vision_error_px": {"mean": float(px.mean()), "median": float(np.median(px)), "max": float(px.max())},
             "touch_error_percent": self.touch_error_percent(),
+            "blind_eye": self.blind_eye,
             "void_searches": self.void_searches,
             "skipped_ticks": self.skipped_ticks,
             "learning_while_playing": {
@@ -305,6 +307,9 @@ def _variant(im: ImitationConfig) -> dict:
         "lock_constrained_joints": im.lock_constrained_joints,
         "dead_skin": im.dead_skin,
         "infer_touch": im.infer_touch,
+        "inference_method": im.inference_method,
+        "deaf": im.deaf,
+        "blind_s": im.blind_s,
         "lookahead": im.lookahead,
     }
 
@@ -420,6 +425,7 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
         variant=_variant(scenario.imitation),
         inferred_touch=logged["touch_inferred"][:, 0] if inferred else None,
         true_touch=logged["touch"][:, 0] if imitation.touch_dead else None,
+        blind_eye=blind_eye_errors(logged, (cam.width, cam.height)) if imitation.blind_eye is not None else None,
         wall_seconds=run.wall_seconds,
         tolerance_s=scenario.imitation.score_tolerance_s,
         beat_tolerance_s=beat_tolerance_at(demonstration.tempo_bpm, scenario.imitation.beat_tolerance_s),
@@ -445,6 +451,23 @@ def _result(imitation: Imitation, run: Run, scenario: Scenario, dataset, demonst
             "scenario_yaml": DumpScenario(scenario),
         },
     )
+
+
+def blind_eye_errors(logged: dict[str, np.ndarray], image_size: tuple[int, int]) -> dict:
+    """The blind eye's ticks (issue #31) and how far the fingertip's image point inferred from
+    proprioception was from the marker the eye rendered there (px), where the eye saw it."""
+    blind = logged["blind"][:, 0] > 0.5
+    seen = blind & (logged["fingertip_eye_valid"][:, 0] > 0.5) if "fingertip_eye_valid" in logged else blind
+    d = (logged["fingertip_inferred"] - logged["fingertip_eye"]) * np.asarray(image_size, float)
+    px = np.linalg.norm(d, axis=1)[seen]
+    return {
+        "blind_ticks": int(blind.sum()),
+        "compared_ticks": int(len(px)),
+        "image_point_error_px": {
+            "median": float(np.median(px)) if len(px) else None,
+            "max": float(px.max()) if len(px) else None,
+        },
+    }
 
 
 def _run_record(scenario: Scenario, dataset, demonstration, lookahead: Lookahead) -> dict:

@@ -128,3 +128,13 @@ def test_a_source_of_the_wrong_size_names_it():
     dut = StateInferenceCore(np.random.default_rng(0).random((3, 20)), np.zeros((1, 20)))
     with pytest.raises(ConfigError, match="^s_source: expected 3 values"):
         dut.infer([0.1, 0.2])
+
+
+def test_a_sense_missing_this_tick_is_left_out_of_the_distance():
+    d = _babbling(3000)
+    dut = StateInferenceCore.from_dataset(d, {"fingertip": 1.0, "fingertip_depth": 1.0, "proprioception": 0.3}, "touch")
+    s = _senses(np.array([[0.5], [0.9], [0.3]]))
+    hidden = np.r_[np.nan, np.nan, s["fingertip_depth"][:, 0], s["proprioception"][:, 0]]  # the marker hidden
+    assert dut.infer(hidden)[0] > 0.5
+    with pytest.raises(ConfigError, match="^s_source: expected at least one finite"):
+        dut.infer(np.full(6, np.nan))
