@@ -106,6 +106,8 @@ def success_summary(results: list[dict]) -> dict:
         "pooled_note_f1_onset": pooled_note_f1_of(results, "onset"),
         "pooled_note_f1_onset_offset": pooled_note_f1_of(results, "onset_offset"),
         "median_peak_press_force_n": float(np.median(forces)) if forces else 0.0,
+        "max_peak_press_force_n": float(max(forces, default=0.0)),
+        **_blind_eye_summary(results),
         "repetitions": n,
         "successes": wins,
         "rate": wins / n,
@@ -114,6 +116,20 @@ def success_summary(results: list[dict]) -> dict:
         "clean_rate": clean / n,
         "clean_wilson95": list(wilson_interval(clean, n)),
         "seeds_failed": [r["seed"] for r in results if not r["success"]],
+    }
+
+
+def _blind_eye_summary(results: list[dict]) -> dict:
+    """With the eye blind around the presses (issue #31): the median over the repetitions of
+    each one's median error of the image point inferred from proprioception (px), and the
+    largest error of any tick; nothing when the eye saw throughout."""
+    blind = [r["blind_eye"] for r in results if r.get("blind_eye")]
+    medians = [b["image_point_error_px"]["median"] for b in blind if b["image_point_error_px"]["median"] is not None]
+    if not medians:
+        return {}
+    return {
+        "blind_image_point_error_median_px": float(np.median(medians)),
+        "blind_image_point_error_max_px": float(max(b["image_point_error_px"]["max"] for b in blind)),
     }
 
 
@@ -189,6 +205,13 @@ def success_line(summary: dict) -> str:
     lo, hi = summary["wilson95"]
     paper = summary["paper"]
     slo, shi = summary["note_accurate_wilson95"]
+    blind = (
+        f"; blind around the presses, the inferred image point's error median "
+        f"{summary['blind_image_point_error_median_px']:.1f} px "
+        f"(largest {summary['blind_image_point_error_max_px']:.1f})"
+        if "blind_image_point_error_median_px" in summary
+        else ""
+    )
     return (
         f"note-accurate {summary['note_accurate']}/{summary['repetitions']} = "
         f"{100 * summary['note_accurate_rate']:.0f}% (95% Wilson interval {100 * slo:.0f}-{100 * shi:.0f}%; "
@@ -197,11 +220,13 @@ def success_line(summary: dict) -> str:
         f"pooled key F1 {summary['pooled_tick_f1']:.2f}, "
         f"note F1 (mir_eval, 50 ms onsets) {_f1(summary.get('pooled_note_f1_onset'))}, "
         f"with offsets {_f1(summary.get('pooled_note_f1_onset_offset'))}, "
-        f"median peak press {summary['median_peak_press_force_n']:.1f} N)"
+        f"median peak press {summary['median_peak_press_force_n']:.1f} N, largest "
+        f"{summary.get('max_peak_press_force_n', 0.0):.1f} N)"
         f"; lenient, beside it: the paper's success {summary['successes']}/{summary['repetitions']} = "
         f"{100 * summary['rate']:.0f}% "
         f"(95% Wilson interval {100 * lo:.0f}-{100 * hi:.0f}%); clean {summary['clean_successes']}/"
         f"{summary['repetitions']}; the paper: {paper['successes']}/{paper['repetitions']} = {100 * paper['rate']:.0f}%"
+        + blind
     )
 
 

@@ -17,6 +17,10 @@ every tick. Two ways to choose w:
 - ``"local_linear"`` (the fingertip's image point and depth from proprioception): an affine
   map fitted by least squares to the k babbled states nearest s_m1, evaluated at s_m1 (w is
   then the row of that fit's hat matrix at s_m1).
+- ``"logistic"`` (touch, binary: a classifier over the babbled states): one plane fitted to
+  all of them by logistic regression (a ridge of :data:`LOGISTIC_RIDGE` on the standardised
+  rows), the probability of touch at s_m1 (``k`` unused). Over the fingertip's image point and
+  depth the plane is the keys' tops as the eye sees them: a fingertip deeper than it touches.
 
 Distances are in the dataset's normalised spaces, each source modality's rows scaled by its
 weight (``weights``; e.g. the seven joints of a posture counted less than the image point).
@@ -33,7 +37,9 @@ from scipy.spatial import cKDTree
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 
-STATE_INFERENCE_METHODS = ("vote", "local_linear")
+STATE_INFERENCE_METHODS = ("vote", "local_linear", "logistic")
+#: the logistic fit's ridge on its standardised rows (keeps separable babbling finite)
+LOGISTIC_RIDGE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -47,16 +53,14 @@ class StateInferenceRecipe:
     k: int
 
 
-#: Touch from the fingertip's image point, its depth and the posture: the 5 nearest babbled
-#: states' vote, the depth counted five times the image point (the eye looks down on the keys:
-#: depth is mostly the fingertip's height, which decides a touch) and the seven joints a tenth
-#: (the fingertip's place, not the arm's, touches). Chosen on seed 0's III-C-like two-key run
-#: (touch wrong on 2.2% of its ticks; the depth counted as the image point, 60%: the imitation
-#: passes through states babbling never visited, whose nearest babbled neighbours in the image
-#: touched a key at another depth).
-TOUCH_FROM_SENSES = StateInferenceRecipe(
-    {"fingertip": 1.0, "fingertip_depth": 5.0, "proprioception": 0.1}, ("touch",), "vote", 5
-)
+#: Touch from the fingertip's image point and depth: the plane of the keys' tops as the eye
+#: sees them, fitted to the babbled states by logistic regression. Chosen on the III-C runs of
+#: seeds 0-9 (the inferred touch wrong on 6.2% of ticks, mean; median 3.4%), where the 5 nearest
+#: babbled states' vote (depth counted 5 times the image point, the posture a tenth) was wrong on
+#: 24.7% (median 16.8%) and a local linear classifier of 40 on 18.4%: the fingertip held on its
+#: key lies 15-25 px from any state babbling visited, and only a fit that extrapolates the keys'
+#: surface reaches it. The posture is left out: 7 more rows to fit from some 18 touches.
+TOUCH_FROM_SENSES = StateInferenceRecipe({"fingertip": 1.0, "fingertip_depth": 1.0}, ("touch",), "logistic", 1)
 #: The fingertip's image point and depth from the posture: an affine map over the 30 babbled
 #: states nearest it (seed 0, leave-one-out over its babbled states: the image point's median
 #: error 0.6 px; on the imitation's postures, farther from them, 4.3 px, hence the
@@ -102,6 +106,11 @@ class StateInferenceCore:
         self.method, self.k = method, int(k)
         self.S1, self.S2, self.weights = S1, S2, w
         self._tree = cKDTree((S1 * w[:, None]).T)
+        self._planes: dict[bytes, tuple] = {}
+        if method == "logistic":
+            if S2.shape[0] != 1 or not np.all((S2 == 0) | (S2 == 1)):
+                raise DatasetError("states: expected one binary target row (0 or 1) for 'logistic'")
+            self._plane(np.ones(S1.shape[0], bool))
 
     @staticmethod
     def from_dataset(
@@ -134,17 +143,43 @@ class StateInferenceCore:
         if s.shape != (self.S1.shape[0],):
             raise ConfigError(f"s_source: expected {self.S1.shape[0]} values, got shape {s.shape}")
         seen = np.isfinite(s)
+        if not seen.any():
+            raise ConfigError("s_source: expected at least one finite value (nothing is sensed)")
+        if self.method == "logistic":
+            mean, std, w = self._plane(seen)
+            z = ((s[seen] - mean) / std) @ w[:-1] + w[-1]
+            return np.array([1.0 / (1.0 + np.exp(-np.clip(z, -500, 500)))])
         if seen.all():
             _, idx = self._tree.query(s * self.weights, k=self.k)
             idx = np.atleast_1d(idx)
-        elif seen.any():  # a sense not sensed this tick (a hidden marker): the distance over the rest
+        else:  # a sense not sensed this tick (a hidden marker): the distance over the rest
             d = np.linalg.norm((self.S1[seen] - s[seen, None]) * self.weights[seen, None], axis=0)
             idx = np.argsort(d, kind="stable")[: self.k]
-        else:
-            raise ConfigError("s_source: expected at least one finite value (nothing is sensed)")
         if self.method == "vote":
             return self.S2[:, idx].mean(axis=1)
         # An affine fit around s: the intercept is the value at s (the sources centred on it).
         X = np.vstack([self.S1[seen][:, idx] - s[seen, None], np.ones(len(idx))]).T
         B, *_ = np.linalg.lstsq(X, self.S2[:, idx].T, rcond=None)
         return B[-1]
+
+    def _plane(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The logistic plane over the source ``rows`` (a mask; fitted once per mask): the
+        rows' mean and spread and the weights (the last one the offset), by Newton's method."""
+        key = rows.tobytes()
+        if key not in self._planes:
+            X = self.S1[rows].T
+            mean, std = X.mean(axis=0), X.std(axis=0)
+            std[std == 0] = 1.0
+            A = np.c_[(X - mean) / std, np.ones(len(X))]
+            y = self.S2[0]
+            w = np.zeros(A.shape[1])
+            ridge = LOGISTIC_RIDGE * np.r_[np.ones(A.shape[1] - 1), 0.0]
+            for _ in range(100):
+                p = 1.0 / (1.0 + np.exp(-np.clip(A @ w, -500, 500)))
+                H = (A * (p * (1 - p))[:, None]).T @ A + np.diag(ridge) + 1e-12 * np.eye(len(w))
+                step = np.linalg.solve(H, A.T @ (p - y) + ridge * w)
+                w -= step
+                if np.max(np.abs(step)) < 1e-10:
+                    break
+            self._planes[key] = (mean, std, w)
+        return self._planes[key]

@@ -138,3 +138,27 @@ def test_a_sense_missing_this_tick_is_left_out_of_the_distance():
     assert dut.infer(hidden)[0] > 0.5
     with pytest.raises(ConfigError, match="^s_source: expected at least one finite"):
         dut.infer(np.full(6, np.nan))
+
+
+def test_the_keys_plane_by_logistic_regression_reaches_states_babbling_never_visited():
+    """Touch is a plane in the eye's image and depth here (the keys' tops seen from above): the
+    logistic fit over the babbled states of one half of the image infers it in the other half,
+    where the nearest babbled states (another part of the keys, at another depth) do not."""
+    rng = np.random.default_rng(3)
+
+    def senses(n, x_range):
+        x = rng.uniform(*x_range, n)
+        y = rng.uniform(0.3, 0.7, n)
+        depth = rng.uniform(0.3, 0.7, n)
+        top = 0.45 + 0.2 * (x - 0.5) - 0.1 * (y - 0.5)  # the keys' tops: deeper to the right
+        return np.vstack([x, y, depth]), (depth > top).astype(float)[None]
+
+    babbled, touched = senses(400, (0.1, 0.5))
+    ticks, truth = senses(1000, (0.5, 0.9))
+    dut = StateInferenceCore(babbled, touched, method="logistic")
+    wrong = np.mean([(dut.infer(ticks[:, i])[0] > 0.5) != truth[0, i] for i in range(1000)])
+    assert wrong <= 0.01, wrong
+    vote = StateInferenceCore(babbled, touched, method="vote", k=3)
+    assert np.mean([(vote.infer(ticks[:, i])[0] > 0.5) != truth[0, i] for i in range(1000)]) > 0.05
+    with pytest.raises(DatasetError, match="^states: expected one binary target row"):
+        StateInferenceCore(babbled, babbled[:1], method="logistic")
