@@ -154,8 +154,10 @@ class ModalityInference(LeafSystem):
 class StateInference(LeafSystem):
     """The state of a missing modality inferred from the sensed ones (paper II-C: "infer the
     state s_m2 given s_m1"), afresh whenever it is read, by ``core`` over babbled states.
-    ``<target>_estimate`` is the core's value; ``<target>_inferred`` that value thresholded at
-    0.5 when ``binary`` (touch), else the value itself.
+    ``<target>_estimate`` is the core's value; ``<target>_inferred`` that value, binarised when
+    ``binary`` (touch) against blinking as the skin's own touch is (section II-A): on above 0.5,
+    and once on, off only below ``release`` (the last binary value is kept every ``period`` s
+    from ``start``).
 
     .. pydrake_system::
 
@@ -167,15 +169,31 @@ class StateInference(LeafSystem):
         - <target>_estimate
     """
 
-    def __init__(self, core: StateInferenceCore, sizes: Mapping[str, int], target: str, binary: bool):
+    def __init__(
+        self,
+        core: StateInferenceCore,
+        sizes: Mapping[str, int],
+        target: str,
+        binary: bool,
+        period: float = 0.2,
+        start: float = 0.0,
+        release: float = 0.2,
+    ):
         super().__init__()
         total = sum(int(n) for n in sizes.values())
         if total != core.S1.shape[0]:
             raise ConfigError(f"sizes: expected {core.S1.shape[0]} source rows (the core's), got {total}")
-        self.core, self.binary = core, bool(binary)
+        if not (np.isfinite(period) and period > 0):
+            raise ConfigError(f"period: expected > 0 s, got {period!r}")
+        if not 0.0 <= release <= 0.5:
+            raise ConfigError(f"release: expected a probability in [0, 0.5], got {release!r}")
+        self.core, self.binary, self.release = core, bool(binary), float(release)
         self._inputs = [self.DeclareVectorInputPort(name, int(n)) for name, n in sizes.items()]
         self._s = np.zeros(total)
         m2 = core.S2.shape[0]
+        self._last = self.DeclareDiscreteState(m2)  # the binary value at the last tick
+        if self.binary:
+            self.DeclarePeriodicDiscreteUpdateEvent(period, start, self._keep)
         self.DeclareVectorOutputPort(f"{target}_inferred", m2, self._calc_inferred)
         self.DeclareVectorOutputPort(f"{target}_estimate", m2, self._calc_estimate)
 
@@ -187,9 +205,16 @@ class StateInference(LeafSystem):
             k += len(v)
         return self.core.infer(self._s)
 
-    def _calc_inferred(self, context, output) -> None:
+    def _binary(self, context) -> np.ndarray:
         value = self._estimate(context)
-        output.SetFromVector((value > 0.5).astype(float) if self.binary else value)
+        last = context.get_discrete_state(self._last).value()
+        return ((value > 0.5) | ((last > 0.5) & (value > self.release))).astype(float)
+
+    def _keep(self, context, discrete_state) -> None:
+        discrete_state.get_mutable_vector(self._last).SetFromVector(self._binary(context))
+
+    def _calc_inferred(self, context, output) -> None:
+        output.SetFromVector(self._binary(context) if self.binary else self._estimate(context))
 
     def _calc_estimate(self, context, output) -> None:
         output.SetFromVector(self._estimate(context))

@@ -155,7 +155,9 @@ def _touch_source(builder, dataset, settings, modality_ports, start) -> tuple[Ou
             dataset, sources, "touch", method=TOUCH_FROM_SENSES.method, k=TOUCH_FROM_SENSES.k
         )
         sizes = {m: dataset.blocks[m].shape[0] for m in sources}
-        inference = builder.AddNamedSystem("touch_inference", StateInference(core, sizes, "touch", binary=True))
+        inference = builder.AddNamedSystem(
+            "touch_inference", StateInference(core, sizes, "touch", binary=True, period=settings.period, start=start)
+        )
         for m in sources:
             builder.Connect(modality_ports[m], inference.GetInputPort(m))
         return inference.GetOutputPort("touch_inferred"), inference

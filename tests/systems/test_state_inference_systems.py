@@ -79,3 +79,24 @@ def test_blind_the_eye_moves_the_last_frame_seen_by_the_maps_change_since():
     q.GetMutableData().set_value([0.5, 0.6])  # the arm moved 0.1 on joint 0: the map's change
     np.testing.assert_allclose(dut.GetOutputPort("fingertip").Eval(context), [0.55, 0.49], atol=1e-9)
     np.testing.assert_allclose(dut.GetOutputPort("fingertip_depth").Eval(context), [0.6], atol=1e-9)
+
+
+def test_an_inferred_touch_once_on_stays_on_until_it_is_well_below_half_against_blinking():
+    depth = np.linspace(0, 1, 101)[None]
+    core = StateInferenceCore(depth, depth, method="local_linear", k=5)  # the estimate is the depth
+    dut = StateInference(core, {"fingertip_depth": 1}, "touch", binary=True, period=0.2, release=0.2)
+    simulator = Simulator(dut)
+    context = simulator.get_mutable_context()
+    sensed = dut.GetInputPort("fingertip_depth").FixValue(context, [0.35])
+    inferred = dut.GetOutputPort("touch_inferred")
+    assert inferred.Eval(context)[0] == 0.0  # below half, never on
+    sensed.GetMutableData().set_value([0.9])
+    simulator.AdvanceTo(0.3)
+    assert inferred.Eval(context)[0] == 1.0
+    sensed.GetMutableData().set_value([0.35])
+    simulator.AdvanceTo(0.5)
+    assert inferred.Eval(context)[0] == 1.0  # a blink below half: still touching
+    sensed.GetMutableData().set_value([0.1])
+    assert inferred.Eval(context)[0] == 0.0
+    with pytest.raises(ConfigError, match="^release: expected"):
+        StateInference(core, {"fingertip_depth": 1}, "touch", binary=True, release=0.7)
