@@ -139,6 +139,7 @@ def _one(
     dead_skin: bool,
     scenario_file,
     learn: bool = False,
+    deaf: bool = False,
 ) -> dict:
     scenario = _task_scenario(task, seed, scenario_file)
     scenario.imitation.learning.enabled = learn
@@ -154,6 +155,7 @@ def _one(
     scenario.imitation.lock_constrained_joints = lock
     scenario.imitation.dead_skin = dead_skin
     scenario.imitation.infer_touch = dead_skin
+    scenario.imitation.deaf = deaf
     data = SensorimotorDataset.load(dataset) if variant not in BASELINES else None
     result = imitate(data, Demonstration.load(demonstration), scenario, progress=False, record=False)
     summary = {**result.summary(), "seed": seed, "variant_name": variant, "task": task}
@@ -276,6 +278,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--lock-joint", action="store_true")
     parser.add_argument("--dead-skin", action="store_true")
+    parser.add_argument("--deaf", action="store_true", help="nothing heard: the press on touch alone (#31)")
     parser.add_argument("--learn", action="store_true", help="learning while playing on (range-search variants)")
     parser.add_argument("--scenario", default=None, help="scenario YAML for every run (default: built-in)")
     parser.add_argument("--out", default="out/variants")
@@ -328,6 +331,7 @@ def main() -> None:
                         args.dead_skin,
                         args.scenario,
                         args.learn and variant not in BASELINES,
+                        args.deaf,
                     )
                     jobs[job] = (task, variant)
         for job in tqdm(as_completed(jobs), total=len(jobs), desc="imitations"):

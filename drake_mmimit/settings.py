@@ -147,7 +147,8 @@ class PressSettings:
     and lifts when ``overshoot_mm`` deeper than the reference's depth with nothing heard. A
     touch counts only within ``contact_band_mm`` above the reference's depth (a touch sensed
     far above where the teacher's fingertip is is a wrong reading), and a lift ends above the
-    reference's depth when nothing is heard."""
+    reference's depth when nothing is heard. Deaf (issue #31: ``imitation.deaf``), a descent
+    holds once it touches ``deaf_hold_mm`` deeper than the reference's depth."""
 
     mode: str = "row"
     hold_in_contact: bool = False
@@ -159,6 +160,7 @@ class PressSettings:
     lateral_tolerance_px: float = 3.0
     overshoot_mm: float = 6.0
     contact_band_mm: float = 12.0
+    deaf_hold_mm: float = 1.5
 
     def validate(self, prefix: str = "") -> None:
         if self.mode not in PRESS_MODES:
@@ -175,6 +177,7 @@ class PressSettings:
             ("lateral_tolerance_px", 50.0),
             ("overshoot_mm", 50.0),
             ("contact_band_mm", 100.0),
+            ("deaf_hold_mm", 50.0),
         )
         for name, top in limits:
             value = getattr(self, name)

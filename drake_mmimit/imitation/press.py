@@ -176,8 +176,8 @@ def next_phase(
     back above the reference's depth with nothing heard, whatever touch says.
 
     ``deaf`` (issue #31: nothing heard, the press made on touch alone): a descent holds once
-    the fingertip touches on its key at the reference's depth (the teacher's fingertip with its
-    key down) or deeper, where a hearing press would hold on the note heard."""
+    the fingertip touches on its key ``deaf_hold_mm`` deeper than the reference's depth (the
+    teacher's fingertip with its key down), where a hearing press would hold on the note heard."""
     far_off = lateral_px > 2 * settings.lateral_tolerance_px
     touching = touching and overshoot_mm > -settings.contact_band_mm
     if phase == FOLLOW:
@@ -189,7 +189,7 @@ def next_phase(
     if phase == DESCEND:
         if not touch_reference:
             return LIFT if (touching or heard) else FOLLOW
-        if heard or (deaf and touching and not far_off and overshoot_mm >= 0):
+        if heard or (deaf and touching and not far_off and overshoot_mm >= settings.deaf_hold_mm):
             return HOLD
         if touching and far_off:  # touched down off the key: lift and come again
             return LIFT

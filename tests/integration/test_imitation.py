@@ -136,12 +136,14 @@ def test_with_the_skin_dead_the_one_note_task_is_played_and_inferred_touch_agree
     explored, tmp_path
 ):
     """Section III-C: one note, held in constant contact, the fingertip skin dead; the
-    controller takes the touch inferred from proprioception in place of the missing sense.
+    controller takes the touch inferred from the senses left in place of the missing sense.
     The percentages of ticks with a touch error are reported beside the paper's (14.8%, 4%).
-    The default's press ends on the key heard, so it plays the note with the skin dead; the
-    inference itself, from the arm's changes, agrees with the reference on 72% of the default's
-    ticks and 84% of those of #14's row press, knn20_fingertip, whose arm moves as babbling did
-    (seed 0, the 10 ms step; 89% with #15's 4 ms step)."""
+    The default infers touch's state from the fingertip's image point and depth (#31: the keys'
+    plane over the babbled states), within the paper's 4%, and plays the note deaf too (the
+    press made on the inferred touch alone). The paper's variant, the change inferred from the
+    arm's and integrated, agrees with the reference on 84% of the ticks of #14's row press,
+    knn20_fingertip, whose arm moves as babbling did (seed 0, the 10 ms step; 89% with #15's
+    4 ms step)."""
     # The imitation without trial noise (the babbling has it); the experiment (`drake-mmimit
     # experiment inference`) reports it with noise over 10 seeds.
     scenario = Scenario().noiseless()
@@ -159,6 +161,13 @@ def test_with_the_skin_dead_the_one_note_task_is_played_and_inferred_touch_agree
     assert result.note_accurate, result.score.verdict()  # it played F4, with the skin dead
     assert percent["executed"] < 14.8 and summary["touch_error_percent"] == percent
     assert result.true_touch is not None and result.inferred_touch is not None
+    assert percent["inferred"] <= 4.0, percent
+    scenario.imitation.deaf = True
+    deaf = imitate(explored.dataset, one_note, scenario, progress=False, record=False)
+    print(f"III-C touch error, deaf: {deaf.touch_error_percent()}")
+    assert deaf.note_accurate and deaf.press_forces["peak_press_force_n"] <= 3.0, deaf.score.verdict()
+    scenario.imitation.deaf = False
+    scenario.imitation.inference_method = "change"  # the paper's variant
     Variant("knn20_fingertip").apply(scenario.imitation)
     rowed = imitate(explored.dataset, one_note, scenario, progress=False, record=False).touch_error_percent()
     print(f"III-C touch error, knn20_fingertip: {rowed}")

@@ -140,3 +140,19 @@ def test_each_phase_asks_the_solve_for_its_own_displacement():
     # Lift: straight back up along the press direction.
     _, out, _ = _wanted(LIFT, held + across, touching=True)
     assert -(out @ p.vector) / p.per_mm == pytest.approx(SETTINGS.lift_mm_s * 0.2)
+
+
+@pytest.mark.parametrize(
+    "senses, expected",
+    [
+        ({"touching": True, "overshoot_mm": 1.0}, DESCEND),  # on the key, not yet deep enough
+        ({"touching": True, "overshoot_mm": SETTINGS.deaf_hold_mm}, HOLD),  # deep enough: it sounds
+        ({"touching": True, "overshoot_mm": 4.0, "lateral_px": 9.0}, LIFT),  # deep, off the key
+        ({"overshoot_mm": 4.0}, DESCEND),  # deep but touching nothing: no press held
+    ],
+)
+def test_deaf_a_descent_holds_on_touch_alone_once_deep_enough(senses, expected):
+    """Issue #31: nothing heard, the press is made on touch alone."""
+    given = {"touch_reference": True, "touching": False, "heard": False, "lateral_px": 0.0, **senses}
+    assert next_phase(DESCEND, **given, settings=SETTINGS, deaf=True) == expected
+    assert next_phase(DESCEND, **{**given, "heard": False}, settings=SETTINGS) != HOLD  # hearing, it waits

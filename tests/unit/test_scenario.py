@@ -55,6 +55,8 @@ from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
             "imitation.modalities: expected proprioception among them with search.neighbours.near 'posture'",
         ),
         ("imitation: {inference: {neighbours: {near: posture}}}", "imitation.inference.neighbours.near"),
+        ("imitation: {inference_method: guess}", "imitation.inference_method: expected 'state' or 'change'"),
+        ("imitation: {blind_s: -0.5}", "imitation.blind_s: expected a number of seconds in [0, 10]"),
         # Unknown keys, nested too.
         ("senses: {skin: {blinking: 0.1}}", "senses.skin.blinking: unknown key"),
         ("eye: {camera: {widht: 100}}", "eye.camera.widht: unknown key"),
