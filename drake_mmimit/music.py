@@ -19,6 +19,7 @@ import io
 import math
 import wave
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -51,13 +52,17 @@ def midi_number(note: str) -> int:
     return C4_MIDI + NOTE_NAMES.index(note)
 
 
+@dataclass(frozen=True)
 class MidiPiece:
     """A MIDI file's line as the teacher's piece: ``tokens`` (melody tokens, values in beats),
-    ``tempo_bpm`` (the file's first tempo), the ``track`` read and where it came from."""
+    ``tempo_bpm`` (the file's first tempo), the ``track`` read, where it came from, and how many
+    tempo changes it has after the first (not followed)."""
 
-    def __init__(self, tokens: list[str], tempo_bpm: float, track: int, source: str, tempo_changes: int):
-        self.tokens, self.tempo_bpm, self.track, self.source = tokens, tempo_bpm, track, source
-        self.tempo_changes = tempo_changes
+    tokens: list[str]
+    tempo_bpm: float
+    track: int
+    source: str
+    tempo_changes: int
 
     def describe(self) -> str:
         notes = sum(not t.startswith("R") for t in self.tokens)

@@ -196,14 +196,15 @@ class ImitationResult:
     def summary(self) -> dict:
         px = self.vision_error_px()
         score = self.score
+        contact = self.other_contact()
         return {
             "note_accurate": score.note_accurate,
             "on_the_beat": score.on_the_beat,
             "note_f1_onset": score.notes_onset.f1,
             "note_f1_onset_offset": score.notes_onset_offset.f1,
             "tempo_bpm": self.tempo_bpm,
-            "strict": {**score.to_dict(), "other_contact": self.other_contact()},
-            "verdict": f"{score.verdict()}; {self.other_contact()['said']}",
+            "strict": {**score.to_dict(), "other_contact": contact},
+            "verdict": f"{score.verdict()}; {contact['said']}",
             "press_forces": self.press_forces,
             "fingertip_seen_percent": 100.0 * float(self.fingertip_seen.mean()) if len(self.fingertip_seen) else None,
             "notes_demonstrated": self.notes_demonstrated,
