@@ -11,6 +11,7 @@ keyboard's pose) is :mod:`drake_mmimit.geometry`, below this module.
 ``DumpScenario`` is the inverse of ``LoadScenario`` (provenance that rebuilds the run).
 """
 
+import copy
 import dataclasses
 import math
 import types
@@ -219,6 +220,12 @@ class EyeConfig:
         if self.renderer_backend not in ("", "EGL", "GLX"):
             _fail(prefix, "renderer_backend", "'', 'EGL' or 'GLX'", self.renderer_backend)
 
+
+#: the rates a piece is played at (Hz), slowest first: the paper's 5 Hz and faster ones whose
+#: periods are whole multiples of the plant's 10 ms step, up to the iCub eye's 30 frames a second
+PIECE_RATES_HZ = (5.0, 10.0, 20.0, 25.0)
+#: how many eye frames and control ticks the piece's rate gives its shortest note, at least
+TICKS_PER_NOTE = 20
 
 #: how long before each sample (babbling's, the demonstration's) or control tick the eye's
 #: frame is taken when the eye ticks at their rate (s): one plant step
@@ -463,7 +470,11 @@ class DemonstrationConfig:
     approach to the first key takes ``move_s`` from rest. At 60 beats a minute a crotchet is
     pressed in 0.15 s, held 0.35 s and lifted in 0.15 s, and the finger moves across in
     0.35 s. The pad moves at most ``TEACHER_MAX_SPEED_M_S`` (2 m/s); a tempo that needs more is
-    refused. The robot's eye records ``points``
+    refused. At a tempo, with ``rate_from_piece`` (the default, #30), the eye, the
+    demonstration's samples and the imitation's control run at the piece's rate
+    (:func:`piece_rate_hz`: 20 ticks to its shortest note, at most the iCub eye's 30 frames
+    a second; 20 Hz at 60 beats a minute, 25 Hz at 120) in place of ``rate_hz``,
+    ``senses.tracker.period`` and ``imitation.period`` (:func:`at_piece_rate`). The robot's eye records ``points``
     samples at ``rate_hz`` (the paper: 135 points at about 5 Hz; 0: as many as the path
     needs, N_target growing with the melody), from ``record_start_s`` (once the tracker
     sees the hand). Meanwhile the robot's arm is at ``arm_away_deg``, out of the
@@ -499,6 +510,7 @@ class DemonstrationConfig:
     tempo_press_beats: float = 0.15
     tempo_move_beats: float = 0.35
     tempo_clearance_m: float = 0.01
+    rate_from_piece: bool = True
 
     @property
     def unit(self) -> str:
@@ -614,6 +626,47 @@ class DemonstrationConfig:
             v = getattr(self, name)
             if v and (len(v) != 3 or not all(0 <= c <= top for c, top in zip(v, (179, 255, 255), strict=False))):
                 _fail(prefix, name, "3 values (H 0-179, S 0-255, V 0-255)", v)
+
+
+def piece_rate_hz(demonstration: "DemonstrationConfig") -> float:
+    """The rate a piece is recorded and played at (Hz, #30): without a tempo (the paper's slow
+    task) ``rate_hz``, else the slowest of :data:`PIECE_RATES_HZ` that gives the piece's
+    shortest note :data:`TICKS_PER_NOTE` ticks (the fastest when none does)."""
+    if demonstration.tempo_bpm <= 0 or not demonstration.rate_from_piece:
+        return float(demonstration.rate_hz)
+    notes = [n for n in tempo_schedule(demonstration).notes if n.key is not None]
+    shortest = min(n.value_s for n in notes)
+    for rate in PIECE_RATES_HZ:
+        if rate * shortest >= TICKS_PER_NOTE - 1e-9:
+            return rate
+    return PIECE_RATES_HZ[-1]
+
+
+def at_rate(scenario: "Scenario", rate_hz: float) -> "Scenario":
+    """A copy of ``scenario`` whose eye (``senses.tracker``: each frame
+    :data:`TRACKER_LEAD_S` before a sample or tick), demonstration samples
+    (``demonstration.rate_hz``) and imitation control (``imitation.period``, its command
+    re-sent at least as often) run at ``rate_hz``; ``scenario`` itself when they already do."""
+    period = 1.0 / float(rate_hz)
+    tracker, im, demo = scenario.senses.tracker, scenario.imitation, scenario.demonstration
+    if tracker.period == period and im.period == period and demo.rate_hz == rate_hz:
+        return scenario
+    changed = copy.deepcopy(scenario)
+    changed.senses.tracker.period = period
+    changed.senses.tracker.offset = round((demo.record_start_s - TRACKER_LEAD_S) % period, 9)
+    changed.demonstration.rate_hz = float(rate_hz)
+    changed.imitation.period = period
+    changed.imitation.send_period = min(im.send_period, period)
+    return changed
+
+
+def at_piece_rate(scenario: "Scenario") -> "Scenario":
+    """``scenario`` at its piece's rate (:func:`piece_rate_hz`, #30): itself for the paper's
+    slow task, or with ``demonstration.rate_from_piece`` off."""
+    d = scenario.demonstration
+    if d.tempo_bpm <= 0 or not d.rate_from_piece:
+        return scenario
+    return at_rate(scenario, piece_rate_hz(d))
 
 
 @dataclass

@@ -67,6 +67,15 @@ MAX_PAD_SPEED_M_S = 0.08
 #: it at 0.75 N; at 0.03 m/s down the peak stays near the held force).
 MAX_DESCENT_M_S = 0.03
 GAIN = 1.0
+#: At a tempo (#30) the gain per second (1/s) in place of one period's: 10/s, at most one a
+#: period. Measured on "Mary" at 60 beats a minute, 20 Hz, seed 0: 5/s presses 0.2-0.3 s late
+#: (its pad still coming down), 20/s (one a period) overshoots into the key's stop and bounces
+#: back up past its release (two notes in one press, twice in seven), 10/s plays all seven.
+TEMPO_GAIN_PER_S = 10.0
+#: At a tempo, the fingertip's pad aims 9.5 mm into the key (short of its 10 mm stop): with the
+#: teacher's press time to get there, at 8.5 mm it stalled short of sounding on G4 to C5 (scale
+#: at 60 beats a minute, seed 0: 5/8 windows; 9.5 mm: 8/8 at 0.76 N).
+TEMPO_PRESS_DEPTH_M = 0.0095
 POSTURE_GAIN = 0.5
 
 
@@ -91,9 +100,23 @@ class DiffIKPlanner:
         aim: str = "vision",
         clearance_m: float = CLEARANCE_M,
         max_descent_m_s: float = MAX_DESCENT_M_S,
+        max_speed_m_s: float = MAX_PAD_SPEED_M_S,
+        gain_per_s: float | None = None,
+        press_depth_m: float | None = None,
     ):
         if aim not in AIM_POINTS:
             raise ConfigError(f"aim: expected one of {list(AIM_POINTS)}, got {aim!r}")
+        for name, value in (("clearance_m", clearance_m), ("max_descent_m_s", max_descent_m_s)):
+            if not (np.isfinite(value) and value > 0):
+                raise ConfigError(f"{name}: expected a number > 0, got {value!r}")
+        if not (np.isfinite(max_speed_m_s) and 0 < max_speed_m_s <= 2.0):
+            raise ConfigError(f"max_speed_m_s: expected a speed in (0, 2] m/s, got {max_speed_m_s!r}")
+        if press_depth_m is not None and not (np.isfinite(press_depth_m) and 0 < press_depth_m < K.KEY_DIP):
+            raise ConfigError(
+                f"press_depth_m: expected in (0, {K.KEY_DIP:g}) m (short of the key's stop), got {press_depth_m!r}"
+            )
+        if gain_per_s is not None and not (np.isfinite(gain_per_s) and 0 < gain_per_s * period <= 1):
+            raise ConfigError(f"gain_per_s: expected in (0, 1/period = {1 / period:g}] 1/s, got {gain_per_s!r}")
         self.plant = _arm_plant()
         self.context = self.plant.CreateDefaultContext()
         self.hand = self.plant.GetBodyByName("hand").body_frame()
@@ -101,7 +124,7 @@ class DiffIKPlanner:
         # The point the tracked quantity stands for: the hand's centre or the fingertip's
         # marker (computed from the fingers' layout: once).
         self.centre_in_hand = AIM_POINTS[aim]()
-        depth = FINGERTIP_PRESS_DEPTH_M if aim == "fingertip" else PRESS_DEPTH_M
+        depth = (press_depth_m or FINGERTIP_PRESS_DEPTH_M) if aim == "fingertip" else PRESS_DEPTH_M
         self.period = float(period)
         n = self.plant.num_positions()
         lim = np.deg2rad(K.ARM_LIMITS_DEG)
@@ -125,6 +148,13 @@ class DiffIKPlanner:
         key_top = float(X_WKeyboard(scenario).translation()[2])  # the white keys' top (keyboard frame z = 0)
         self.pad_height = {0: key_top + clearance_m, 1: key_top - depth}
         self.max_descent_m_s = float(max_descent_m_s)
+        self.max_speed_m_s = float(max_speed_m_s)
+        # The servo gain as a fraction of the error closed a period: one (the slow task's), or
+        # the gain per second times the period (#30: a change of rate is not one of behaviour).
+        self.gain_per_s = gain_per_s
+        self.gain = GAIN if gain_per_s is None else float(gain_per_s) * self.period
+        self.key_top = key_top
+        self.sound_depth_m = scenario.keyboard.sound_fraction * K.KEY_DIP
         self.plant.SetPositions(self.context, self.home)
         X_WH = self.hand.CalcPoseInWorld(self.context)
         self.home_centre_minus_pad = X_WH.multiply(self.centre_in_hand) - X_WH.multiply(self.pad_in_hand)
@@ -132,7 +162,31 @@ class DiffIKPlanner:
     def descent_seconds(self) -> float:
         """How long the pad takes to come down from above the keys to its press (s), at its
         fastest descent: the baseline's own lead for the touch reference's rises (#23)."""
-        return (self.pad_height[0] - self.pad_height[1]) / self.max_descent_m_s
+        if self.gain_per_s is None:  # the slow task's (#23): the descent at its fastest
+            return (self.pad_height[0] - self.pad_height[1]) / self.max_descent_m_s
+        # At a tempo (#30): its own control loop on the pad's height, tick by tick, from above
+        # the keys until the key would sound (the servo's lag aside).
+        z, ticks, sound = self.pad_height[0], 0, self.key_top - self.sound_depth_m
+        while z > sound and ticks < 1000:
+            v = self.gain * (self.pad_height[1] - z) / self.period
+            z += self.period * max(v, -min(self.max_descent_m_s, self.max_speed_m_s))
+            ticks += 1
+        return ticks * self.period
+
+    def press_lead_s(self) -> float:
+        """How much earlier than the other references its touch reference's rises are read (s,
+        the lookahead's ``press_s``, #23): the slow task's descent time at its fastest; at a
+        tempo (#30) its own loop's time from above the keys to the key sounding
+        (:meth:`descent_seconds`) less the :meth:`tracking_lag_s` every reference is already
+        read ahead by."""
+        if self.gain_per_s is None:
+            return self.descent_seconds()
+        return max(0.0, self.descent_seconds() - self.tracking_lag_s())
+
+    def tracking_lag_s(self) -> float:
+        """How late its servo follows a moving target (s): 1/gain for a proportional loop on
+        a ramp, one period at the slow task's gain (the lookahead's reference lead, #23)."""
+        return self.period if self.gain_per_s is None else 1.0 / self.gain_per_s
 
     def pixel(self, p_W: np.ndarray) -> np.ndarray:
         """The eye's pinhole projection of the world point p_W (px)."""
@@ -170,11 +224,11 @@ class DiffIKPlanner:
         J = self.plant.CalcJacobianTranslationalVelocity(
             self.context, JacobianWrtVariable.kV, self.hand, self.pad_in_hand, world, world
         )
-        V = GAIN * (target - pad) / self.period
+        V = self.gain * (target - pad) / self.period
         V[2] = max(V[2], -self.max_descent_m_s)
         speed = np.linalg.norm(V)
-        if speed > MAX_PAD_SPEED_M_S:
-            V *= MAX_PAD_SPEED_M_S / speed
+        if speed > self.max_speed_m_s:
+            V *= self.max_speed_m_s / speed
         return V, J, target
 
     def step(
@@ -216,11 +270,22 @@ class DiffIKImitationController(LeafSystem):
         visual: str = "vision",
         clearance_m: float = CLEARANCE_M,
         max_descent_m_s: float = MAX_DESCENT_M_S,
+        max_speed_m_s: float = MAX_PAD_SPEED_M_S,
+        gain_per_s: float | None = None,
+        press_depth_m: float | None = None,
     ):
         super().__init__()
         # Its model, public: a caller calibrates from it (the lookahead, #23).
         self.planner = DiffIKPlanner(
-            scenario, period, constrained, aim=visual, clearance_m=clearance_m, max_descent_m_s=max_descent_m_s
+            scenario,
+            period,
+            constrained,
+            aim=visual,
+            clearance_m=clearance_m,
+            max_descent_m_s=max_descent_m_s,
+            max_speed_m_s=max_speed_m_s,
+            gain_per_s=gain_per_s,
+            press_depth_m=press_depth_m,
         )
         n = self.planner.plant.num_positions()
         self._q = self.DeclareVectorInputPort("joint_positions", n)

@@ -271,9 +271,10 @@ def imitation_lookahead(settings: ImitationConfig, dataset, controller: LeafSyst
     if im.lookahead == "off":
         return Lookahead()
     if isinstance(controller, DiffIKImitationController):
-        # One period; the touch rises further by the time its pad takes to come down from above
-        # the keys to its press.
-        return Lookahead(references_s=im.period, press_s=controller.planner.descent_seconds())
+        # Its servo's lag (one period at the slow task's gain); the touch rises further by the
+        # time its pad takes to come down from above the keys to its press.
+        planner = controller.planner
+        return Lookahead(references_s=planner.tracking_lag_s(), press_s=planner.press_lead_s())
     if dataset is None:
         return Lookahead(references_s=im.period)
     return Lookahead(references_s=im.period + response_lag_s(dataset))

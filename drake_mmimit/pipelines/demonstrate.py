@@ -29,7 +29,7 @@ from drake_mmimit.music import midi_bytes, wav_bytes
 from drake_mmimit.naming import add_named, check_prefix, prefixed
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import TEACHER_INSTANCE
-from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
+from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, at_piece_rate
 from drake_mmimit.score import spans_from_events
 from drake_mmimit.scripted import pad_position
 from drake_mmimit.seeding import rng_for
@@ -69,8 +69,10 @@ class DemonstrationRun:
 
 
 def teacher_scenario(scenario: Scenario) -> Scenario:
-    """The scenario the demonstration runs in: the tracker's colour range set to the
-    teacher hand's (``demonstration.tracker_hsv_low``/``high``) when one is given."""
+    """The scenario the demonstration runs in: at the piece's rate (:func:`at_piece_rate`,
+    #30), the tracker's colour range set to the teacher hand's
+    (``demonstration.tracker_hsv_low``/``high``) when one is given."""
+    scenario = at_piece_rate(scenario)
     demo = scenario.demonstration
     if not demo.tracker_hsv_low:
         return scenario

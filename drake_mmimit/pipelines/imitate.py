@@ -26,8 +26,13 @@ from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, arm_start_deg, intrinsics
-from drake_mmimit.imitation.demonstration import Demonstration
-from drake_mmimit.imitation.diffik import DiffIKImitationController
+from drake_mmimit.imitation.demonstration import Demonstration, teacher_speeds
+from drake_mmimit.imitation.diffik import (
+    MAX_PAD_SPEED_M_S,
+    TEMPO_GAIN_PER_S,
+    TEMPO_PRESS_DEPTH_M,
+    DiffIKImitationController,
+)
 from drake_mmimit.imitation.timing import Lookahead
 from drake_mmimit.imitation.wiring import AddImitation, Imitation
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
@@ -42,7 +47,7 @@ from drake_mmimit.pipelines.demonstrate import annotate
 from drake_mmimit.pipelines.figures import figure_5, figure_piano_roll
 from drake_mmimit.pipelines.harness import BuildRun, LookAtKeyboard, Run, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE, KEYBOARD_INSTANCE, package_version
-from drake_mmimit.scenario import DumpScenario, ImitationConfig, Scenario
+from drake_mmimit.scenario import DumpScenario, ImitationConfig, Scenario, at_rate
 from drake_mmimit.score import (
     DEFAULT_BEAT_TOLERANCE_S,
     DEFAULT_TOLERANCE_S,
@@ -238,10 +243,15 @@ class ImitationResult:
         }
 
 
-def imitation_scenario(scenario: Scenario) -> Scenario:
+def imitation_scenario(scenario: Scenario, demonstration: Demonstration | None = None) -> Scenario:
     """The scenario imitation runs in: the held joints also braked when asked
-    (``imitation.lock_constrained_joints``). Build the station from it
-    (``MakeStation(imitation_scenario(scenario))``); :func:`AddPianoImitation` checks it was."""
+    (``imitation.lock_constrained_joints``), and with a ``demonstration`` recorded at a tempo
+    its eye and control at the rate it was recorded at (#30: :func:`at_rate`, unless
+    ``demonstration.rate_from_piece`` is off). Build the station and the senses from it
+    (``MakeStation(imitation_scenario(scenario, demonstration))``); :func:`AddPianoImitation`
+    checks they were."""
+    if demonstration is not None and demonstration.tempo_bpm > 0 and scenario.demonstration.rate_from_piece:
+        scenario = at_rate(scenario, demonstration.rate_hz)
     im = scenario.imitation
     if not im.lock_constrained_joints:
         return scenario
@@ -277,16 +287,26 @@ def check_imitation_inputs(dataset: SensorimotorDataset | None, demonstration: D
 
 
 def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[str, float]:
-    """The model-based baseline's pad heights and descent speed (a model-based user picks the
+    """The model-based baseline's pad heights, speeds and gain (a model-based user picks the
     ones the task needs, as the teacher's path does): the slow task's (25 mm above the keys,
-    3 cm/s down); at a tempo (the demonstration's ``tempo_bpm``, #30) the teacher's own: its
-    finger ``tempo_clearance_m`` above the keys, coming down in its press time (a
-    ``tempo_press_beats`` of a beat)."""
+    3 cm/s down, 8 cm/s at most, the error closed in a period); at a tempo (the
+    demonstration's ``tempo_bpm``, #30) the teacher's own: its finger ``tempo_clearance_m``
+    above the keys, coming down in its press time (a ``tempo_press_beats`` of a beat), as fast
+    as the teacher's finger moves at its fastest, the servo at
+    :data:`~drake_mmimit.imitation.diffik.TEMPO_GAIN_PER_S` (at most one a period), the pad
+    aimed :data:`~drake_mmimit.imitation.diffik.TEMPO_PRESS_DEPTH_M` into the key."""
     if demonstration.tempo_bpm <= 0:
         return {}
-    d = scenario.demonstration
+    d = copy.deepcopy(scenario.demonstration)
+    d.tempo_bpm = demonstration.tempo_bpm
     press_s = d.tempo_press_beats * 60.0 / demonstration.tempo_bpm
-    return {"clearance_m": d.tempo_clearance_m, "max_descent_m_s": (d.tempo_clearance_m + d.press_depth_m) / press_s}
+    return {
+        "clearance_m": d.tempo_clearance_m,
+        "max_descent_m_s": (d.tempo_clearance_m + d.press_depth_m) / press_s,
+        "max_speed_m_s": min(2.0, max(MAX_PAD_SPEED_M_S, *teacher_speeds(d).values())),
+        "gain_per_s": min(TEMPO_GAIN_PER_S, 1.0 / scenario.imitation.period),
+        "press_depth_m": TEMPO_PRESS_DEPTH_M,
+    }
 
 
 def press_at_tempo(settings: ImitationConfig, scenario: Scenario, demonstration: Demonstration) -> ImitationConfig:
@@ -389,6 +409,17 @@ def _check_locks(station, scenario: Scenario) -> None:
         )
 
 
+def _check_eye_rate(senses: Senses, scenario: Scenario) -> None:
+    """The senses' eye ticks at the rate the imitation runs at (#30: a demonstration recorded
+    at a tempo is played at its own rate)."""
+    period = getattr(senses.hand_tracker, "period", None)
+    if period is not None and abs(period - scenario.senses.tracker.period) > 1e-12:
+        raise ConfigError(
+            f"senses: the eye ticks every {period:g} s, the imitation runs every "
+            f"{scenario.senses.tracker.period:g} s (build the senses from imitation_scenario(scenario, demonstration))"
+        )
+
+
 def AddPianoImitation(
     *,
     builder,
@@ -415,8 +446,9 @@ def AddPianoImitation(
     keep the eye's frames for eye.mp4; ``prefix`` names every system added."""
     check_prefix(prefix)
     _check_locks(station, scenario)
-    scenario = imitation_scenario(scenario)
+    scenario = imitation_scenario(scenario, demonstration)
     check_imitation_inputs(dataset, demonstration, scenario)
+    _check_eye_rate(senses, scenario)
     sensed = senses.modality_ports()
     joints = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")
     # The range search hears the notes sounding (its press ends on the key heard).
@@ -495,7 +527,7 @@ def imitate(
     and a Meshcat replay for :func:`write_imitation`. With ``imitation.controller`` =
     "diffik" the model-based baseline plays instead (``dataset`` unused, may be None).
     The wiring is :func:`AddPianoImitation`'s, the reading :func:`ReadImitationResult`'s."""
-    scenario = imitation_scenario(scenario)
+    scenario = imitation_scenario(scenario, demonstration)
     check_imitation_inputs(dataset, demonstration, scenario)
     if record and meshcat is None:
         meshcat = OfflineMeshcat()

@@ -38,3 +38,106 @@ def test_the_learned_press_at_a_tempo_goes_at_the_teachers_pace_and_at_its_own_w
     assert scenario.imitation.search.press.descent_mm_s == 15.0  # a copy: the scenario's own unchanged
     fast = press_at_tempo(scenario.imitation, scenario, dataclasses.replace(demo, tempo_bpm=300.0)).search.press
     assert fast.descent_mm_s == 200.0  # within the press's bound
+
+
+# ------------------------------------------------------------------ #30: the piece's rate
+def _piece(keys: str, tempo: float) -> Scenario:
+    scenario = Scenario()
+    demo = scenario.demonstration
+    demo.keys, demo.points, demo.tempo_bpm = keys.split(), 0, tempo
+    return scenario
+
+
+@pytest.mark.parametrize(
+    "keys, tempo, rate",
+    [
+        ("F4 G4", 0.0, 5.0),  # the paper's slow task: its 5 Hz
+        ("E4 D4 C4 D4 E4 E4 E4", 30.0, 10.0),  # a note every 2 s
+        ("E4 D4 C4 D4 E4 E4 E4", 60.0, 20.0),  # a note a second: 20 ticks
+        ("E4 D4 C4 D4 E4 E4 E4", 120.0, 25.0),  # half a second: as fast as the list goes
+        ("E4 D4:0.5 C4:0.5 E4", 60.0, 25.0),  # the shortest note (a quaver) sets it
+        ("E4 R:0.25 D4", 60.0, 20.0),  # a rest does not
+    ],
+)
+def test_the_piece_sets_the_rate_of_the_eye_the_demonstration_and_the_control(keys, tempo, rate):
+    from drake_mmimit.scenario import TRACKER_LEAD_S, at_piece_rate, piece_rate_hz
+
+    scenario = _piece(keys, tempo)
+    assert piece_rate_hz(scenario.demonstration) == rate
+    dut = at_piece_rate(scenario)
+    if tempo == 0:
+        assert dut is scenario  # the slow task untouched
+        return
+    period = 1.0 / rate
+    assert dut.demonstration.rate_hz == rate and dut.imitation.period == period
+    assert dut.senses.tracker.period == period and dut.imitation.send_period <= period
+    # each frame a plant step before each sample (and each control tick)
+    lead = (dut.demonstration.record_start_s - dut.senses.tracker.offset) % period
+    assert lead == pytest.approx(TRACKER_LEAD_S)
+    assert scenario.imitation.period == 0.2  # a copy
+
+
+def test_without_rate_from_piece_a_piece_plays_at_the_scenarios_rates():
+    from drake_mmimit.scenario import at_piece_rate, piece_rate_hz
+
+    scenario = _piece("E4 D4 C4", 120.0)
+    scenario.demonstration.rate_from_piece = False
+    assert piece_rate_hz(scenario.demonstration) == 5.0
+    assert at_piece_rate(scenario) is scenario
+
+
+def test_the_imitation_runs_at_the_rate_its_demonstration_was_recorded_at():
+    import dataclasses
+
+    from drake_mmimit.imitation.demonstration import Demonstration
+    from drake_mmimit.pipelines.imitate import imitation_scenario
+
+    scenario = Scenario()
+    demo = Demonstration(times=[0.0, 0.05], vision=np.zeros((2, 2)), touch=[0.0, 0.0], notes=[], rate_hz=20.0)
+    assert imitation_scenario(scenario, demo) is scenario  # no tempo: the scenario's own rates
+    at60 = imitation_scenario(scenario, dataclasses.replace(demo, tempo_bpm=60.0))
+    assert at60.imitation.period == 0.05 and at60.senses.tracker.period == 0.05
+
+
+def test_the_baselines_gain_is_per_second_and_its_leads_come_from_its_own_loop():
+    from drake_mmimit.imitation.diffik import DiffIKPlanner
+
+    scenario = Scenario()
+    slow = DiffIKPlanner(scenario, 0.2, [2], aim="fingertip")
+    assert slow.gain == 1.0 and slow.tracking_lag_s() == 0.2  # the slow task's, as before
+    assert slow.press_lead_s() == slow.descent_seconds() == pytest.approx((0.025 + 0.0085) / 0.03)
+    fast = DiffIKPlanner(
+        scenario,
+        0.05,
+        [2],
+        aim="fingertip",
+        clearance_m=0.01,
+        max_descent_m_s=0.123,
+        max_speed_m_s=0.123,
+        gain_per_s=10.0,
+        press_depth_m=0.0095,
+    )
+    assert fast.gain == pytest.approx(0.5) and fast.tracking_lag_s() == pytest.approx(0.1)
+    # 19.5 mm down: 6.2 mm a tick at its fastest, then half the rest a tick, until 7 mm deep
+    assert fast.descent_seconds() == pytest.approx(0.2)
+    assert fast.press_lead_s() == pytest.approx(0.1)
+    same_at_20hz = DiffIKPlanner(scenario, 0.025, [2], aim="fingertip", gain_per_s=10.0)
+    assert same_at_20hz.gain == pytest.approx(0.25)  # a change of rate is not one of gain
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"gain_per_s": 30.0}, "gain_per_s"),  # more than one a period at 20 Hz
+        ({"gain_per_s": float("nan")}, "gain_per_s"),
+        ({"press_depth_m": 0.012}, "press_depth_m"),  # into the key's stop
+        ({"max_speed_m_s": 0.0}, "max_speed_m_s"),
+    ],
+)
+def test_a_baseline_setting_out_of_range_is_one_line_naming_it(kwargs, field):
+    from drake_mmimit.errors import ConfigError
+    from drake_mmimit.imitation.diffik import DiffIKPlanner
+
+    with pytest.raises(ConfigError, match=field) as err:
+        DiffIKPlanner(Scenario(), 0.05, [2], aim="fingertip", **kwargs)
+    assert "\n" not in str(err.value)
