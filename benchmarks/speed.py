@@ -253,11 +253,11 @@ def bench_controller(Ns=(50, 1_000, 100_000, 1_000_000)) -> list[dict]:
             tracemalloc.stop()
             context = _controller_with_inputs(controller, np.random.default_rng(1))
             repeats = 200 if (settings.neighbours.k_nearest > 0 or n <= 1000) else 5
-            step = time_update(controller, context, controller._solve, repeats)
+            step = time_update(controller, context, controller.update, repeats)
             searched = {m: r for m, r in active.items() if m != "touch" or settings.press.mode != "phase"}
             brute_core = BruteForce(dataset, searched, settings, scale=controller.core._scale / settings.solve.gain)
             controller.core, kd_core = brute_core, controller.core
-            brute = time_update(controller, context, controller._solve, repeats)
+            brute = time_update(controller, context, controller.update, repeats)
             controller.core = kd_core
             posture = controller.GetInputPort("proprioception").Eval(context)
             neighbours = len(kd_core.neighbours(controller.wanted_displacement(context), posture))
@@ -325,7 +325,7 @@ def bench_diffik(Ns=(50, 200, 1_000, 10_000), busy: bool = True) -> list[dict]:
         for n in Ns:
             controller = _controller(variant, n)
             context = _controller_with_inputs(controller, np.random.default_rng(2))
-            pair = ((controller, context, controller._solve), (diffik, dctx, diffik._tick))
+            pair = ((controller, context, controller.update), (diffik, dctx, diffik._tick))
             ours, theirs = _side_by_side(*pair)
             row = {
                 "variant": variant,
