@@ -429,7 +429,7 @@ class RangeSearchImitationController(LeafSystem):
         core.A.take(idx, axis=1, out=f.A)
         np.matmul(f.A, f.A.T, out=f.G)
         np.add(f.G, f.ridge_eye, out=f.G)
-        f.inv(f.G, out=f.G_inv)
+        _inverse(f.G, out=f.G_inv)
         np.matmul(f.S, f.A.T, out=f.SA)
         np.matmul(f.SA, f.G_inv, out=f.map)
         M_pinv = _pinv(f.map, f.rcond)
@@ -461,7 +461,6 @@ class _LearnedPressBuffers:
         self.x, self.y = geometry.image_rows
         self.depth = geometry.depth_row
         self.width, self.height = geometry.image_size
-        self.inv = _inverse
 
 
 def _inverse(a: np.ndarray, out: np.ndarray) -> None:

@@ -141,3 +141,19 @@ def test_a_baseline_setting_out_of_range_is_one_line_naming_it(kwargs, field):
     with pytest.raises(ConfigError, match=field) as err:
         DiffIKPlanner(Scenario(), 0.05, [2], aim="fingertip", **kwargs)
     assert "\n" not in str(err.value)
+
+
+def test_senses_built_at_another_rate_than_the_imitation_are_refused_in_one_line():
+    import dataclasses
+    from types import SimpleNamespace
+
+    from drake_mmimit.errors import ConfigError
+    from drake_mmimit.imitation.demonstration import Demonstration
+    from drake_mmimit.pipelines.imitate import _check_eye_rate, imitation_scenario
+
+    demo = Demonstration(times=[0.0, 0.05], vision=np.zeros((2, 2)), touch=[0.0, 0.0], notes=[], rate_hz=20.0)
+    at60 = imitation_scenario(Scenario(), dataclasses.replace(demo, tempo_bpm=60.0))
+    _check_eye_rate(SimpleNamespace(hand_tracker=SimpleNamespace(period=0.05)), at60)  # built from it: fine
+    with pytest.raises(ConfigError, match="imitation_scenario") as err:
+        _check_eye_rate(SimpleNamespace(hand_tracker=SimpleNamespace(period=0.2)), at60)  # the 5 Hz senses
+    assert "\n" not in str(err.value)
