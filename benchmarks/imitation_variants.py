@@ -152,7 +152,10 @@ def _one(
         visual = ["fingertip", "fingertip_depth"] if variant == "diffik_fingertip" else ["vision"]
         scenario.imitation.modalities = ["proprioception", *visual, "touch"]
     else:
-        Variant(variant).apply(scenario.imitation)
+        name, _, changes = variant.partition("+")
+        Variant(name).apply(scenario.imitation)
+        for change in filter(None, changes.split("+")):
+            set_field(scenario.imitation, change)
     scenario.imitation.lock_constrained_joints = lock
     scenario.imitation.dead_skin = dead_skin
     scenario.imitation.infer_touch = dead_skin
@@ -163,6 +166,22 @@ def _one(
     summary.pop("run", None)  # the scenario's YAML, once per run, is in the run's own result.json
     write_json_atomic(out, summary)
     return summary
+
+
+def set_field(config, change: str) -> None:
+    """Sets one field of ``config`` from "dotted.name=value" (a variant's "+" suffix, e.g.
+    "learned_servo+search.servo.press_mm=1"), the value parsed as the field's type."""
+    path, _, text = change.partition("=")
+    *parents, leaf = path.split(".")
+    target = config
+    for name in parents:
+        target = getattr(target, name, None)
+    if target is None or not hasattr(target, leaf) or not text:
+        raise InputError(
+            f"--variants: {change!r}: expected <variant>+<imitation field>=<value>, e.g. +search.servo.press_mm=1"
+        )
+    kind = type(getattr(target, leaf))
+    setattr(target, leaf, (text.lower() in ("1", "true", "yes")) if kind is bool else kind(text))
 
 
 def _median(values: list[float]) -> float | None:
@@ -269,7 +288,11 @@ def main() -> None:
     parser.add_argument("--tempo", type=float, default=None, help="play every task at this many beats a minute")
     parser.add_argument("--midi", nargs="+", default=[], help="MIDI files whose lines are tasks too")
     parser.add_argument(
-        "--variants", nargs="+", default=[*VARIANT_NAMES, *BASELINES], choices=[*VARIANT_NAMES, *BASELINES]
+        "--variants",
+        nargs="+",
+        default=[*VARIANT_NAMES, *BASELINES],
+        help=f"of {[*VARIANT_NAMES, *BASELINES]}; a variant's field changed: <variant>+<field>=<value>, "
+        "e.g. learned_servo+search.servo.press_mm=1 (several '+' allowed)",
     )
     parser.add_argument("--primitives", type=int, default=50)
     parser.add_argument("--datasets", default=None, help="folder of seed<k>/dataset.npz (default: OUT/datasets)")
@@ -292,6 +315,16 @@ def main() -> None:
     args.tasks = [task_label(t, args.tempo) for t in chosen + [f"midi:{m}" for m in args.midi]]
     for task in args.tasks:  # every task's piece checked before any run (its bounds, its speeds)
         ValidateScenario(_task_scenario(task, 0, args.scenario))
+    for variant in args.variants:  # every variant named right before any run
+        name = variant.partition("+")[0]
+        if name not in (*VARIANT_NAMES, *BASELINES):
+            raise InputError(f"--variants: {name!r}: expected one of {[*VARIANT_NAMES, *BASELINES]}")
+        if "+" in variant:
+            probe = Scenario().imitation
+            Variant(name).apply(probe)
+            for change in variant.split("+")[1:]:
+                set_field(probe, change)
+            probe.validate()
     out = ensure_output_dir(args.out)
     seeds = _seeds(args.seeds)
     datasets = Path(args.datasets) if args.datasets else out / "datasets"

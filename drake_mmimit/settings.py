@@ -16,7 +16,7 @@ import numpy as np
 
 from drake_mmimit.errors import ConfigError
 
-SOLVERS = ("pinv", "nnls", "jacobian")
+SOLVERS = ("pinv", "nnls", "jacobian", "servo")
 
 
 @dataclass
@@ -197,6 +197,59 @@ class PressSettings:
 
 
 @dataclass
+class ServoSettings:
+    """The baseline's law on the learned models (``solve.solver`` "servo",
+    :mod:`drake_mmimit.imitation.servo`): the fingertip's image point and depth servoed at
+    ``gain_per_s`` (1/s) towards their references read ahead, the references' own motion fed
+    forward (``feedforward``), at most ``speed_margin`` times as fast as the teacher's fingertip
+    moved at its fastest (never slower
+    than ``min_lateral_px_s`` across the image and ``min_depth_mm_s`` in depth); between notes
+    ``hover_mm`` higher than the teacher's fingertip, in a press ``press_mm`` deeper, on
+    towards the stop at ``onward_mm_s`` while it does not sound, at most ``overshoot_mm``
+    further; no deeper while more than ``lateral_tolerance_px`` off its reference across the
+    image (and a touch there, with none wanted, is lifted from); the start posture pulled in
+    the learned map's null space at ``posture_gain`` (1/s); ``damping``: the damped least
+    squares' damping, relative to the map's scale; ``max_joint_speed_deg_s``: the arm's
+    velocity limit (the whole command scaled down to it)."""
+
+    gain_per_s: float = 10.0
+    feedforward: bool = True
+    hover_mm: float = 0.0
+    press_mm: float = 2.0
+    onward_mm_s: float = 30.0
+    overshoot_mm: float = 6.0
+    lateral_tolerance_px: float = 4.0
+    speed_margin: float = 1.5
+    min_lateral_px_s: float = 40.0
+    min_depth_mm_s: float = 30.0
+    posture_gain: float = 3.0
+    damping: float = 0.05
+    max_joint_speed_deg_s: float = 100.0
+
+    def validate(self, prefix: str = "") -> None:
+        limits = (
+            ("gain_per_s", 0.0, 100.0, False),
+            ("hover_mm", 0.0, 50.0, True),
+            ("press_mm", 0.0, 20.0, True),
+            ("onward_mm_s", 0.0, 200.0, False),
+            ("overshoot_mm", 0.0, 50.0, True),
+            ("lateral_tolerance_px", 0.0, 100.0, False),
+            ("speed_margin", 0.0, 10.0, False),
+            ("min_lateral_px_s", 0.0, 5000.0, False),
+            ("min_depth_mm_s", 0.0, 2000.0, False),
+            ("posture_gain", 0.0, 100.0, True),
+            ("damping", 0.0, 1.0, True),
+            ("max_joint_speed_deg_s", 0.0, 1000.0, False),
+        )
+        for name, low, top, zero in limits:
+            value = getattr(self, name)
+            ok = np.isfinite(value) and (low <= value if zero else low < value) and value <= top
+            if not ok:
+                bracket = "[" if zero else "("
+                raise ConfigError(f"{prefix}{name}: expected a number in {bracket}{low:g}, {top:g}], got {value!r}")
+
+
+@dataclass
 class SearchSettings:
     """How the range search plays (paper section II-B), by stage: which ``neighbours``, which
     ``solve``, how a ``press`` is made. The defaults are the paper's variant: a radius of 0.3
@@ -205,11 +258,18 @@ class SearchSettings:
     neighbours: NeighbourSettings = field(default_factory=NeighbourSettings)
     solve: SolveSettings = field(default_factory=SolveSettings)
     press: PressSettings = field(default_factory=PressSettings)
+    servo: ServoSettings = field(default_factory=ServoSettings)
 
     def validate(self, prefix: str = "") -> None:
         self.neighbours.validate(f"{prefix}neighbours.")
         self.solve.validate(f"{prefix}solve.")
         self.press.validate(f"{prefix}press.")
+        self.servo.validate(f"{prefix}servo.")
+        if self.solve.solver == "servo" and not (self.neighbours.near == "posture" and self.press.mode == "phase"):
+            raise ConfigError(
+                f"{prefix}solve.solver: 'servo' expects neighbours.near 'posture' and press.mode 'phase' "
+                "(the local map at the posture; touch makes the phases, it is not a row)"
+            )
         if self.press.mode == "phase" and "touch" in self.neighbours.row_weights:
             raise ConfigError(
                 f"{prefix}neighbours.row_weights['touch']: expected none with press.mode 'phase' "
@@ -265,6 +325,14 @@ def _presets() -> dict[str, ImitationPreset]:
         # image point and depth, and the press is a phase of its own.
         "learned_press": ImitationPreset(
             SearchSettings(learned, SolveSettings(solver="jacobian"), PressSettings(mode="phase")),
+            list(DEPTH_MODALITIES),
+            "learned",
+        ),
+        # The baseline's law on the learned models: the local map at the posture as the
+        # Jacobian, the teacher's fingertip as the keys' heights, phases only where a sense
+        # decides (imitation/servo.py).
+        "learned_servo": ImitationPreset(
+            SearchSettings(learned, SolveSettings(solver="servo"), PressSettings(mode="phase")),
             list(DEPTH_MODALITIES),
             "learned",
         ),

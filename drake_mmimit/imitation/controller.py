@@ -96,6 +96,8 @@ class RangeSearchImitationController(LeafSystem):
             raise ConfigError(f"start: expected >= 0 s, got {start!r}")
         settings = settings or SearchSettings()
         settings.validate()
+        if settings.solve.solver == "servo":
+            raise ConfigError("solve.solver: 'servo' is the LearnedServoController's (imitation/servo_controller.py)")
         self._phased = settings.press.mode == "phase"
         self._deaf = bool(deaf)  # the press made on touch alone (press.next_phase, issue #31)
         # With the press a phase of its own, touch is no row of the search: it (with its

@@ -37,6 +37,8 @@ from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.diffik import DiffIKImitationController
 from drake_mmimit.imitation.inference import BlindEye, ModalityInference, StateInference
+from drake_mmimit.imitation.servo import TeacherPace, teacher_pace
+from drake_mmimit.imitation.servo_controller import LearnedServoController
 from drake_mmimit.imitation.state_inference import IMAGE_FROM_POSTURE, TOUCH_FROM_SENSES, StateInferenceCore
 from drake_mmimit.imitation.timing import Lookahead, aim_where_pressed, lead_touch_rises, response_lag_s
 from drake_mmimit.layout import NOTE_NAMES
@@ -46,6 +48,8 @@ from drake_mmimit.scenario import ImitationConfig
 
 #: The rows a demonstration can give a reference for (proprioception's comes from the held joints).
 DEMONSTRATED = ("vision", "fingertip", "fingertip_depth", "touch", "orientation")
+#: The controllers over what babbling learned (they count neighbours and void searches).
+LEARNED_CONTROLLERS = (RangeSearchImitationController, LearnedServoController)
 #: The demonstrated quantities that say where the teacher's hand is seen (#23: aimed where it
 #: pressed while a press is begun early).
 VISUAL = ("vision", "fingertip", "fingertip_depth")
@@ -71,7 +75,7 @@ class Imitation:
     @property
     def searches(self) -> bool:
         """Whether the controller is the range search (it counts neighbours and void searches)."""
-        return isinstance(self.controller, RangeSearchImitationController)
+        return isinstance(self.controller, LEARNED_CONTROLLERS)
 
     @property
     def end_time(self) -> float:
@@ -277,6 +281,8 @@ def imitation_lookahead(settings: ImitationConfig, dataset, controller: LeafSyst
         return Lookahead(references_s=planner.tracking_lag_s(), press_s=planner.press_lead_s())
     if dataset is None:
         return Lookahead(references_s=im.period)
+    if isinstance(controller, LearnedServoController):  # its touch rises by its own descent
+        return Lookahead(references_s=im.period + response_lag_s(dataset), press_s=controller.press_lead_s())
     return Lookahead(references_s=im.period + response_lag_s(dataset))
 
 
@@ -354,10 +360,44 @@ def _check_ports(
         )
 
 
-def _range_search(dataset, rows, held, settings, validity_ports, extra_inputs, velocity_range, seed):
-    """The range search over ``dataset`` (paper II-B) in the controller's slot."""
+def demonstration_pace(demonstration: Demonstration, dataset: SensorimotorDataset) -> TeacherPace:
+    """How the teacher played (:func:`~drake_mmimit.imitation.servo.teacher_pace`), from the
+    demonstration's fingertip, in the dataset's units."""
+    if demonstration.fingertip is None or demonstration.fingertip_depth is None:
+        raise DatasetError("fingertip: the servo follows the teacher's fingertip and its depth (record them)")
+    image, depth = dataset.normalisation.get("fingertip", {}), dataset.normalisation.get("fingertip_depth", {})
+    if "width" not in image or "near" not in depth:
+        raise DatasetError("normalisation: expected the fingertip's image size and depth range (babble again)")
+    return teacher_pace(
+        demonstration.times,
+        demonstration.fingertip,
+        demonstration.fingertip_depth,
+        demonstration.touch,
+        (float(image["width"]), float(image["height"])),
+        1000.0 * (float(depth["far"]) - float(depth["near"])),
+        demonstration.fingertip_valid,
+    )
+
+
+def _range_search(dataset, rows, held, settings, validity_ports, extra_inputs, velocity_range, seed, demonstration):
+    """The range search over ``dataset`` (paper II-B) in the controller's slot: with the solver
+    "servo", the baseline's law on it, paced by the ``demonstration`` it plays."""
     if settings.search.press.mode == "phase" and "hearing" not in extra_inputs:
         raise ConfigError("extra_inputs: expected 'hearing' (the notes the robot hears) for press.mode 'phase'")
+    if settings.search.solve.solver == "servo":
+        if settings.learning.enabled:
+            raise ConfigError("learning.enabled: the servo learns nothing while playing (expected false)")
+        return LearnedServoController(
+            dataset,
+            settings.search,
+            demonstration_pace(demonstration, dataset),
+            period=settings.period,
+            send_period=settings.send_period,
+            start=settings.start_s,
+            held=held,
+            hearing_size=extra_inputs["hearing"].size(),
+            validity=[m for m in validity_ports if m in rows and m in ("fingertip", "fingertip_depth")],
+        )
     return RangeSearchImitationController(
         dataset,
         rows,
@@ -380,7 +420,7 @@ def _log(builder, controller, modality_ports, validity_ports, teacher, inference
     teacher's, at its own time), the range search's counts and the inferred touch."""
     ports = {**dict(modality_ports), **{f"{m}_valid": p for m, p in validity_ports.items()}}
     ports |= {f"{m}_reference": p for m, p in teacher.items()}
-    if isinstance(controller, RangeSearchImitationController):
+    if isinstance(controller, LEARNED_CONTROLLERS):
         ports["neighbours"] = controller.GetOutputPort("num_neighbours")
         ports["press_phase"] = controller.GetOutputPort("press_phase")
         if settings.learning.enabled:
@@ -470,7 +510,9 @@ def AddImitation(
         start_proprioception = check_start_proprioception(start_proprioception, names)
     start, period = settings.start_s, settings.period
     if controller is None:
-        controller = _range_search(dataset, rows, held, settings, validity_ports, extra_inputs, velocity_range, seed)
+        controller = _range_search(
+            dataset, rows, held, settings, validity_ports, extra_inputs, velocity_range, seed, demonstration
+        )
     inputs = [controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())]
     unused = [name for name in extra_inputs if name not in inputs]
     if unused:  # refused before anything is added to the builder
