@@ -199,21 +199,23 @@ class PressSettings:
 @dataclass
 class ServoSettings:
     """The baseline's law on the learned models (``solve.solver`` "servo",
-    :mod:`drake_mmimit.imitation.servo`): the fingertip's image point and depth servoed at
+    :mod:`drake_mmimit.imitation.servo`). The fingertip's image point and depth are servoed at
     ``gain_per_s`` (1/s) towards their references read ahead, the references' own motion fed
-    forward (``feedforward``), at most ``speed_margin`` times as fast as the teacher's fingertip
-    moved at its fastest (never slower
-    than ``min_lateral_px_s`` across the image and ``min_depth_mm_s`` in depth); between notes
-    ``hover_mm`` higher than the teacher's fingertip, in a press ``press_mm`` deeper, on
-    towards the stop at ``onward_mm_s`` while it does not sound, at most ``overshoot_mm``
-    further; no deeper while more than ``lateral_tolerance_px`` off its reference across the
-    image (and a touch there, with none wanted, is lifted from); the start posture pulled in
-    the learned map's null space at ``posture_gain`` (1/s); ``damping``: the damped least
-    squares' damping, relative to the map's scale; ``max_joint_speed_deg_s``: the arm's
-    velocity limit (the whole command scaled down to it)."""
+    forward (``feedforward``; never downwards: onto a key the fingertip comes at its own gain),
+    its touch reference's rises read earlier by its own loop's descent (``lead_touch``; else it
+    follows the teacher's descent as it comes), at most ``speed_margin`` times as fast as the
+    teacher's fingertip moved at its fastest (never slower than ``min_lateral_px_s`` across the
+    image and ``min_depth_mm_s`` in depth). Between notes it aims ``hover_mm`` higher than the
+    teacher's fingertip; in a press ``press_mm`` deeper, on towards the stop at ``onward_mm_s``
+    while it does not sound, at most ``overshoot_mm`` further; no deeper while more than
+    ``lateral_tolerance_px`` off its reference across the image (a touch there, with none
+    wanted, is lifted from). The start posture is pulled in the learned map's null space at
+    ``posture_gain`` (1/s); ``damping``: the damped least squares', relative to the map's scale;
+    ``max_joint_speed_deg_s``: the arm's velocity limit (the whole command scaled down to it)."""
 
     gain_per_s: float = 10.0
     feedforward: bool = True
+    lead_touch: bool = True
     hover_mm: float = 0.0
     press_mm: float = 2.0
     onward_mm_s: float = 30.0

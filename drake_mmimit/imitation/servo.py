@@ -185,6 +185,8 @@ class LearnedServo:
         # slower than the floor (a slow piece's teacher barely moves).
         self.lateral_px_s = max(settings.speed_margin * pace.lateral_px_s, settings.min_lateral_px_s)
         self.depth_mm_s = max(settings.speed_margin * pace.depth_mm_s, settings.min_depth_mm_s)
+        # At most the whole error closed in one period (a slower loop cannot take a higher gain).
+        self.gain_per_s = min(settings.gain_per_s, 1.0 / self.period)
         # Workspace, made once.
         self._idx = np.full(self.k, -1, dtype=np.intp)
         self._M = np.zeros((3, J))
@@ -255,11 +257,11 @@ class LearnedServo:
         )
         state.phase[0] = phase
         target, V = self.target, self.V
-        if phase == HOLD:
+        contact = touching or heard
+        if phase == HOLD:  # the key heard where it is wanted: still (the arm's servo holds it down)
             out[:] = 0.0
             state.reference[:] = r
             return phase
-        contact = touching or heard
         if phase == LIFT:
             # Straight up off the key at the teacher's pace, no sliding across it.
             V[0] = V[1] = 0.0
@@ -283,10 +285,14 @@ class LearnedServo:
                     target[0], target[1] = s[0], s[1]
                 elif lateral_px > cfg.lateral_tolerance_px:  # not over its key yet: no deeper
                     target[2] = min(target[2], s[2])
+        if phase in (FOLLOW, PRESS):
             np.subtract(target, s, out=V)
-            V *= cfg.gain_per_s
-            if cfg.feedforward and state.started[0] > 0.5:
+            V *= self.gain_per_s
+            if cfg.feedforward:
                 ff = (r - state.reference) / T
+                # Down onto a key the fingertip comes at its own gain, slowing towards its aim
+                # (the teacher's descent fed forward strikes the key at the teacher's speed).
+                ff[2] = min(ff[2], 0.0)
                 if phase == PRESS:
                     ff[2] = 0.0
                     if contact:
@@ -324,10 +330,10 @@ class LearnedServo:
         (s): this servo's own loop, tick by tick, from the teacher's hover (``hover_mm``
         higher) down to where the teacher's key went down, aimed ``press_mm`` past it."""
         cfg, T = self.settings, self.period
-        if self.pace.descent_mm <= 0:
+        if self.pace.descent_mm <= 0 or not cfg.lead_touch:
             return 0.0
         z, ticks = -(self.pace.descent_mm + cfg.hover_mm), 0
         while z < 0.0 and ticks < 1000:
-            z += T * min(cfg.gain_per_s * (cfg.press_mm - z), self.depth_mm_s)
+            z += T * min(self.gain_per_s * (cfg.press_mm - z), self.depth_mm_s)
             ticks += 1
         return ticks * T
