@@ -30,7 +30,18 @@ from drake_mmimit.bounds import MAX_NOTES, MAX_PIECE_S, MAX_TEMPO_BPM
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.layout import NOTE_NAMES
 
-__all__ = ["MELODIES", "MelodyNote", "beat_s", "check_tempo", "melody_text", "parse_melody"]
+__all__ = [
+    "MELODIES",
+    "MelodyNote",
+    "beat_s",
+    "beats_to_seconds",
+    "check_tempo",
+    "check_tempo_changes",
+    "fastest_tempo",
+    "melody_text",
+    "parse_melody",
+    "tempo_at",
+]
 
 #: A rest's name in a melody.
 REST = "R"
@@ -81,6 +92,23 @@ def check_tempo(where: str, tempo_bpm: float) -> None:
     """Refuses a tempo that is not a number of beats a minute in (0, MAX_TEMPO_BPM]."""
     if not (isinstance(tempo_bpm, int | float) and math.isfinite(tempo_bpm) and 0 < tempo_bpm <= MAX_TEMPO_BPM):
         raise ConfigError(f"{where}: expected beats a minute in (0, {MAX_TEMPO_BPM:g}], got {tempo_bpm!r}")
+
+
+def check_tempo_changes(where: str, tempo_changes) -> None:
+    """Refuses a tempo map that is not a list of [beat, bpm] pairs, the beats (counted from the
+    piece's first note) after 0 and increasing, each tempo one :func:`check_tempo` takes."""
+    if len(tempo_changes) > MAX_NOTES:
+        raise ConfigError(f"{where}: expected at most {MAX_NOTES} tempo changes, got {len(tempo_changes)}")
+    last = 0.0
+    for k, pair in enumerate(tempo_changes):
+        expected = f"a [beat, bpm] pair, its beat after {last:g} (beats from the first note)"
+        if not (isinstance(pair, list | tuple) and len(pair) == 2 and all(isinstance(v, int | float) for v in pair)):
+            raise ConfigError(f"{where}[{k}]: expected {expected}, got {pair!r}")
+        beat, bpm = pair
+        if not (math.isfinite(beat) and beat > last):
+            raise ConfigError(f"{where}[{k}]: expected {expected}, got {list(pair)!r}")
+        check_tempo(f"{where}[{k}]", bpm)
+        last = beat
 
 
 def _allowed(unit: str) -> str:
@@ -172,12 +200,50 @@ def articulation_s(notes: list[MelodyNote], tempo_bpm: float, press_beats: float
     return press_beats * unit, move_beats * unit
 
 
-def timed_notes(notes: list[MelodyNote], tempo_bpm: float, first_beat_s: float) -> list[TimedNote]:
+def fastest_tempo(tempo_bpm: float, tempo_changes=()) -> float:
+    """The fastest tempo of a piece that starts at ``tempo_bpm`` and changes as
+    ``tempo_changes`` says ((beat, bpm) pairs): what a setting that must serve the whole
+    piece takes (the press time, the beat tolerance)."""
+    return max([float(tempo_bpm), *(float(bpm) for _, bpm in tempo_changes)])
+
+
+def tempo_at(beat: float, tempo_bpm: float, tempo_changes=()) -> float:
+    """The tempo (beats a minute) at ``beat`` (counted from the piece's first note) of a piece
+    that starts at ``tempo_bpm`` and from each ``(beat, bpm)`` of ``tempo_changes`` on goes at
+    that ``bpm``."""
+    tempo = float(tempo_bpm)
+    for at, bpm in tempo_changes:
+        if at <= beat + 1e-9:
+            tempo = float(bpm)
+    return tempo
+
+
+def beats_to_seconds(start: float, end: float, tempo_bpm: float, tempo_changes=()) -> float:
+    """How long (s) the beats from ``start`` to ``end`` last under the tempo map (``tempo_bpm``
+    from beat 0, then each ``(beat, bpm)`` of ``tempo_changes`` on)."""
+    edges = [(0.0, float(tempo_bpm)), *((float(b), float(bpm)) for b, bpm in tempo_changes)]
+    seconds = 0.0
+    for k, (at, bpm) in enumerate(edges):
+        until = edges[k + 1][0] if k + 1 < len(edges) else math.inf
+        lo, hi = max(start, at if k else -math.inf), min(end, until)
+        if hi > lo:
+            seconds += (hi - lo) * beat_s(bpm)
+    return seconds
+
+
+def timed_notes(notes: list[MelodyNote], tempo_bpm: float, first_beat_s: float, tempo_changes=()) -> list[TimedNote]:
     """Each note's start and length (s) at ``tempo_bpm``, the first starting at
-    ``first_beat_s``; a value of ``None`` is one beat."""
-    out, t = [], first_beat_s
+    ``first_beat_s``; a value of ``None`` is one beat. With ``tempo_changes`` ((beat, bpm)
+    pairs, beats counted from the first note's onset) each note lasts its beats under the
+    tempo map: a piece that speeds up plays each part at its own tempo."""
+    out, t, beat = [], first_beat_s, 0.0
     for note in notes:
-        value = beat_s(tempo_bpm) * (1.0 if note.value is None else note.value)
+        beats = 1.0 if note.value is None else note.value
+        if tempo_changes:
+            value = beats_to_seconds(beat, beat + beats, tempo_bpm, tempo_changes)
+        else:  # one tempo: the same arithmetic as ever, so a single-tempo piece is timed bit for bit as before
+            value = beat_s(tempo_bpm) * beats
         out.append(TimedNote(note.key, t, value))
         t += value
+        beat += beats
     return out

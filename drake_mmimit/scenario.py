@@ -33,7 +33,7 @@ from drake_mmimit.errors import ConfigError, ScenarioError
 from drake_mmimit.geometry import X_WEye, intrinsics, keyboard_centre
 from drake_mmimit.imitation.demonstration import TEACHER_MAX_SPEED_M_S, teacher_speeds, tempo_schedule
 from drake_mmimit.kinematics import project
-from drake_mmimit.melody import MelodyNote, check_tempo, parse_melody
+from drake_mmimit.melody import MelodyNote, check_tempo, check_tempo_changes, fastest_tempo, parse_melody
 from drake_mmimit.perception.marker import MarkerConfig
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig
 from drake_mmimit.plumbing import RENDERER_NAME
@@ -507,6 +507,11 @@ class DemonstrationConfig:
     timing_jitter: float = 0.1
     target_jitter_m: float = 0.002
     tempo_bpm: float = 0.0
+    # The piece's tempo map after its first tempo (a MIDI file's): [beat, bpm] pairs, beats
+    # counted from the first note's onset, from which on the piece goes at bpm. Each note lasts
+    # its beats under the map; what one value must serve (the press and move times, the beat
+    # tolerance, the controllers' pace) takes the fastest tempo. Empty: tempo_bpm throughout.
+    tempo_changes: list[list[float]] = field(default_factory=list)
     tempo_press_beats: float = 0.15
     tempo_move_beats: float = 0.35
     tempo_clearance_m: float = 0.01
@@ -516,6 +521,11 @@ class DemonstrationConfig:
     def unit(self) -> str:
         """What a note's value counts: "seconds" (the paper's slow task) or "beats"."""
         return "beats" if self.tempo_bpm > 0 else "seconds"
+
+    @property
+    def fastest_tempo_bpm(self) -> float:
+        """The piece's fastest tempo (``tempo_bpm`` without a tempo map; 0: the slow task)."""
+        return fastest_tempo(self.tempo_bpm, self.tempo_changes)
 
     def melody(self) -> list[MelodyNote]:
         """``keys`` as notes and rests (:func:`~drake_mmimit.melody.parse_melody`)."""
@@ -547,6 +557,9 @@ class DemonstrationConfig:
     def validate(self, prefix: str = "demonstration.") -> None:
         if self.tempo_bpm != 0:
             check_tempo(f"{prefix}tempo_bpm", self.tempo_bpm)
+        if self.tempo_changes and self.tempo_bpm <= 0:
+            _fail(prefix, "tempo_changes", "none for the paper's slow task (tempo_bpm 0)", self.tempo_changes)
+        check_tempo_changes(f"{prefix}tempo_changes", self.tempo_changes)
         self.melody()  # one line naming a bad note (or an empty melody)
         for name in ("move_s", "press_s", "hold_s", "lead_in_s", "record_start_s"):
             if not 0 <= getattr(self, name) <= MAX_PIECE_S:
@@ -582,7 +595,8 @@ class DemonstrationConfig:
                     "tempo_bpm",
                     f"a tempo at which the teacher's finger moves at most {TEACHER_MAX_SPEED_M_S:g} m/s "
                     f"(its {fastest} would take {speeds[fastest]:.1f} m/s: at most "
-                    f"{self.tempo_bpm * TEACHER_MAX_SPEED_M_S / speeds[fastest]:.0f} beats a minute)",
+                    f"{self.fastest_tempo_bpm * TEACHER_MAX_SPEED_M_S / speeds[fastest]:.0f} beats a minute"
+                    f"{' at its fastest' if self.tempo_changes else ''})",
                     self.tempo_bpm,
                 )
         if not 0 <= self.timing_jitter < 0.5:

@@ -28,7 +28,7 @@ from drake_mmimit.bounds import MAX_TEMPO_BPM
 from drake_mmimit.errors import DatasetError, InputFileError
 from drake_mmimit.io import write_atomic
 from drake_mmimit.layout import NOTE_NAMES, key_layout
-from drake_mmimit.melody import TimedNote, articulation_s, timed_notes
+from drake_mmimit.melody import TimedNote, articulation_s, fastest_tempo, timed_notes
 from drake_mmimit.npz import NpzFields, flags, json_mapping, number, numbers, strings, text, whole_number
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig, track_video
 from drake_mmimit.score import NoteSpan
@@ -54,7 +54,8 @@ class Demonstration:
     (T,) its depth from the eye, normalised like the dataset's ``fingertip_depth`` block
     (optional; valid where ``fingertip_valid`` is). ``tempo_bpm``: the piece's tempo, beats a
     minute (0: the paper's slow task, or not known): what the score's beat tolerance and the
-    written MIDI files read.
+    written MIDI files read; ``tempo_changes``: the piece's later tempi as (s on the samples'
+    clock, beats a minute) pairs, when it follows a tempo map (empty: one tempo).
     """
 
     times: np.ndarray
@@ -71,6 +72,7 @@ class Demonstration:
     fingertip_valid: np.ndarray | None = None
     fingertip_depth: np.ndarray | None = None
     tempo_bpm: float = 0.0
+    tempo_changes: list[tuple[float, float]] = field(default_factory=list)
 
     def __post_init__(self):
         self.times = np.asarray(self.times, float)
@@ -85,6 +87,7 @@ class Demonstration:
         self.vision = np.asarray(self.vision, float)
         self.touch = np.asarray(self.touch, float)
         self.notes = [str(n) for n in self.notes]
+        self.tempo_changes = [(float(t), float(bpm)) for t, bpm in self.tempo_changes]
         T = self.times.shape[0] if self.times.ndim == 1 else -1
         if self.vision_valid is None:
             self.vision_valid = np.ones(max(T, 0), bool)
@@ -140,6 +143,17 @@ class Demonstration:
             raise DatasetError(f"rate_hz: expected > 0, got {self.rate_hz!r}")
         if not (np.isfinite(self.tempo_bpm) and 0 <= self.tempo_bpm <= MAX_TEMPO_BPM):
             raise DatasetError(f"tempo_bpm: expected beats a minute in [0, {MAX_TEMPO_BPM:g}], got {self.tempo_bpm!r}")
+        times = [t for t, _ in self.tempo_changes]
+        if self.tempo_changes and (
+            self.tempo_bpm <= 0
+            or not all(np.isfinite(times))
+            or np.any(np.diff(times) <= 0)
+            or not all(0 < bpm <= MAX_TEMPO_BPM for _, bpm in self.tempo_changes)
+        ):
+            raise DatasetError(
+                f"tempo_changes: expected (s, bpm) pairs at increasing times, each tempo in (0, {MAX_TEMPO_BPM:g}], "
+                f"beside a tempo_bpm > 0, got {self.tempo_changes[:3]!r}"
+            )
 
     def _presses_from_touch(self) -> list[NoteSpan]:
         """One press per run of touch = 1 (from its first sample to the sample after its
@@ -168,6 +182,25 @@ class Demonstration:
         the references (:meth:`reference`) and the imitation's result count time."""
         t0 = float(self.times[self.first_valid()])
         return [NoteSpan(e.key, e.on - t0, e.off - t0) for e in self.key_events]
+
+    @property
+    def fastest_tempo_bpm(self) -> float:
+        """The piece's fastest tempo (beats a minute; 0 for the paper's slow task): what a
+        controller's setting at a tempo, which must serve the whole piece, is made for."""
+        return max([self.tempo_bpm, *(bpm for _, bpm in self.tempo_changes)])
+
+    def tempo_map(self) -> list[tuple[float, float]]:
+        """The tempo map on the imitation's clock (0 at the first valid sample, as
+        :meth:`presses`): (s, beats a minute) pairs, the first at 0 s (the tempo then), the
+        rest when it changes; 120 (MIDI's default) for the paper's slow task."""
+        t0 = float(self.times[self.first_valid()])
+        tempo, later = (self.tempo_bpm or 120.0), []
+        for t, bpm in self.tempo_changes:
+            if t - t0 <= 0:
+                tempo = bpm
+            else:
+                later.append((t - t0, bpm))
+        return [(0.0, tempo), *later]
 
     def check_against(self, modalities: dict[str, int], normalisation: dict[str, dict]) -> None:
         """Refuses (one line) a dataset whose modalities or normalisation differ from this
@@ -247,6 +280,9 @@ class Demonstration:
             "normalisation_json": np.array(json.dumps(self.normalisation, sort_keys=True)),
             "provenance_json": np.array(json.dumps(self.provenance, sort_keys=True)),
         }
+        if self.tempo_changes:  # only then, so that a one-tempo piece's file is as it always was
+            arrays["tempo_change_s"] = np.array([t for t, _ in self.tempo_changes], float)
+            arrays["tempo_change_bpm"] = np.array([bpm for _, bpm in self.tempo_changes], float)
         if self.orientation is not None:
             arrays["orientation"] = self.orientation
         if self.fingertip is not None:
@@ -270,6 +306,12 @@ class Demonstration:
         if version != SCHEMA_VERSION:
             why = " (written before key events were recorded: record it again)" if version == 1 else ""
             raise DatasetError(f.where + f"schema_version: expected {SCHEMA_VERSION}, got {version}{why}")
+        changes = []
+        if "tempo_change_s" in f:  # written before tempo maps were followed: one tempo
+            at, bpm = f.read("tempo_change_s", numbers), f.read("tempo_change_bpm", numbers)
+            if len(at) != len(bpm):
+                raise DatasetError(f.where + "tempo_change_s/tempo_change_bpm: expected one of each per change")
+            changes = list(zip(at.tolist(), bpm.tolist(), strict=True))
         names = f.read("key_names", strings)
         on, off = f.read("key_on_s", numbers), f.read("key_off_s", numbers)
         if not len(names) == len(on) == len(off):
@@ -290,6 +332,7 @@ class Demonstration:
                 fingertip_valid=f.read("fingertip_valid", flags) if "fingertip" in f else None,
                 fingertip_depth=f.read("fingertip_depth", numbers) if "fingertip_depth" in f else None,
                 tempo_bpm=f.read("tempo_bpm", number) if "tempo_bpm" in f else 0.0,  # before #27: none
+                tempo_changes=changes,
             )
         except DatasetError as e:
             raise f.error(e) from None
@@ -430,6 +473,9 @@ class TempoSchedule:
     press_s: float
     move_s: float
     notes: list[TimedNote]
+    #: When the tempo changes (s on the path's clock) and to what (beats a minute): the
+    #: piece's tempo map as it was played, for the MIDI files written of it.
+    tempo_changes_s: tuple[tuple[float, float], ...] = ()
 
     @property
     def end_s(self) -> float:
@@ -439,27 +485,48 @@ class TempoSchedule:
 
 
 def tempo_schedule(config, rng: np.random.Generator | None = None) -> TempoSchedule:
-    """The teacher's timing at ``config.tempo_bpm`` (issue #27).
+    """The teacher's timing at ``config.tempo_bpm`` (issue #27), and under its tempo map
+    (``config.tempo_changes``: (beat, bpm) pairs) when it has one.
 
     The hand waits ``lead_in_s``, comes over the first key in ``move_s`` (the slow approach,
     from rest) and presses it in the press time: the first beat. Each note is then pressed on
     its beat and held for its value less the lift, the move to the next key and that key's
     press (``tempo_press_beats`` and ``tempo_move_beats`` of a beat each, of the shortest note
-    when it is shorter: :func:`~drake_mmimit.melody.articulation_s`). With ``rng`` the wait,
-    the approach and each note's length vary by up to ``timing_jitter`` of it."""
+    when it is shorter: :func:`~drake_mmimit.melody.articulation_s`; under a tempo map, of a
+    beat at its fastest tempo, as one finger's stroke must serve the whole piece). Each note
+    lasts its beats under the tempo map. With ``rng`` the wait, the approach and each note's
+    length vary by up to ``timing_jitter`` of it."""
     notes = config.melody()
-    press_s, move_s = articulation_s(notes, config.tempo_bpm, config.tempo_press_beats, config.tempo_move_beats)
+    changes = [tuple(c) for c in config.tempo_changes]
+    fastest = fastest_tempo(config.tempo_bpm, changes)
+    press_s, move_s = articulation_s(notes, fastest, config.tempo_press_beats, config.tempo_move_beats)
 
     def varied(seconds: float) -> float:
         return seconds if rng is None else seconds * rng.uniform(1 - config.timing_jitter, 1 + config.timing_jitter)
 
     lead_in, approach = varied(config.lead_in_s), varied(config.move_s)
     timed, t = [], lead_in + approach + press_s
-    for n in timed_notes(notes, config.tempo_bpm, 0.0):
+    for n in timed_notes(notes, config.tempo_bpm, 0.0, changes):
         value = varied(n.value_s)
         timed.append(TimedNote(n.key, t, value))
         t += value
-    return TempoSchedule(lead_in, approach, press_s, move_s, timed)
+    return TempoSchedule(lead_in, approach, press_s, move_s, timed, _change_times(notes, timed, changes))
+
+
+def _change_times(notes: list, timed: list[TimedNote], changes: list[tuple[float, float]]) -> tuple:
+    """When each tempo change of ``changes`` ((beat, bpm)) comes in the teacher's playing of
+    ``timed`` (s): within the note it falls in, in proportion to that note's beats."""
+    out, beat = [], 0.0
+    spans = []
+    for note, played in zip(notes, timed, strict=True):
+        beats = 1.0 if note.value is None else note.value
+        spans.append((beat, beats, played))
+        beat += beats
+    for at, bpm in changes:
+        start, beats, played = next(((b, n, p) for b, n, p in spans if at < b + n - 1e-9), spans[-1])
+        fraction = (at - start) / beats
+        out.append((played.beat_s + fraction * played.value_s, float(bpm)))
+    return tuple(out)
 
 
 def _path_at_tempo(config, pad_home, X_WKeyboard, rng) -> tuple[np.ndarray, np.ndarray]:
