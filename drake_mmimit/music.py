@@ -15,13 +15,18 @@ MIDI and as sound. No pydrake.
 
 from __future__ import annotations
 
+import bisect
+import heapq
 import io
+import itertools
 import math
+import warnings
 import wave
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import mido
 import numpy as np
 import pretty_midi
 
@@ -52,22 +57,73 @@ def midi_number(note: str) -> int:
     return C4_MIDI + NOTE_NAMES.index(note)
 
 
+#: The readings of a track (``--line``): "strict", one note at a time or refused (a chord
+#: names the one that would play it); "top", the highest note sounding at each onset (the
+#: "skyline" that music-information retrieval uses for a melody: Uitdenbogerd and Zobel,
+#: 1999); "bottom", the lowest (a bass line).
+LINES = ("strict", "top", "bottom")
+#: An earlier note still sounding this long (beats) after an onset is held over it (a melody
+#: note over its accompaniment's later notes); a shorter overlap is a legato join into the
+#: next note, as a pianist's line has.
+HELD_BEATS = REST_BEATS
+#: The meta events pretty_midi reads from track 0 only (and warns about elsewhere): a
+#: sequencer may write them on the note track, so they are moved to track 0 before reading.
+CONDUCTOR_EVENTS = ("set_tempo", "time_signature", "key_signature")
+
+
 @dataclass(frozen=True)
 class MidiPiece:
     """A MIDI file's line as the teacher's piece: ``tokens`` (melody tokens, values in beats),
-    ``tempo_bpm`` (the file's first tempo), the ``track`` read, where it came from, and how many
-    tempo changes it has after the first (not followed)."""
+    ``tempo_bpm`` (the tempo at its first note) and ``tempo_changes`` (the tempo map after it:
+    [beat, bpm] pairs, beats from the first note, as ``demonstration.tempo_changes`` takes),
+    the ``track`` read, where it came from, the reading (``line``, :data:`LINES`) and how many
+    of the track's notes it left out (``dropped``)."""
 
     tokens: list[str]
     tempo_bpm: float
     track: int
     source: str
-    tempo_changes: int
+    tempo_changes: list[list[float]] = field(default_factory=list)
+    line: str = "strict"
+    dropped: int = 0
 
     def describe(self) -> str:
         notes = sum(not t.startswith("R") for t in self.tokens)
-        later = f" (its {self.tempo_changes} later tempo changes not followed)" if self.tempo_changes else ""
-        return f"{self.source} track {self.track}: {notes} notes at {self.tempo_bpm:g} beats a minute{later}"
+        tempi = f"{self.tempo_bpm:g} beats a minute"
+        if len(self.tempo_changes) > 3:
+            everything = [self.tempo_bpm, *(bpm for _, bpm in self.tempo_changes)]
+            tempi = f"{min(everything):g} to {max(everything):g} beats a minute ({len(self.tempo_changes)} changes)"
+        elif self.tempo_changes:
+            tempi += "".join(f", {bpm:g} from beat {beat:g}" for beat, bpm in self.tempo_changes)
+        reading = f" (--line {self.line})" if self.line != "strict" else ""
+        what = "accompaniment notes under the melody" if self.line == "top" else "notes above the bass line"
+        dropped = f"; {self.dropped} {what} dropped" if self.dropped else ""
+        return f"{self.source} track {self.track}{reading}: {notes} notes at {tempi}{dropped}"
+
+
+def _conductor_on_track_0(midi: mido.MidiFile) -> mido.MidiFile:
+    """``midi`` with every tempo, time and key signature event moved to track 0, where the
+    standard (and pretty_midi) reads them: a file whose tempo is on its note track then plays
+    at that tempo, and pretty_midi has nothing to warn about."""
+    moved = []
+    for track in midi.tracks[1:]:
+        tick, pending, kept = 0, 0, mido.MidiTrack()
+        for msg in track:
+            tick += msg.time
+            if msg.is_meta and msg.type in CONDUCTOR_EVENTS:
+                moved.append(msg.copy(time=tick))
+                pending += msg.time
+            else:
+                kept.append(msg.copy(time=msg.time + pending))
+                pending = 0
+        track[:] = kept
+    if moved:
+        conductor, last = mido.MidiTrack(), 0
+        for msg in sorted(moved, key=lambda m: m.time):
+            conductor.append(msg.copy(time=msg.time - last))
+            last = msg.time
+        midi.tracks[0] = mido.merge_tracks([midi.tracks[0], conductor])
+    return midi
 
 
 def _load(path: Path) -> pretty_midi.PrettyMIDI:
@@ -83,19 +139,51 @@ def _load(path: Path) -> pretty_midi.PrettyMIDI:
     if size == 0:
         raise InputFileError(f"{where}: the file is empty: expected a standard MIDI file")
     try:
-        return pretty_midi.PrettyMIDI(str(path))
+        # What the libraries warn of is handled here (the conductor events moved to track 0) or
+        # does not change the piece; the user reads our one line, not theirs.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return pretty_midi.PrettyMIDI(mido_object=_conductor_on_track_0(mido.MidiFile(str(path))))
     except Exception as e:  # mido and pretty_midi raise many kinds for a damaged file
         reason = str(e).splitlines()[0][:120] if str(e) else type(e).__name__
         raise InputFileError(f"{where}: not a readable standard MIDI file ({reason})") from None
 
 
-def read_midi_piece(path: str | Path, track: int | None = None, transpose_octaves: int = 0) -> MidiPiece:
-    """The monophonic line of ``track`` (an index among the file's tracks that hold notes;
-    ``None``: the only one) as the teacher's piece, each note ``transpose_octaves`` octaves
-    up (down when negative). A note's value runs from its onset to the next note's (a gap of
+def _skyline(starts: list[float], ends: list[float], pitches: list[int], top: bool) -> list[int]:
+    """The indices of the notes of one line (``starts`` ordered): at each onset (notes within
+    :data:`CHORD_BEATS` of it), the highest note starting there (``top``; else the lowest),
+    unless an earlier note higher (lower) still sounds :data:`HELD_BEATS` past it."""
+    sign = -1 if top else 1  # the heap's first is the highest (top) or the lowest note
+    held: list[tuple[int, float]] = []
+    line, i = [], 0
+    while i < len(starts):
+        onset, group = starts[i], []
+        while i < len(starts) and starts[i] - onset < CHORD_BEATS:
+            group.append(i)
+            i += 1
+        # Ordered by pitch: a note that has stopped sounding leaves once it would be the one compared.
+        while held and held[0][1] <= onset + HELD_BEATS:
+            heapq.heappop(held)
+        best = min(group, key=lambda k: sign * pitches[k])
+        if not held or sign * pitches[best] <= held[0][0]:
+            line.append(best)
+        for k in group:
+            heapq.heappush(held, (sign * pitches[k], ends[k]))
+    return line
+
+
+def read_midi_piece(
+    path: str | Path, track: int | None = None, transpose_octaves: int = 0, line: str = "strict"
+) -> MidiPiece:
+    """The line of ``track`` (an index among the file's tracks that hold notes; ``None``: the
+    only one), read as ``line`` says (:data:`LINES`), as the teacher's piece, each note
+    ``transpose_octaves`` octaves up (down when negative), timed by the file's tempo map (every
+    tempo event, on any track). A note's value runs from its onset to the next note's (a gap of
     :data:`REST_BEATS` or more is a rest); the silence before the first note is dropped."""
     path = Path(path)
     where = f"--midi {path}"
+    if line not in LINES:
+        raise InputFileError(f"--line {line}: expected one of {', '.join(LINES)}")
     midi = _load(path)
     tracks = [k for k, inst in enumerate(midi.instruments) if inst.notes and not inst.is_drum]
     if not tracks:
@@ -108,7 +196,7 @@ def read_midi_piece(path: str | Path, track: int | None = None, transpose_octave
     if not 0 <= track < len(tracks):
         raise InputFileError(f"{where}: --midi-track {track}: expected one of the tracks with notes ({listing})")
     notes = sorted(midi.instruments[tracks[track]].notes, key=lambda n: (n.start, n.pitch))
-    if len(notes) > MAX_NOTES:
+    if line == "strict" and len(notes) > MAX_NOTES:
         raise InputFileError(f"{where}: track {track} holds {len(notes)} notes: expected at most {MAX_NOTES}")
     resolution = float(midi.resolution)
 
@@ -117,9 +205,31 @@ def read_midi_piece(path: str | Path, track: int | None = None, transpose_octave
 
     starts = [beats(n.start) for n in notes]
     ends = [max(beats(n.end), s + 1.0 / GRID) for n, s in zip(notes, starts, strict=True)]
+    everything = len(notes)
+    if line != "strict":
+        kept = _skyline(starts, ends, [n.pitch for n in notes], top=line == "top")
+        if len(kept) > MAX_NOTES:
+            raise InputFileError(
+                f"{where}: track {track}'s --line {line} holds {len(kept)} notes: expected at most {MAX_NOTES}"
+            )
+        notes, starts, ends = [notes[k] for k in kept], [starts[k] for k in kept], [ends[k] for k in kept]
     low, high = C4_MIDI, C4_MIDI + len(NOTE_NAMES) - 1
     shift = 12 * int(transpose_octaves)
     pitches = [n.pitch + shift for n in notes]
+    # A chord first: a piano part's accompaniment is often outside the octave, and the reading
+    # that plays its melody is then what the user needs to hear of, not a transposition.
+    for i in range(len(notes) - 1):
+        if starts[i + 1] - starts[i] < CHORD_BEATS:
+            struck = [
+                pretty_midi.note_number_to_name(p)
+                for p, s in zip(pitches, starts, strict=True)
+                if 0 <= s - starts[i] < CHORD_BEATS
+            ]
+            raise InputFileError(
+                f"{where}: track {track} has a chord at {notes[i].start:.2f} s ({struck[0]} with "
+                f"{' and '.join(struck[1:])}): expected one note at a time (a monophonic line), or --line top to play "
+                "its highest notes (a melody over its accompaniment)"
+            )
     for n, p in zip(notes, pitches, strict=True):
         if not low <= p <= high:
             lo, hi = min(pitches) - shift, max(pitches) - shift
@@ -134,12 +244,6 @@ def read_midi_piece(path: str | Path, track: int | None = None, transpose_octave
         name = NOTE_NAMES[p - low]
         if i + 1 < len(notes):
             following = starts[i + 1]
-            if following - s < CHORD_BEATS:
-                other = NOTE_NAMES[pitches[i + 1] - low] if low <= pitches[i + 1] <= high else pitches[i + 1]
-                raise InputFileError(
-                    f"{where}: track {track} has a chord at {notes[i].start:.2f} s ({name} with {other}): expected one "
-                    "note at a time (a monophonic line)"
-                )
             gap = following - min(e, following)
             if gap >= REST_BEATS:
                 tokens += [f"{name}:{e - s:g}", f"R:{gap:g}"]
@@ -147,10 +251,25 @@ def read_midi_piece(path: str | Path, track: int | None = None, transpose_octave
                 tokens.append(f"{name}:{following - s:g}")
         else:
             tokens.append(f"{name}:{e - s:g}")
-    tempo_times, tempi = midi.get_tempo_changes()
-    tempo = float(tempi[0]) if len(tempi) else 120.0
-    changes = int(np.sum(np.abs(np.diff(tempi)) > 1e-6)) if len(tempi) > 1 else 0
-    return MidiPiece(tokens, round(tempo, 6), track, str(path), changes)
+    tempo, changes = _tempo_map(midi, beats, starts[0], ends[-1])
+    return MidiPiece(tokens, tempo, track, str(path), changes, line, everything - len(notes))
+
+
+def _tempo_map(midi: pretty_midi.PrettyMIDI, beats, first: float, last: float) -> tuple[float, list[list[float]]]:
+    """The tempo at the line's first note (beat ``first`` of the file) and its changes after it
+    and before ``last`` as [beat from the first note, bpm] pairs (a change to the tempo already
+    playing is none); 120, MIDI's default, for a file that sets none."""
+    times, tempi = midi.get_tempo_changes()
+    tempo, changes = 120.0, []
+    for t, bpm in zip(times, tempi, strict=True):
+        at = beats(float(t)) - first
+        current = changes[-1][1] if changes else tempo
+        if at <= 0:
+            tempo = round(float(bpm), 6)  # as the file's one tempo always was
+        elif at < last - first and round(float(bpm), 4) != current:
+            # 4 decimals undo the file's whole microseconds a beat (90 a minute is stored as 666667 us: 89.99996)
+            changes.append([at, round(float(bpm), 4)])
+    return tempo, changes
 
 
 def read_midi_notes(data: bytes | str | Path) -> list[NoteSpan]:
@@ -171,19 +290,46 @@ def _finite(spans: Sequence[NoteSpan], t_end: float) -> list[NoteSpan]:
     return [NoteSpan(s.key, max(s.on, 0.0), min(s.off, t_end)) for s in spans if 0 <= s.on < t_end]
 
 
-def midi_bytes(spans: Sequence[NoteSpan], t_end: float, tempo_bpm: float = 120.0, name: str = "piano") -> bytes:
+def midi_bytes(
+    spans: Sequence[NoteSpan],
+    t_end: float,
+    tempo_bpm: float = 120.0,
+    name: str = "piano",
+    tempo_changes: Sequence[tuple[float, float]] = (),
+) -> bytes:
     """A standard MIDI file of ``spans`` (key, on, off in s; a note never released ends at
-    ``t_end``), one piano track named ``name``, at ``tempo_bpm`` (what a score editor shows;
-    the notes' times in seconds are kept whatever it is)."""
-    midi = pretty_midi.PrettyMIDI(resolution=960, initial_tempo=float(tempo_bpm))  # ticks of 1 ms or less
-    track = pretty_midi.Instrument(program=0, name=name)
+    ``t_end``), one piano track named ``name`` after a conductor track with the tempo map: at
+    ``tempo_bpm`` from 0 s, and from each (s, bpm) of ``tempo_changes`` on at that bpm (the
+    tempo map the piece was played at, so that a sequencer shows its bars; the notes' times in
+    seconds are kept whatever it is). Written with mido, ticks of 1 ms or less."""
+    ticks_per_beat = 960
+    edges = [(0.0, float(tempo_bpm)), *((float(t), float(bpm)) for t, bpm in tempo_changes if t > 0)]
+    first_tick = [0]
+    for (t0, bpm), (t1, _) in itertools.pairwise(edges):
+        first_tick.append(first_tick[-1] + mido.second2tick(t1 - t0, ticks_per_beat, mido.bpm2tempo(bpm)))
+
+    def tick(t: float) -> int:
+        k = max(bisect.bisect_right([e[0] for e in edges], t) - 1, 0)
+        return first_tick[k] + mido.second2tick(t - edges[k][0], ticks_per_beat, mido.bpm2tempo(edges[k][1]))
+
+    conductor = [
+        (first_tick[k], 0, mido.MetaMessage("set_tempo", tempo=mido.bpm2tempo(bpm))) for k, (_, bpm) in enumerate(edges)
+    ]
+    events = [(0, 0, mido.MetaMessage("track_name", name=name)), (0, 0, mido.Message("program_change", program=0))]
     for s in _finite(spans, t_end):
-        track.notes.append(
-            pretty_midi.Note(velocity=80, pitch=midi_number(s.key), start=s.on, end=max(s.off, s.on + 1e-3))
-        )
-    midi.instruments.append(track)
+        pitch = midi_number(s.key)
+        # At one tick a note-off goes first: a key struck again at once must not be cut by its old release.
+        events.append((tick(s.on), 2, mido.Message("note_on", note=pitch, velocity=80)))
+        events.append((tick(max(s.off, s.on + 1e-3)), 1, mido.Message("note_off", note=pitch, velocity=0)))
+    midi = mido.MidiFile(type=1, ticks_per_beat=ticks_per_beat)
+    for timed in (conductor, events):
+        track, last = mido.MidiTrack(), 0
+        for at, _, msg in sorted(timed, key=lambda e: (e[0], e[1])):
+            track.append(msg.copy(time=at - last))
+            last = at
+        midi.tracks.append(track)
     buffer = io.BytesIO()
-    midi.write(buffer)
+    midi.save(file=buffer)
     return buffer.getvalue()
 
 
