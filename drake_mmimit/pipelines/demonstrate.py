@@ -21,7 +21,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.geometry import X_WKeyboard
-from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path
+from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path, tempo_schedule
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import NoteEvent, notes_played
 from drake_mmimit.logs import PortLog
@@ -29,7 +29,7 @@ from drake_mmimit.music import midi_bytes, wav_bytes
 from drake_mmimit.naming import add_named, check_prefix, prefixed
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import TEACHER_INSTANCE
-from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, at_piece_rate
+from drake_mmimit.scenario import DemonstrationConfig, DumpScenario, LoadScenario, Scenario, at_piece_rate
 from drake_mmimit.score import spans_from_events
 from drake_mmimit.scripted import pad_position
 from drake_mmimit.seeding import rng_for
@@ -108,6 +108,7 @@ def _recorded(scenario: Scenario, logged: dict, events) -> Demonstration:
         # The teacher's presses as the keyboard heard them, on the samples' clock.
         key_events=spans_from_events(events, t_end=float(times[-1]), t0=float(times[0])),
         tempo_bpm=demo.tempo_bpm,
+        tempo_changes=_tempo_changes_s(demo, float(times[0])),
         provenance={
             "source": "simulation",
             "seed": scenario.random_seed,
@@ -115,6 +116,14 @@ def _recorded(scenario: Scenario, logged: dict, events) -> Demonstration:
             "scenario_yaml": DumpScenario(scenario),
         },
     )
+
+
+def _tempo_changes_s(demo: DemonstrationConfig, t0: float) -> list[tuple[float, float]]:
+    """The piece's tempo changes as the teacher played them, on the samples' clock (0 at
+    ``t0``): for the MIDI files written of it (a varying teacher's are where it meant them)."""
+    if demo.tempo_bpm <= 0 or not demo.tempo_changes:
+        return []
+    return [(t - t0, bpm) for t, bpm in tempo_schedule(demo).tempo_changes_s]
 
 
 @dataclass
@@ -269,7 +278,9 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
         "demonstration": str(d.save(out / "demonstration.npz")),
         # The teacher's presses as the keyboard heard them, as MIDI and sound (#27).
         "teacher_midi": str(
-            write_bytes_atomic(out / "teacher.mid", midi_bytes(d.key_events, t_end, d.tempo_bpm or 120.0, "teacher"))
+            write_bytes_atomic(
+                out / "teacher.mid", midi_bytes(d.key_events, t_end, d.tempo_bpm or 120.0, "teacher", d.tempo_changes)
+            )
         ),
         "sound": str(write_bytes_atomic(out / "teacher.wav", wav_bytes([d.key_events], t_end))),
         "eye_video": str(write_video_atomic(out / "demonstration_eye.mp4", frames, fps)),
@@ -283,6 +294,7 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
         "seconds": float(d.times[-1]),
         "notes": d.notes,
         "tempo_bpm": d.tempo_bpm,
+        "tempo_changes": [[round(t, 3), bpm] for t, bpm in d.tempo_changes],
         "key_events": [{"key": e.key, "on_s": round(e.on, 3), "off_s": round(e.off, 3)} for e in d.key_events],
         "touch_samples_on": int(d.touch.sum()),
         "vision_valid_fraction": float(d.vision_valid.mean()),

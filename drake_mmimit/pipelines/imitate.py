@@ -105,6 +105,8 @@ class ImitationResult:
     tolerance_s: float = DEFAULT_TOLERANCE_S
     beat_tolerance_s: float = DEFAULT_BEAT_TOLERANCE_S
     tempo_bpm: float = 0.0  # the piece's (0: the paper's slow task), for the MIDI files
+    # The piece's later tempi (s on the imitation's clock, bpm) when it follows a tempo map.
+    tempo_changes: list[tuple[float, float]] = field(default_factory=list)
     press_forces: dict = field(default_factory=dict)
     # (T,) whether the robot's fingertip marker was seen at each control tick (else carried).
     fingertip_seen: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
@@ -208,6 +210,7 @@ class ImitationResult:
             "note_f1_onset": score.notes_onset.f1,
             "note_f1_onset_offset": score.notes_onset_offset.f1,
             "tempo_bpm": self.tempo_bpm,
+            "tempo_changes": [[round(t, 3), bpm] for t, bpm in self.tempo_changes],
             "strict": {**score.to_dict(), "other_contact": contact},
             "verdict": f"{score.verdict()}; {contact['said']}",
             "press_forces": self.press_forces,
@@ -299,7 +302,7 @@ def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[s
         return {}
     d = copy.deepcopy(scenario.demonstration)
     d.tempo_bpm = demonstration.tempo_bpm
-    press_s = d.tempo_press_beats * 60.0 / demonstration.tempo_bpm
+    press_s = d.tempo_press_beats * 60.0 / demonstration.fastest_tempo_bpm
     return {
         "clearance_m": d.tempo_clearance_m,
         "max_descent_m_s": (d.tempo_clearance_m + d.press_depth_m) / press_s,
@@ -317,7 +320,9 @@ def press_at_tempo(settings: ImitationConfig, scenario: Scenario, demonstration:
     peak presses up to 10 N; the descent at a third of the pace: 8/75, 7.4 N."""
     d = scenario.demonstration
     pace_mm_s = (
-        1000.0 * (d.tempo_clearance_m + d.press_depth_m) / (d.tempo_press_beats * 60.0 / demonstration.tempo_bpm)
+        1000.0
+        * (d.tempo_clearance_m + d.press_depth_m)
+        / (d.tempo_press_beats * 60.0 / demonstration.fastest_tempo_bpm)
     )
     out = copy.deepcopy(settings)
     press = out.search.press
@@ -592,8 +597,9 @@ def _result(
         blind_eye=blind_eye_errors(logged, (cam.width, cam.height)) if imitation.blind_eye is not None else None,
         wall_seconds=wall_seconds,
         tolerance_s=scenario.imitation.score_tolerance_s,
-        beat_tolerance_s=beat_tolerance_at(demonstration.tempo_bpm, scenario.imitation.beat_tolerance_s),
+        beat_tolerance_s=beat_tolerance_at(demonstration.fastest_tempo_bpm, scenario.imitation.beat_tolerance_s),
         tempo_bpm=demonstration.tempo_bpm,
+        tempo_changes=demonstration.tempo_map()[1:] if demonstration.tempo_changes else [],
         fingertip_seen=logged["fingertip_seen"][:, 0] > 0.5,
         probing=(
             np.diff(np.r_[0.0, logged["learning_ticks"][:, 0]]) > 0
@@ -728,15 +734,17 @@ def write_performance(result: ImitationResult, out: Path) -> dict[str, str]:
     """The run as music (issue #27): teacher.mid (the teacher's presses as the keyboard heard
     them), robot.mid (the robot's notes as they sounded, from the keyboard's events) and
     performance.wav (both as sound, teacher left and robot right, as long as the run), on the
-    imitation's clock; the MIDI files at the piece's tempo (120, MIDI's default, for the
-    paper's slow task, whose notes are timed in seconds)."""
+    imitation's clock; the MIDI files at the piece's tempo map, as the teacher played it (120,
+    MIDI's default, for the paper's slow task, whose notes are timed in seconds)."""
     t_end = float(result.times[-1])
-    tempo = result.tempo_bpm or 120.0
+    tempo, changes = result.tempo_bpm or 120.0, result.tempo_changes
     return {
         "teacher_midi": str(
-            write_bytes_atomic(out / "teacher.mid", midi_bytes(result.presses, t_end, tempo, "teacher"))
+            write_bytes_atomic(out / "teacher.mid", midi_bytes(result.presses, t_end, tempo, "teacher", changes))
         ),
-        "robot_midi": str(write_bytes_atomic(out / "robot.mid", midi_bytes(result.played, t_end, tempo, "robot"))),
+        "robot_midi": str(
+            write_bytes_atomic(out / "robot.mid", midi_bytes(result.played, t_end, tempo, "robot", changes))
+        ),
         "sound": str(write_bytes_atomic(out / "performance.wav", wav_bytes([result.presses, result.played], t_end))),
     }
 
