@@ -18,7 +18,8 @@ press), the paper's lenient success and the clean one beside it.
 
 At a tempo (``--tempo``, issue #27) every task's notes are one beat each (the teacher presses
 each on its beat) and its results go to ``OUT/<task>@<tempo>bpm/``; ``--midi FILE`` adds the
-file's line as a task of its own (``midi:<name>``, at the file's tempo unless ``--tempo``).
+file's line as a task of its own (``midi:<name>``, following the file's tempo map unless
+``--tempo``; ``--line top`` or ``bottom`` reads each file's melody or bass, ``midi:<name>#top``).
 Beside the strict score stands mir_eval's note-level F1 (onsets within 50 ms; with offsets),
 pooled over the runs by its counts.
 """
@@ -40,7 +41,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import ensure_output_dir, write_json_atomic, write_text_atomic
 from drake_mmimit.melody import MELODIES, check_tempo
-from drake_mmimit.music import read_midi_piece
+from drake_mmimit.music import LINES, read_midi_piece
 from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
 from drake_mmimit.pipelines.explore import run_exploration, write_exploration
 from drake_mmimit.pipelines.imitate import imitate
@@ -98,13 +99,16 @@ def _dataset(seed: int, n: int, folder: Path, scenario_file: str | None, first_o
 
 def _task_scenario(task: str, seed: int, scenario_file: str | None) -> Scenario:
     """The scenario of ``task``: a name of :data:`TASKS`, "scenario" (the scenario file's own
-    demonstration), "midi:<path>", each with an optional "@<tempo>bpm" (its notes a beat each)."""
+    demonstration), "midi:<path>" (with "#top" or "#bottom": that line of it, :data:`LINES`), each
+    with an optional "@<tempo>bpm" (its notes a beat each; a MIDI file's at that tempo throughout)."""
     scenario = _scenario(seed, scenario_file)
     name, _, tempo = task.partition("@")
     demo = scenario.demonstration
     if name.startswith("midi:"):
-        piece = read_midi_piece(name.removeprefix("midi:"))
+        path, _, line = name.removeprefix("midi:").partition("#")
+        piece = read_midi_piece(path, line=line or "strict")
         demo.keys, demo.tempo_bpm, demo.points = piece.tokens, piece.tempo_bpm, 0
+        demo.tempo_changes = [] if tempo else piece.tempo_changes  # at --tempo: that tempo throughout
     elif name != "scenario":  # "scenario": whatever the scenario file's demonstration says
         demo.keys = TASKS[name].split()
         demo.points = 0 if name != "paper" or tempo else demo.points
@@ -268,6 +272,7 @@ def main() -> None:
     parser.add_argument("--tasks", nargs="+", default=None, choices=[*TASKS, "scenario"], help="default: paper")
     parser.add_argument("--tempo", type=float, default=None, help="play every task at this many beats a minute")
     parser.add_argument("--midi", nargs="+", default=[], help="MIDI files whose lines are tasks too")
+    parser.add_argument("--line", choices=LINES, default="strict", help="which line of each --midi file (as the CLI)")
     parser.add_argument(
         "--variants", nargs="+", default=[*VARIANT_NAMES, *BASELINES], choices=[*VARIANT_NAMES, *BASELINES]
     )
@@ -287,9 +292,10 @@ def main() -> None:
     if args.tempo is not None:
         check_tempo("--tempo", args.tempo)
     for path in args.midi:
-        read_midi_piece(path)  # a file that cannot be played: one line, before any run
+        read_midi_piece(path, line=args.line)  # a file that cannot be played: one line, before any run
     chosen = args.tasks if args.tasks is not None else ([] if args.midi else ["paper"])
-    args.tasks = [task_label(t, args.tempo) for t in chosen + [f"midi:{m}" for m in args.midi]]
+    line = "" if args.line == "strict" else f"#{args.line}"
+    args.tasks = [task_label(t, args.tempo) for t in chosen + [f"midi:{m}{line}" for m in args.midi]]
     for task in args.tasks:  # every task's piece checked before any run (its bounds, its speeds)
         ValidateScenario(_task_scenario(task, 0, args.scenario))
     out = ensure_output_dir(args.out)

@@ -33,7 +33,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import check_output_dir, removed_if_refused
 from drake_mmimit.melody import MELODIES, parse_melody
-from drake_mmimit.music import read_midi_piece
+from drake_mmimit.music import LINES, read_midi_piece
 from drake_mmimit.pipelines.demonstrate import record_demonstration, run_demonstration, write_demonstration
 from drake_mmimit.pipelines.explore import babbling_segments, run_exploration, write_exploration
 from drake_mmimit.pipelines.imitate import imitate, write_imitation
@@ -232,16 +232,19 @@ def _print_imitation(summary: dict) -> None:
 
 def _apply_melody(scenario: Scenario, args) -> None:
     """``--melody`` or ``--midi``, and ``--tempo``: the teacher plays the piece (a shipped
-    name, notes, or a MIDI file's line at its own tempo), recorded for as long as its path
+    name, notes, or a MIDI file's line, read as ``--line`` says, at its own tempo map; at
+    ``--tempo`` throughout when given), recorded for as long as its path
     takes (N_target grows with it); refused in one line before anything runs."""
     melody, midi, tempo = (getattr(args, name, None) for name in ("melody", "midi", "tempo"))
     if melody is not None and midi is not None:
         raise ConfigError("--melody, --midi: expected one of them (the piece the teacher plays), got both")
     demo = scenario.demonstration
     if midi is not None:
-        piece = read_midi_piece(midi, args.midi_track, args.transpose_octaves)
-        print(f"the piece: {piece.describe()}" + (f", played at --tempo {tempo:g}" if tempo else ""))
-        demo.keys, demo.tempo_bpm, demo.points = piece.tokens, piece.tempo_bpm, 0
+        piece = read_midi_piece(midi, args.midi_track, args.transpose_octaves, args.line)
+        print(f"the piece: {piece.describe()}" + (f", played at --tempo {tempo:g} throughout" if tempo else ""))
+        demo.keys, demo.tempo_bpm, demo.tempo_changes, demo.points = piece.tokens, piece.tempo_bpm, [], 0
+        if tempo is None:
+            demo.tempo_changes = piece.tempo_changes
     elif melody is not None:
         notes = parse_melody(melody, "--melody", "beats" if tempo else "seconds")
         demo.keys, demo.points = [n.text() for n in notes], 0
@@ -444,7 +447,16 @@ MELODY = [
     _option(
         "--midi",
         default=None,
-        help="a MIDI file (.mid) whose monophonic line in the octave C4-C5 the teacher plays, at the file's tempo",
+        help="a MIDI file (.mid) whose line in the octave C4-C5 the teacher plays (read as --line says), "
+        "following the file's tempo map",
+    ),
+    _option(
+        "--line",
+        choices=LINES,
+        default="strict",
+        help="with --midi: which line of the track: strict, one note at a time (a chord is refused); top, the "
+        "highest note sounding at each onset (a piano part's melody over its accompaniment); bottom, the lowest "
+        "(default: strict)",
     ),
     _option(
         "--midi-track",
