@@ -5,12 +5,16 @@ import json
 import math
 import wave
 
+import numpy as np
+import pretty_midi
 import pytest
 
 from drake_mmimit.cli import main
+from drake_mmimit.imitation.demonstration import Demonstration, tempo_schedule
 from drake_mmimit.music import read_midi_notes
+from drake_mmimit.scenario import LoadScenario
 from drake_mmimit.score import NoteSpan
-from midi_files import DATA, chord_bytes, line_bytes
+from midi_files import DATA, PART, chord_bytes, events_bytes, line_bytes
 
 
 def test_piano_plays_a_midi_file_and_writes_the_performance_as_midi_and_sound_as_long_as_the_run(tmp_path, capsys):
@@ -88,3 +92,48 @@ def test_a_piece_that_cannot_be_played_is_refused_in_one_line_before_anything_ru
     err = capsys.readouterr().err.strip().splitlines()
     assert message in err[-1] and (len(err) == 1 or err[0].startswith("usage:")), err
     assert not out.exists()  # nothing left behind
+
+
+def test_a_melody_over_its_accompaniment_is_refused_by_default_in_one_line_naming_line_top(
+    tmp_path, capsys, no_simulation
+):
+    path = _midi(tmp_path, "part.mid", events_bytes(PART, ((0.0, 100.0),)))
+    for command in ("demonstrate", "piano"):
+        assert main([command, "--midi", path, "--out", str(tmp_path / command)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "has a chord at 0.00 s" in err[0] and "--line top" in err[0], err
+
+
+def test_piano_plays_a_piano_parts_melody_at_the_files_tempo_map_and_writes_it_into_its_midi(tmp_path, capsys):
+    """The tempo on the note track (where pretty_midi alone warns and reads 120), speeding up
+    from 60 to 90 at the melody's fifth note, the melody over a bass and an inner voice."""
+    data = events_bytes(PART, ((0.0, 60.0), (4.0, 90.0)), tempo_on="notes")
+    out = tmp_path / "part"
+    midi = _midi(tmp_path, "part.mid", data)
+    assert main(["piano", "--controller", "diffik", "--midi", midi, "--line", "top", "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert (
+        "part.mid track 0 (--line top): 7 notes at 60 beats a minute, 90 from beat 4; 15 accompaniment notes under "
+        "the melody dropped" in captured.out
+    )
+    assert "Warning" not in captured.out + captured.err
+    result = json.loads((out / "result.json").read_text())
+    assert result["notes_demonstrated"] == ["E4", "D4", "C4", "D4", "E4", "E4", "E4"]
+    assert result["strict"]["beat_tolerance_s"] == pytest.approx(15.0 / 90)  # a semiquaver at the fastest
+    # The teacher's beats (each key at the bottom of its press) at the file's melody's times.
+    wanted = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 4.0 + 2 / 3, 4.0 + 4 / 3])
+    recorded = Demonstration.load(out / "demonstration" / "demonstration.npz")
+    plan = tempo_schedule(LoadScenario(data=recorded.provenance["scenario_yaml"]).demonstration)
+    beats = np.array([n.beat_s for n in plan.notes])
+    assert np.abs((beats - beats[0]) - wanted).max() < 0.010
+    # As the keyboard heard them: a key the finger moved across to sounds some 60 ms after its
+    # beat (the teacher's hand lags its path after a move), a repeated key on it, at any tempo.
+    played = np.array([p[1] for p in result["series"]["teacher_presses"]])
+    assert np.abs((played - played[0]) - wanted).max() < 0.08
+    # Both MIDI files carry the tempo map they were played at: 60, then 90 from the fifth beat.
+    (change_s, bpm), *more = result["tempo_changes"]
+    assert bpm == 90.0 and not more and change_s == pytest.approx(played[4], abs=0.08)
+    for name in ("teacher.mid", "robot.mid"):
+        times, tempi = pretty_midi.PrettyMIDI(str(out / name)).get_tempo_changes()
+        assert tempi.tolist() == pytest.approx([60.0, 90.0], abs=1e-3)
+        assert times[1] == pytest.approx(change_s, abs=2e-3)
