@@ -110,6 +110,8 @@ def events_bytes(
 FILES = {
     "mary_100bpm.mid": lambda: line_bytes(MARY, 100.0),
     "three_notes_60bpm.mid": lambda: line_bytes(THREE, 60.0, lead_beats=4.0),
+    # A piano part as a sequencer writes it: its tempo on the note track, 60 then 90 from beat 4.
+    "piano_part_60_90bpm.mid": lambda: events_bytes(PART, ((0.0, 60.0), (4.0, 90.0)), tempo_on="notes"),
 }
 
 
