@@ -126,8 +126,9 @@ def test_piano_plays_a_piano_parts_melody_at_the_files_tempo_map_and_writes_it_i
     plan = tempo_schedule(LoadScenario(data=recorded.provenance["scenario_yaml"]).demonstration)
     beats = np.array([n.beat_s for n in plan.notes])
     assert np.abs((beats - beats[0]) - wanted).max() < 0.010
-    # As the keyboard heard them: a key the finger moved across to sounds some 60 ms after its
-    # beat (the teacher's hand lags its path after a move), a repeated key on it, at any tempo.
+    # As the keyboard heard them, within 80 ms: in this run the keys the finger moved across to
+    # sounded 60 ms after their beats and the re-struck E4s on theirs (the path above is exact;
+    # at one tempo, mary at 100, every key sounded 20 ms after its beat).
     played = np.array([p[1] for p in result["series"]["teacher_presses"]])
     assert np.abs((played - played[0]) - wanted).max() < 0.08
     # Both MIDI files carry the tempo map they were played at: 60, then 90 from the fifth beat.
