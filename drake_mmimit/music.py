@@ -1,13 +1,15 @@
 """Music in and out (issue #27), pure: a MIDI file as the teacher's piece, a performance as
 MIDI and as sound. No pydrake.
 
-- :func:`read_midi_piece`: a monophonic line of a MIDI file (one track, read with
-  pretty_midi) as melody tokens in beats (:mod:`drake_mmimit.melody`) at the file's tempo,
-  transposed by whole octaves when asked. Chords, notes outside the keyboard's octave, an
-  empty, oversized or corrupt file: one-line :class:`~drake_mmimit.errors.InputFileError`
+- :func:`read_midi_piece`: a line of a MIDI file (one track, read with pretty_midi after mido
+  moved every tempo event to track 0) as melody tokens in beats (:mod:`drake_mmimit.melody`)
+  and the file's tempo map, transposed by whole octaves when asked: the track's one note at a
+  time, or its melody (the highest note at each onset) or bass (:data:`LINES`). Chords, notes
+  outside the keyboard's octave, an empty, oversized or corrupt file: one-line
+  :class:`~drake_mmimit.errors.InputFileError`
   naming what and where.
 - :func:`midi_bytes`: notes (:class:`~drake_mmimit.score.NoteSpan`, the keyboard's events)
-  as a standard MIDI file, one track, the piano's program.
+  as a standard MIDI file, one track, the piano's program, at the tempo map they were played at.
 - :func:`wav_bytes`: notes as sound a user can play: each a decaying piano-like tone (a few
   harmonics, each dying away faster than the one below, released when its key comes up),
   one 16-bit channel per performance (teacher left, robot right).
