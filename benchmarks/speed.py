@@ -46,6 +46,8 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.diffik import DiffIKImitationController
 from drake_mmimit.imitation.search import RangeSearchImitation
+from drake_mmimit.imitation.servo import TeacherPace
+from drake_mmimit.imitation.servo_controller import LearnedServoController
 from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import Scenario
 from drake_mmimit.senses import ModalityNormalisation
@@ -190,6 +192,15 @@ def _controller(variant: str, n: int) -> RangeSearchImitationController:
     )
 
 
+def _servo(n: int) -> LearnedServoController:
+    """The learned servo over ``n`` synthetic columns, paced as the teacher at 60 beats a minute."""
+    pace = TeacherPace(lateral_px_s=70.0, depth_mm_s=115.0, descent_mm=18.0)
+    return LearnedServoController(
+        synthetic_dataset(n), Variant("learned_servo").search, pace, period=0.05, send_period=0.05, start=0.0,
+        held=[2], hearing_size=13,
+    )  # fmt: skip
+
+
 def update_samples(controller, context, update, repeats: int) -> np.ndarray:
     """Seconds of each of ``repeats`` calls of one discrete update callback of ``controller``."""
     state = context.get_discrete_state().Clone()
@@ -309,7 +320,7 @@ def bench_diffik(Ns=(50, 200, 1_000, 10_000), busy: bool = True) -> list[dict]:
     the fingertip; each update's median,
     p90 and max, quiet and (``busy``) with another process keeping a core busy (#21)."""
     rows = []
-    pairs = (("learned_press", "fingertip"), ("knn20_fingertip", "fingertip"))
+    pairs = (("learned_servo", "fingertip"), ("learned_press", "fingertip"), ("knn20_fingertip", "fingertip"))
     for variant, visual in pairs:
         diffik, dctx = _diffik(visual)
         # Drake's solve alone, on the same task (our target and Jacobian computed beforehand).
@@ -323,7 +334,7 @@ def bench_diffik(Ns=(50, 200, 1_000, 10_000), busy: bool = True) -> list[dict]:
             samples.append(time.perf_counter() - t)
         solve_us = 1e6 * float(np.median(samples))
         for n in Ns:
-            controller = _controller(variant, n)
+            controller = _servo(n) if variant == "learned_servo" else _controller(variant, n)
             context = _controller_with_inputs(controller, np.random.default_rng(2))
             pair = ((controller, context, controller.update), (diffik, dctx, diffik._tick))
             ours, theirs = _side_by_side(*pair)

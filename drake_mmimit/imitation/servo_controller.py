@@ -131,9 +131,10 @@ class LearnedServoController(LeafSystem):
         self._stamp = self.DeclareDiscreteState(1)
         self._counts = self.DeclareDiscreteState(3)  # neighbours, void searches, skipped ticks
         self._groups = {name: self.DeclareDiscreteState(n) for name, n in ServoState.sizes(J).items()}
+        self._group_indices = list(self._groups.values())  # in ServoState's order
         self._fingertip = np.zeros(3)
         self._reference = np.zeros(3)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, start, self._tick)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, start, self.update)
         self.DeclarePeriodicDiscreteUpdateEvent(send_period, start, self._send)
         self.DeclareStateOutputPort("velocity", self._command)
         self.DeclareStateOutputPort("command_timestamp", self._stamp)
@@ -158,7 +159,8 @@ class LearnedServoController(LeafSystem):
 
         return calc
 
-    def _tick(self, context, discrete_state) -> None:
+    def update(self, context, discrete_state) -> None:
+        """One control tick (the periodic update it declares)."""
         command = discrete_state.get_mutable_vector(self._command).get_mutable_value()
         counts = discrete_state.get_mutable_vector(self._counts).get_mutable_value()
         for port in self._valid:
@@ -172,9 +174,9 @@ class LearnedServoController(LeafSystem):
         s[2] = self._d.Eval(context)[0]
         r[:2] = self._r.Eval(context)
         r[2] = self._rd.Eval(context)[0]
-        groups = {n: discrete_state.get_mutable_vector(i).get_mutable_value() for n, i in self._groups.items()}
+        state = ServoState(*(discrete_state.get_mutable_vector(i).get_mutable_value() for i in self._group_indices))
         self.servo.step(
-            ServoState(**groups),
+            state,
             self._q.Eval(context),
             s,
             r,
