@@ -43,7 +43,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
-from drake_mmimit.layout import fingertip_marker_point, hand_centre
+from drake_mmimit.layout import fingertip_marker_point, hand_centre, key_layout
 from drake_mmimit.plumbing import ARM_URL, ConfigureParser
 from drake_mmimit.scenario import Scenario
 from drake_mmimit.scripted import pad_point_in_hand
@@ -147,6 +147,15 @@ class DiffIKPlanner:
         self.size = np.array([scenario.eye.camera.width, scenario.eye.camera.height], float)
         key_top = float(X_WKeyboard(scenario).translation()[2])  # the white keys' top (keyboard frame z = 0)
         self.pad_height = {0: key_top + clearance_m, 1: key_top - depth}
+        # The black keys' footprints (keyboard frame: x from, x to, y from, y to), whose tops
+        # stand K.BLACK_KEY_RISE above the white keys': a pad aimed over one hovers and presses
+        # that much higher.
+        self.X_KW = X_WKeyboard(scenario).inverse()
+        self.black_footprints = [
+            (k["x"] - k["length"] / 2, k["x"] + k["length"] / 2, k["y"] - k["width"] / 2, k["y"] + k["width"] / 2)
+            for k in key_layout()
+            if k["black"]
+        ]
         self.max_descent_m_s = float(max_descent_m_s)
         self.max_speed_m_s = float(max_speed_m_s)
         # The servo gain as a fraction of the error closed a period: one (the slow task's), or
@@ -188,6 +197,16 @@ class DiffIKPlanner:
         a ramp, one period at the slow task's gain (the lookahead's reference lead, #23)."""
         return self.period if self.gain_per_s is None else 1.0 / self.gain_per_s
 
+    def key_rise(self, p_W: np.ndarray) -> float:
+        """How far above the white keys' tops the top of the key under the world point p_W
+        stands (m): a black key's rise where p_W is over a black key's footprint, 0 over a
+        white key (and off the keyboard)."""
+        x, y, _ = self.X_KW.multiply(np.asarray(p_W, float))
+        for x0, x1, y0, y1 in self.black_footprints:
+            if x0 <= x <= x1 and y0 <= y <= y1:
+                return K.BLACK_KEY_RISE
+        return 0.0
+
     def pixel(self, p_W: np.ndarray) -> np.ndarray:
         """The eye's pinhole projection of the world point p_W (px)."""
         x, y, z = self.X_WC[:3, :3].T @ (p_W - self.X_WC[:3, 3])
@@ -210,7 +229,11 @@ class DiffIKPlanner:
         its target. The target: the reference pixel, moved by the tracker's offset from the
         model (the hand centre's projection less the tracked centre, so that the tracker's
         bias cancels), back-projected to the height the hand centre has when the pad is
-        above the keys (touch reference 0) or pressed into them (1), less the pad's offset."""
+        above the keys (touch reference 0) or pressed into them (1), less the pad's offset.
+        The keys' height is the key's under that target: a black key's top is
+        :data:`~drake_mmimit.icub_constants.BLACK_KEY_RISE` above the white keys', and a pad aimed
+        over one hovers and presses that much higher (aimed at the white keys' height it pressed
+        the black key into its stop)."""
         self.plant.SetPositions(self.context, q)
         world = self.plant.world_frame()
         X_WH = self.hand.CalcPoseInWorld(self.context)
@@ -220,7 +243,13 @@ class DiffIKPlanner:
         # The teacher's hand is the robot's, held at its home orientation: its centre-to-pad
         # offset is the home pose's.
         to_centre = self.home_centre_minus_pad
-        target = self.back_project(pixel, self.pad_height[int(touch_reference > 0.5)] + to_centre[2]) - to_centre
+        height = self.pad_height[int(touch_reference > 0.5)] + to_centre[2]
+        target = self.back_project(pixel, height) - to_centre
+        # Where the ray, met at a black key's height, is over that key's footprint, the pad aims at
+        # that key: its target stands the key's rise higher (a white key's target is unchanged).
+        over_black = self.back_project(pixel, height + K.BLACK_KEY_RISE) - to_centre
+        if self.key_rise(over_black):
+            target = over_black
         J = self.plant.CalcJacobianTranslationalVelocity(
             self.context, JacobianWrtVariable.kV, self.hand, self.pad_in_hand, world, world
         )

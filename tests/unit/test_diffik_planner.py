@@ -38,3 +38,35 @@ def test_pressing_asks_for_a_lower_pad_than_hovering():
     point = np.array([0.5, 0.6])
     hover, press = (dut.task(dut.home, point, point, t)[2] for t in (0.0, 1.0))
     assert hover[2] - press[2] > 0.03
+
+
+def test_over_a_black_key_the_pad_hovers_and_presses_its_rise_higher_and_over_a_white_key_as_before():
+    # The key under the target sets the keys' height: a black key's top stands its rise above the
+    # white keys' (aimed at the white keys' height, a black key was pressed into its stop).
+    from drake_mmimit import icub_constants as K
+    from drake_mmimit.geometry import X_WKeyboard
+    from drake_mmimit.layout import key_layout
+
+    scenario = Scenario()
+    clearance, depth = 0.01, 0.0095  # the baseline's at a tempo
+    dut = DiffIKPlanner(
+        scenario,
+        period=0.05,
+        constrained=[2],
+        aim="fingertip",
+        clearance_m=clearance,
+        gain_per_s=10.0,
+        press_depth_m=depth,
+    )
+    X_WK, keys = X_WKeyboard(scenario), {k["name"]: k for k in key_layout()}
+    white_top = X_WK.translation()[2]
+    assert dut.pad_height == {0: white_top + clearance, 1: white_top - depth}  # the white keys' own
+    dut.plant.SetPositions(dut.context, dut.home)
+    tracked = dut.pixel(dut.hand.CalcPoseInWorld(dut.context).multiply(dut.centre_in_hand)) / dut.size  # no bias
+    for name, x, rise in (("A#4", keys["A#4"]["x"], K.BLACK_KEY_RISE), ("F4", -0.03, 0.0), ("E4", -0.13, 0.0)):
+        for touch, height in ((0.0, rise + clearance), (1.0, rise - depth)):
+            aimed = X_WK.multiply(np.array([x, keys[name]["y"], height]))  # the pad's target on that key
+            reference = dut.pixel(aimed + dut.home_centre_minus_pad) / dut.size
+            _, _, target = dut.task(dut.home, tracked, reference, touch)
+            assert np.allclose(target, aimed, atol=1e-9), (name, touch)
+            assert dut.key_rise(target) == rise
