@@ -192,6 +192,16 @@ class DiffIKPlanner:
             return self.descent_seconds()
         return max(0.0, self.descent_seconds() - self.tracking_lag_s())
 
+    def lateral_lead_s(self) -> float:
+        """How much further ahead than the other references its visual ones are read (s, the
+        lookahead's ``visual_s``): at a tempo its touch rises' lead (:meth:`press_lead_s`), so
+        that, its press begun that much early, the pad is over the key when its descent begins, as
+        the teacher's finger is (moved across in step with the other references, the pad came
+        down while still moving, landed a few mm beside the key's point after a leap and stalled
+        short of sounding, held by the key: C4 to G4 in "Twinkle" at 60 beats a minute, in four
+        runs of five). None in the slow task, whose pad comes down long after it has arrived."""
+        return 0.0 if self.gain_per_s is None else self.press_lead_s()
+
     def tracking_lag_s(self) -> float:
         """How late its servo follows a moving target (s): 1/gain for a proportional loop on
         a ramp, one period at the slow task's gain (the lookahead's reference lead, #23)."""

@@ -32,19 +32,25 @@ MIN_TIMED_VELOCITY = np.deg2rad(2.0)
 @dataclass(frozen=True)
 class Lookahead:
     """How far ahead a controller reads its references (s): every one by ``references_s``,
-    the touch reference's rises by ``press_s`` more (see the module doc)."""
+    the touch reference's rises by ``press_s`` more (see the module doc), the visual ones (where
+    the teacher's hand is seen) by ``visual_s`` more (:func:`read_ahead`: a controller whose
+    press is led must be over its key when its descent begins)."""
 
     references_s: float = 0.0
     press_s: float = 0.0
+    visual_s: float = 0.0
 
     def __post_init__(self):
-        for name in ("references_s", "press_s"):
+        for name in ("references_s", "press_s", "visual_s"):
             value = getattr(self, name)
             if not (np.isfinite(value) and 0.0 <= value <= 10.0):
                 raise ConfigError(f"lookahead.{name}: expected a lead in [0, 10] s, got {value!r}")
 
     def to_dict(self) -> dict:
-        return {"references_s": round(self.references_s, 4), "press_s": round(self.press_s, 4)}
+        out = {"references_s": round(self.references_s, 4), "press_s": round(self.press_s, 4)}
+        if self.visual_s:  # said only when there is one: the results without it read as before
+            out["visual_s"] = round(self.visual_s, 4)
+        return out
 
 
 def response_lag_s(dataset: SensorimotorDataset) -> float:
@@ -97,6 +103,17 @@ def lead_touch_rises(
             earlier &= np.arange(len(breaks)) > previous_on[-1] + 1
         out[0, earlier] = 1.0
     return breaks, out
+
+
+def read_ahead(breaks: np.ndarray, values: np.ndarray, lead_s: float) -> np.ndarray:
+    """A zero-order-hold reference ((K+1,) breaks, (rows, K+1) values) read ``lead_s`` ahead on
+    its own breaks: at each break the value it has ``lead_s`` later (the last one held past its
+    end). With ``lead_s`` 0, the same array."""
+    if lead_s == 0.0:
+        return values
+    # A lead of whole samples lands on a break: 1 ns of slack keeps rounding from reading one short.
+    later = np.searchsorted(breaks, breaks + lead_s + 1e-9, side="right") - 1
+    return values[:, np.minimum(later, values.shape[1] - 1)]
 
 
 def aim_where_pressed(values: np.ndarray, touch: np.ndarray, touch_led: np.ndarray) -> np.ndarray:

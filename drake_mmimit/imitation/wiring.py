@@ -40,7 +40,13 @@ from drake_mmimit.imitation.inference import BlindEye, ModalityInference, StateI
 from drake_mmimit.imitation.servo import TeacherPace, teacher_pace
 from drake_mmimit.imitation.servo_controller import LearnedServoController
 from drake_mmimit.imitation.state_inference import IMAGE_FROM_POSTURE, TOUCH_FROM_SENSES, StateInferenceCore
-from drake_mmimit.imitation.timing import Lookahead, aim_where_pressed, lead_touch_rises, response_lag_s
+from drake_mmimit.imitation.timing import (
+    Lookahead,
+    aim_where_pressed,
+    lead_touch_rises,
+    read_ahead,
+    response_lag_s,
+)
 from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.logs import PortLog
 from drake_mmimit.naming import add_named, check_prefix, prefixed
@@ -148,6 +154,8 @@ def _references(
                 breaks, _, values = touch
             else:
                 breaks, values = demonstration.reference(name, start=start - lookahead.references_s)
+                if name in VISUAL:  # where the teacher's hand is seen: read further ahead, if asked
+                    values = read_ahead(breaks, values, lookahead.visual_s)
                 if touch is not None and name in VISUAL:  # a press begun early aims where the teacher's was
                     values = aim_where_pressed(values, touch[1], touch[2])
             trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, values)
@@ -278,7 +286,9 @@ def imitation_lookahead(settings: ImitationConfig, dataset, controller: LeafSyst
         # Its servo's lag (one period at the slow task's gain); the touch rises further by the
         # time its pad takes to come down from above the keys to its press.
         planner = controller.planner
-        return Lookahead(references_s=planner.tracking_lag_s(), press_s=planner.press_lead_s())
+        return Lookahead(
+            references_s=planner.tracking_lag_s(), press_s=planner.press_lead_s(), visual_s=planner.lateral_lead_s()
+        )
     if dataset is None:
         return Lookahead(references_s=im.period)
     if isinstance(controller, LearnedServoController):  # its touch rises by its own descent
