@@ -105,15 +105,24 @@ def lead_touch_rises(
     return breaks, out
 
 
-def read_ahead(breaks: np.ndarray, values: np.ndarray, lead_s: float) -> np.ndarray:
+def read_ahead(breaks: np.ndarray, values: np.ndarray, lead_s: float, touch: np.ndarray | None = None) -> np.ndarray:
     """A zero-order-hold reference ((K+1,) breaks, (rows, K+1) values) read ``lead_s`` ahead on
     its own breaks: at each break the value it has ``lead_s`` later (the last one held past its
-    end). With ``lead_s`` 0, the same array."""
+    end); with ``touch`` (a touch reference (1, K+1) on the same breaks, as read ahead) only
+    where it is 0: in a press the reference stays at its own time, where the teacher pressed
+    (read ahead, a visual reference in the press's last ``lead_s`` is the teacher's finger
+    lifting, and aimed at the press's height it pulled the pad across its key: a black key
+    released and struck again, in "black" at 60 beats a minute). With ``lead_s`` 0, the same
+    array."""
     if lead_s == 0.0:
         return values
     # A lead of whole samples lands on a break: 1 ns of slack keeps rounding from reading one short.
     later = np.searchsorted(breaks, breaks + lead_s + 1e-9, side="right") - 1
-    return values[:, np.minimum(later, values.shape[1] - 1)]
+    out = values[:, np.minimum(later, values.shape[1] - 1)]
+    if touch is not None:
+        pressed = touch[0] > 0.5
+        out[:, pressed] = values[:, pressed]
+    return out
 
 
 def aim_where_pressed(values: np.ndarray, touch: np.ndarray, touch_led: np.ndarray) -> np.ndarray:

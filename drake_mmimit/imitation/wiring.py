@@ -154,8 +154,8 @@ def _references(
                 breaks, _, values = touch
             else:
                 breaks, values = demonstration.reference(name, start=start - lookahead.references_s)
-                if name in VISUAL:  # where the teacher's hand is seen: read further ahead, if asked
-                    values = read_ahead(breaks, values, lookahead.visual_s)
+                if name in VISUAL:  # where the teacher's hand is seen: read further ahead between presses, if asked
+                    values = read_ahead(breaks, values, lookahead.visual_s, None if touch is None else touch[2])
                 if touch is not None and name in VISUAL:  # a press begun early aims where the teacher's was
                     values = aim_where_pressed(values, touch[1], touch[2])
             trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, values)
