@@ -24,6 +24,13 @@ its descent time early and aimed where the teacher pressed) is
 :mod:`drake_mmimit.imitation.timing`'s. Following the teacher's fingertip in depth as well
 (tried in #23) played F4 G4 as well but stalled short of sounding or struck twice on B4 C5 and
 D4 A4, and was taken out.
+
+The keys' height is the key's under the target: over a black key's footprint the pad hovers
+and presses the key's rise higher (aimed at the white keys' height it hovered a few mm above
+the black key and pressed it into its stop: "black" at 60 beats a minute, 0/5 note-accurate,
+notes struck twice or early). At a tempo its visual references are read ahead by its press
+lead as well between presses (:meth:`DiffIKPlanner.lateral_lead_s`), so that its pad is over
+the key when its descent begins.
 """
 
 from __future__ import annotations

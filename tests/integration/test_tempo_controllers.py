@@ -106,6 +106,7 @@ def test_the_baselines_gain_is_per_second_and_its_leads_come_from_its_own_loop()
     slow = DiffIKPlanner(scenario, 0.2, [2], aim="fingertip")
     assert slow.gain == 1.0 and slow.tracking_lag_s() == 0.2  # the slow task's, as before
     assert slow.press_lead_s() == slow.descent_seconds() == pytest.approx((0.025 + 0.0085) / 0.03)
+    assert slow.lateral_lead_s() == 0.0  # its visual references read as before
     fast = DiffIKPlanner(
         scenario,
         0.05,
@@ -121,6 +122,7 @@ def test_the_baselines_gain_is_per_second_and_its_leads_come_from_its_own_loop()
     # 19.5 mm down: 6.2 mm a tick at its fastest, then half the rest a tick, until 7 mm deep
     assert fast.descent_seconds() == pytest.approx(0.2)
     assert fast.press_lead_s() == pytest.approx(0.1)
+    assert fast.lateral_lead_s() == fast.press_lead_s()  # over the key when its led descent begins
     same_at_20hz = DiffIKPlanner(scenario, 0.025, [2], aim="fingertip", gain_per_s=10.0)
     assert same_at_20hz.gain == pytest.approx(0.25)  # a change of rate is not one of gain
 

@@ -6,7 +6,13 @@ import pytest
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
-from drake_mmimit.imitation.timing import Lookahead, aim_where_pressed, lead_touch_rises, response_lag_s
+from drake_mmimit.imitation.timing import (
+    Lookahead,
+    aim_where_pressed,
+    lead_touch_rises,
+    read_ahead,
+    response_lag_s,
+)
 
 
 def _babbled(lag: float, n: int = 40, seed: int = 0) -> SensorimotorDataset:
@@ -83,7 +89,23 @@ def test_a_press_begun_early_aims_where_the_teacher_pressed_and_elsewhere_reads_
     assert aim_where_pressed(point, touch, touch) is point  # no lead: the very same array
 
 
-@pytest.mark.parametrize("kwargs", [{"references_s": -0.1}, {"press_s": float("nan")}, {"references_s": 11.0}])
+@pytest.mark.parametrize(
+    "kwargs", [{"references_s": -0.1}, {"press_s": float("nan")}, {"references_s": 11.0}, {"visual_s": -0.05}]
+)
 def test_a_lead_out_of_its_bounds_is_refused_naming_it(kwargs):
     with pytest.raises(ConfigError, match=f"lookahead.{next(iter(kwargs))}"):
         Lookahead(**kwargs)
+
+
+def test_a_reference_read_ahead_gives_at_each_break_its_value_that_much_later_the_last_held():
+    breaks = 2.0 + 0.05 * np.arange(11)  # 20 Hz samples, as at 60 beats a minute
+    values = np.vstack([np.arange(11.0), -np.arange(11.0)])
+    dut = read_ahead(breaks, values, 0.1)  # two samples ahead
+    assert dut[0].tolist() == [2, 3, 4, 5, 6, 7, 8, 9, 10, 10, 10] and np.array_equal(dut[1], -dut[0])
+    assert read_ahead(breaks, values, 0.07)[0, 0] == 1.0  # between samples: the one in force then
+    assert read_ahead(breaks, values, 0.0) is values  # no lead: the very same array
+    touch = np.zeros((1, 11))
+    touch[0, 4:7] = 1.0  # a press: the teacher's point at its own time, not its lift read ahead
+    assert read_ahead(breaks, values, 0.1, touch)[0].tolist() == [2, 3, 4, 5, 4, 5, 6, 9, 10, 10, 10]
+    assert Lookahead(references_s=0.1).to_dict() == {"references_s": 0.1, "press_s": 0.0}  # said as before
+    assert Lookahead(visual_s=0.1).to_dict()["visual_s"] == 0.1
