@@ -25,7 +25,7 @@ its descent time early and aimed where the teacher pressed) is
 (tried in #23) played F4 G4 as well but stalled short of sounding or struck twice on B4 C5 and
 D4 A4, and was taken out.
 
-The keys' height is the key's under the target: over a black key's footprint the pad hovers
+At a tempo the keys' height is the key's under the target: over a black key's footprint the pad hovers
 and presses the key's rise higher (aimed at the white keys' height it hovered a few mm above
 the black key and pressed it into its stop: "black" at 60 beats a minute, 0/5 note-accurate,
 notes struck twice or early). At a tempo its visual references are read ahead by its press
@@ -263,10 +263,13 @@ class DiffIKPlanner:
         height = self.pad_height[int(touch_reference > 0.5)] + to_centre[2]
         target = self.back_project(pixel, height) - to_centre
         # Where the ray, met at a black key's height, is over that key's footprint, the pad aims at
-        # that key: its target stands the key's rise higher (a white key's target is unchanged).
-        over_black = self.back_project(pixel, height + K.BLACK_KEY_RISE) - to_centre
-        if self.key_rise(over_black):
-            target = over_black
+        # that key: its target stands the key's rise higher (a white key's target is unchanged). At
+        # a tempo only: the slow task's pad starts over F#4, 25 mm above the keys, and raised there
+        # it played F4 G4 differently (onsets within 50 ms of the teacher's: 3/10 -> 2/10, seeds 0-4).
+        if self.gain_per_s is not None:
+            over_black = self.back_project(pixel, height + K.BLACK_KEY_RISE) - to_centre
+            if self.key_rise(over_black):
+                target = over_black
         J = self.plant.CalcJacobianTranslationalVelocity(
             self.context, JacobianWrtVariable.kV, self.hand, self.pad_in_hand, world, world
         )

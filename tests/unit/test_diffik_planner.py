@@ -70,3 +70,13 @@ def test_over_a_black_key_the_pad_hovers_and_presses_its_rise_higher_and_over_a_
             _, _, target = dut.task(dut.home, tracked, reference, touch)
             assert np.allclose(target, aimed, atol=1e-9), (name, touch)
             assert dut.key_rise(target) == rise
+
+
+def test_the_slow_tasks_pad_keeps_the_white_keys_heights_over_a_black_key():
+    # Its pad starts over F#4, 25 mm above the keys: raised there it played F4 G4 differently.
+    dut = DiffIKPlanner(Scenario(), period=0.2, constrained=[2], aim="fingertip")
+    dut.plant.SetPositions(dut.context, dut.home)
+    X_WH = dut.hand.CalcPoseInWorld(dut.context)
+    tracked = dut.pixel(X_WH.multiply(dut.centre_in_hand)) / dut.size
+    _, _, target = dut.task(dut.home, tracked, tracked, 0.0)  # over the black key at the home pose
+    assert dut.key_rise(target) > 0 and abs(target[2] - dut.pad_height[0]) < 1e-12
