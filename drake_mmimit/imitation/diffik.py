@@ -24,6 +24,13 @@ its descent time early and aimed where the teacher pressed) is
 :mod:`drake_mmimit.imitation.timing`'s. Following the teacher's fingertip in depth as well
 (tried in #23) played F4 G4 as well but stalled short of sounding or struck twice on B4 C5 and
 D4 A4, and was taken out.
+
+At a tempo the keys' height is the key's under the target: over a black key's footprint the pad hovers
+and presses the key's rise higher (aimed at the white keys' height it hovered a few mm above
+the black key and pressed it into its stop: "black" at 60 beats a minute, 0/5 note-accurate,
+notes struck twice or early). At a tempo its visual references are read ahead by its press
+lead as well between presses (:meth:`DiffIKPlanner.lateral_lead_s`), so that its pad is over
+the key when its descent begins.
 """
 
 from __future__ import annotations
@@ -43,7 +50,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
-from drake_mmimit.layout import fingertip_marker_point, hand_centre
+from drake_mmimit.layout import fingertip_marker_point, hand_centre, key_layout
 from drake_mmimit.plumbing import ARM_URL, ConfigureParser
 from drake_mmimit.scenario import Scenario
 from drake_mmimit.scripted import pad_point_in_hand
@@ -147,6 +154,15 @@ class DiffIKPlanner:
         self.size = np.array([scenario.eye.camera.width, scenario.eye.camera.height], float)
         key_top = float(X_WKeyboard(scenario).translation()[2])  # the white keys' top (keyboard frame z = 0)
         self.pad_height = {0: key_top + clearance_m, 1: key_top - depth}
+        # The black keys' footprints (keyboard frame: x from, x to, y from, y to), whose tops
+        # stand K.BLACK_KEY_RISE above the white keys': a pad aimed over one hovers and presses
+        # that much higher.
+        self.X_KW = X_WKeyboard(scenario).inverse()
+        self.black_footprints = [
+            (k["x"] - k["length"] / 2, k["x"] + k["length"] / 2, k["y"] - k["width"] / 2, k["y"] + k["width"] / 2)
+            for k in key_layout()
+            if k["black"]
+        ]
         self.max_descent_m_s = float(max_descent_m_s)
         self.max_speed_m_s = float(max_speed_m_s)
         # The servo gain as a fraction of the error closed a period: one (the slow task's), or
@@ -183,10 +199,30 @@ class DiffIKPlanner:
             return self.descent_seconds()
         return max(0.0, self.descent_seconds() - self.tracking_lag_s())
 
+    def lateral_lead_s(self) -> float:
+        """How much further ahead than the other references its visual ones are read (s, the
+        lookahead's ``visual_s``): at a tempo its touch rises' lead (:meth:`press_lead_s`), so
+        that, its press begun that much early, the pad is over the key when its descent begins, as
+        the teacher's finger is (moved across in step with the other references, the pad came
+        down while still moving, landed a few mm beside the key's point after a leap and stalled
+        short of sounding, held by the key: C4 to G4 in "Twinkle" at 60 beats a minute, in four
+        runs of five). None in the slow task, whose pad comes down long after it has arrived."""
+        return 0.0 if self.gain_per_s is None else self.press_lead_s()
+
     def tracking_lag_s(self) -> float:
         """How late its servo follows a moving target (s): 1/gain for a proportional loop on
         a ramp, one period at the slow task's gain (the lookahead's reference lead, #23)."""
         return self.period if self.gain_per_s is None else 1.0 / self.gain_per_s
+
+    def key_rise(self, p_W: np.ndarray) -> float:
+        """How far above the white keys' tops the top of the key under the world point p_W
+        stands (m): a black key's rise where p_W is over a black key's footprint, 0 over a
+        white key (and off the keyboard)."""
+        x, y, _ = self.X_KW.multiply(np.asarray(p_W, float))
+        for x0, x1, y0, y1 in self.black_footprints:
+            if x0 <= x <= x1 and y0 <= y <= y1:
+                return K.BLACK_KEY_RISE
+        return 0.0
 
     def pixel(self, p_W: np.ndarray) -> np.ndarray:
         """The eye's pinhole projection of the world point p_W (px)."""
@@ -210,7 +246,11 @@ class DiffIKPlanner:
         its target. The target: the reference pixel, moved by the tracker's offset from the
         model (the hand centre's projection less the tracked centre, so that the tracker's
         bias cancels), back-projected to the height the hand centre has when the pad is
-        above the keys (touch reference 0) or pressed into them (1), less the pad's offset."""
+        above the keys (touch reference 0) or pressed into them (1), less the pad's offset.
+        The keys' height is the key's under that target: a black key's top is
+        :data:`~drake_mmimit.icub_constants.BLACK_KEY_RISE` above the white keys', and a pad aimed
+        over one hovers and presses that much higher (aimed at the white keys' height it pressed
+        the black key into its stop)."""
         self.plant.SetPositions(self.context, q)
         world = self.plant.world_frame()
         X_WH = self.hand.CalcPoseInWorld(self.context)
@@ -220,7 +260,16 @@ class DiffIKPlanner:
         # The teacher's hand is the robot's, held at its home orientation: its centre-to-pad
         # offset is the home pose's.
         to_centre = self.home_centre_minus_pad
-        target = self.back_project(pixel, self.pad_height[int(touch_reference > 0.5)] + to_centre[2]) - to_centre
+        height = self.pad_height[int(touch_reference > 0.5)] + to_centre[2]
+        target = self.back_project(pixel, height) - to_centre
+        # Where the ray, met at a black key's height, is over that key's footprint, the pad aims at
+        # that key: its target stands the key's rise higher (a white key's target is unchanged). At
+        # a tempo only: the slow task's pad starts over F#4, 25 mm above the keys, and raised there
+        # it played F4 G4 differently (onsets within 50 ms of the teacher's: 3/10 -> 2/10, seeds 0-4).
+        if self.gain_per_s is not None:
+            over_black = self.back_project(pixel, height + K.BLACK_KEY_RISE) - to_centre
+            if self.key_rise(over_black):
+                target = over_black
         J = self.plant.CalcJacobianTranslationalVelocity(
             self.context, JacobianWrtVariable.kV, self.hand, self.pad_in_hand, world, world
         )
