@@ -207,7 +207,8 @@ class ServoSettings:
     teacher's fingertip moved at its fastest (never slower than ``min_lateral_px_s`` across the
     image and ``min_depth_mm_s`` in depth). Between notes it aims ``hover_mm`` higher than the
     teacher's fingertip; in a press ``press_mm`` deeper, on towards the stop at ``onward_mm_s``
-    while it does not sound, at most ``overshoot_mm`` further; no deeper while more than
+    while it does not sound (and never faster than that while touching a key unheard: pressed,
+    not struck), at most ``overshoot_mm`` further; no deeper while more than
     ``lateral_tolerance_px`` off its reference across the image (a touch there, with none
     wanted, is lifted from). The start posture is pulled in the learned map's null space at
     ``posture_gain`` (1/s); ``damping``: the damped least squares', relative to the map's scale;
@@ -215,16 +216,16 @@ class ServoSettings:
 
     gain_per_s: float = 10.0
     feedforward: bool = True
-    lead_touch: bool = True
+    lead_touch: bool = False
     hover_mm: float = 0.0
-    press_mm: float = 2.0
-    onward_mm_s: float = 30.0
-    overshoot_mm: float = 6.0
-    lateral_tolerance_px: float = 4.0
+    press_mm: float = 1.5
+    onward_mm_s: float = 40.0
+    overshoot_mm: float = 10.0
+    lateral_tolerance_px: float = 5.5
     speed_margin: float = 1.5
     min_lateral_px_s: float = 40.0
     min_depth_mm_s: float = 30.0
-    posture_gain: float = 3.0
+    posture_gain: float = 0.5
     damping: float = 0.05
     max_joint_speed_deg_s: float = 100.0
 

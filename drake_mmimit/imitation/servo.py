@@ -277,7 +277,7 @@ class LearnedServo:
                 if before != PRESS:
                     state.aim[0] = aim
                 state.aim[0] = max(state.aim[0], aim)
-                if s[2] >= state.aim[0] - 0.5 * self.per_mm:  # there, and not heard
+                if touching or s[2] >= state.aim[0] - 0.5 * self.per_mm:  # on the key or at its aim, unheard
                     deepest = r[2] + (cfg.press_mm + cfg.overshoot_mm) * self.per_mm
                     state.aim[0] = min(state.aim[0] + cfg.onward_mm_s * self.per_mm * T, deepest)
                 target[2] = state.aim[0]
@@ -299,6 +299,8 @@ class LearnedServo:
                         ff[:2] = 0.0
                 V += ff
         state.reference[:] = r
+        if touching and phase in (FOLLOW, PRESS):  # on a key, not yet heard: pressed, not struck
+            V[2] = min(V[2], cfg.onward_mm_s * self.per_mm)
         # Speeds bounded per second, across the image and in depth.
         lateral = float(np.hypot(V[0] * self.units[0], V[1] * self.units[1]))
         if lateral > self.lateral_px_s:
