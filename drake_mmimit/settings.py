@@ -206,7 +206,9 @@ class ServoSettings:
     follows the teacher's descent as it comes), at most ``speed_margin`` times as fast as the
     teacher's fingertip moved at its fastest (never slower than ``min_lateral_px_s`` across the
     image and ``min_depth_mm_s`` in depth). Between notes it aims ``hover_mm`` higher than the
-    teacher's fingertip; in a press ``press_mm`` deeper, on towards the stop at ``onward_mm_s``
+    teacher's fingertip; in a press ``press_mm`` deeper (than the teacher's
+    fingertip, and with ``learn_offset`` than where its own fingertip sounded the keys before, on
+    the mean), on towards the stop at ``onward_mm_s``
     while it does not sound (and never faster than that while touching a key unheard: pressed,
     not struck), at most ``overshoot_mm`` further; no deeper while more than
     ``lateral_tolerance_px`` off its reference across the image (a touch there, with none
@@ -219,6 +221,7 @@ class ServoSettings:
     lead_touch: bool = False
     hover_mm: float = 0.0
     press_mm: float = 1.5
+    learn_offset: bool = True
     onward_mm_s: float = 40.0
     overshoot_mm: float = 10.0
     lateral_tolerance_px: float = 5.5

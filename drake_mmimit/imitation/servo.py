@@ -119,14 +119,16 @@ class ServoState:
     """The servo's state between ticks, as named views into the arrays the caller keeps
     (a LeafSystem's discrete state groups): ``phase`` (1), ``aim`` (the press's depth aim, 1),
     ``reference`` (the last tick's reference, 3), ``posture`` (the posture the null space
-    pulls to, J), ``started`` (1: 0 before the first tick)."""
+    pulls to, J), ``started`` (1: 0 before the first tick), ``offset`` (how much deeper than
+    the teacher's fingertip its own has sounded its keys, and on how many presses: 2)."""
 
-    def __init__(self, phase, aim, reference, posture, started):
+    def __init__(self, phase, aim, reference, posture, started, offset):
         self.phase, self.aim, self.reference, self.posture, self.started = phase, aim, reference, posture, started
+        self.offset = offset
 
     @staticmethod
     def sizes(J: int) -> dict[str, int]:
-        return {"phase": 1, "aim": 1, "reference": 3, "posture": J, "started": 1}
+        return {"phase": 1, "aim": 1, "reference": 3, "posture": J, "started": 1, "offset": 2}
 
 
 class LearnedServo:
@@ -259,6 +261,12 @@ class LearnedServo:
         target, V = self.target, self.V
         contact = touching or heard
         if phase == HOLD:  # the key heard where it is wanted: still (the arm's servo holds it down)
+            if before != HOLD and cfg.learn_offset:
+                # Where its own fingertip sounds a key against where the teacher's did: its marker
+                # is not the teacher's, nor is its finger held alike (a running mean).
+                n = state.offset[1] + 1.0
+                state.offset[0] += (s[2] - r[2] - state.offset[0]) / n
+                state.offset[1] = n
             out[:] = 0.0
             state.reference[:] = r
             return phase
@@ -269,16 +277,16 @@ class LearnedServo:
         else:
             target[:] = r
             if phase == FOLLOW:
-                target[2] -= cfg.hover_mm * self.per_mm
+                target[2] += state.offset[0] - cfg.hover_mm * self.per_mm
                 if heard:  # a note sounding early on its own key: no deeper (struck twice when lifted)
                     target[2] = min(target[2], s[2])
             else:  # PRESS: the teacher's depth, deeper; on towards the stop while it does not sound
-                aim = r[2] + cfg.press_mm * self.per_mm
+                aim = r[2] + state.offset[0] + cfg.press_mm * self.per_mm
                 if before != PRESS:
                     state.aim[0] = aim
                 state.aim[0] = max(state.aim[0], aim)
                 if touching or s[2] >= state.aim[0] - 0.5 * self.per_mm:  # on the key or at its aim, unheard
-                    deepest = r[2] + (cfg.press_mm + cfg.overshoot_mm) * self.per_mm
+                    deepest = r[2] + state.offset[0] + (cfg.press_mm + cfg.overshoot_mm) * self.per_mm
                     state.aim[0] = min(state.aim[0] + cfg.onward_mm_s * self.per_mm * T, deepest)
                 target[2] = state.aim[0]
                 if contact:  # on a key: no sliding across it
@@ -291,8 +299,11 @@ class LearnedServo:
             if cfg.feedforward:
                 ff = (r - state.reference) / T
                 # Down onto a key the fingertip comes at its own gain, slowing towards its aim
-                # (the teacher's descent fed forward strikes the key at the teacher's speed).
-                ff[2] = min(ff[2], 0.0)
+                # (the teacher's descent fed forward strikes the key at the teacher's speed),
+                # and the image point with it: a descent moves the teacher's image point too
+                # (the eye looks down at it), which fed forward alone would move the hand across.
+                if ff[2] > 0.0:
+                    ff[:] = 0.0
                 if phase == PRESS:
                     ff[2] = 0.0
                     if contact:
