@@ -225,7 +225,7 @@ class ServoSettings:
     onward_mm_s: float = 40.0
     overshoot_mm: float = 10.0
     lateral_tolerance_px: float = 5.5
-    speed_margin: float = 1.5
+    speed_margin: float = 3.0
     min_lateral_px_s: float = 40.0
     min_depth_mm_s: float = 30.0
     posture_gain: float = 0.5

@@ -306,7 +306,7 @@ class LearnedServo:
                     ff[:] = 0.0
                 if phase == PRESS:
                     ff[2] = 0.0
-                    if contact:
+                    if contact or before != PRESS:  # on a key; or the reference's jump to where it pressed
                         ff[:2] = 0.0
                 V += ff
         state.reference[:] = r

@@ -74,7 +74,8 @@ def key_surface(dataset: SensorimotorDataset) -> np.ndarray:
     (x, y the fingertip's image point, normalised), from the logistic plane of
     :data:`TOUCH_FROM_SENSES` over the states babbling visited (where its probability of
     touch is one half)."""
-    core = StateInferenceCore.from_dataset(dataset, {"fingertip": 1.0, "fingertip_depth": 1.0}, "touch", method="logistic")
+    sources = {"fingertip": 1.0, "fingertip_depth": 1.0}
+    core = StateInferenceCore.from_dataset(dataset, sources, "touch", method="logistic")
     mean, std, w = core.boundary()
     if not w[2] > 0:
         raise DatasetError("touch: babbling's touches do not lie deeper than its free states (babble more)")
