@@ -177,3 +177,13 @@ def key_layout() -> list[dict]:
                 )
             )
     return keys
+
+
+def key_top_point(note: str, X_WKeyboard: np.ndarray) -> np.ndarray:
+    """Where a finger presses ``note``: 3 cm behind a white key's front edge (the part a
+    black key does not cover) or a black key's centre, on the key's top (world frame)."""
+    keys = {k["name"]: k for k in key_layout()}
+    key = keys[note]
+    x = key["x"] if key["black"] else -0.03
+    top = K.BLACK_KEY_RISE if key["black"] else 0.0
+    return (np.asarray(X_WKeyboard) @ np.array([x, key["y"], top, 1.0]))[:3]

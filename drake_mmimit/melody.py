@@ -12,7 +12,7 @@ one token per note or rest, separated by spaces:
 That is the paper's slow task, in seconds. **At a tempo** (issue #27: ``demonstration.tempo_bpm``,
 ``--tempo 60``) the values are note values in beats instead, as a score writes them: ``E4`` is a
 crotchet (one beat), ``E4:0.5`` a quaver, ``E4:2`` a minim, ``R:1`` a crotchet rest; the teacher
-presses each note on its beat (:func:`drake_mmimit.imitation.demonstration.teacher_pad_path`).
+presses each note on its beat (:func:`drake_mmimit.teacher.teacher_pad_path`).
 
 A repeated note is pressed twice: the finger lifts between the two presses (the key
 releases). :data:`MELODIES` holds the shipped ones, by name. A piece of more than

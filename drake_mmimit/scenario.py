@@ -31,7 +31,6 @@ from drake_mmimit import icub_constants as K
 from drake_mmimit.bounds import MAX_PIECE_S, MAX_PRIMITIVE_S, MAX_RATE_HZ
 from drake_mmimit.errors import ConfigError, ScenarioError
 from drake_mmimit.geometry import X_WEye, intrinsics, keyboard_centre
-from drake_mmimit.imitation.demonstration import TEACHER_MAX_SPEED_M_S, teacher_speeds, tempo_schedule
 from drake_mmimit.kinematics import project
 from drake_mmimit.melody import MelodyNote, check_tempo, check_tempo_changes, fastest_tempo, parse_melody
 from drake_mmimit.perception.marker import MarkerConfig
@@ -46,6 +45,7 @@ from drake_mmimit.settings import (
     SearchSettings,
     Variant,
 )
+from drake_mmimit.teacher import TEACHER_MAX_SPEED_M_S, teacher_speeds, tempo_schedule
 
 __all__ = [
     "ArmConfig",

@@ -21,7 +21,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.geometry import X_WKeyboard
-from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path, tempo_schedule
+from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import NoteEvent, notes_played
 from drake_mmimit.logs import PortLog
@@ -35,6 +35,7 @@ from drake_mmimit.scripted import pad_position
 from drake_mmimit.seeding import rng_for
 from drake_mmimit.senses import ModalityNormalisation, Senses
 from drake_mmimit.station import X_WTeacherBase
+from drake_mmimit.teacher import teacher_pad_path, tempo_schedule
 from drake_mmimit.viz import EyeFrameRecorder
 
 

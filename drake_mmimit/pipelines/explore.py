@@ -27,10 +27,9 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.primitives import ActuationPrimitives
 from drake_mmimit.exploration.wiring import AddExploration, Exploration, ExplorationRun
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
-from drake_mmimit.imitation.demonstration import key_top_point
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic
 from drake_mmimit.kinematics import palm_pose, project
-from drake_mmimit.layout import NOTE_NAMES, fingertip_marker_point
+from drake_mmimit.layout import NOTE_NAMES, fingertip_marker_point, key_top_point
 from drake_mmimit.naming import check_prefix
 from drake_mmimit.pipelines.figures import figure_2, figure_4
 from drake_mmimit.pipelines.harness import BuildRun, StartRig

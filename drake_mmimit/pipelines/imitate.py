@@ -26,7 +26,7 @@ from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, arm_start_deg, intrinsics
-from drake_mmimit.imitation.demonstration import Demonstration, teacher_speeds
+from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.diffik import (
     MAX_PAD_SPEED_M_S,
     TEMPO_GAIN_PER_S,
@@ -63,6 +63,7 @@ from drake_mmimit.score import (
 from drake_mmimit.seeding import derive_seed
 from drake_mmimit.senses import Senses
 from drake_mmimit.settings import variant_name
+from drake_mmimit.teacher import teacher_speeds
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
 

@@ -10,10 +10,11 @@ import pretty_midi
 import pytest
 
 from drake_mmimit.cli import main
-from drake_mmimit.imitation.demonstration import Demonstration, tempo_schedule
+from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.music import read_midi_notes
 from drake_mmimit.scenario import LoadScenario
 from drake_mmimit.score import NoteSpan
+from drake_mmimit.teacher import tempo_schedule
 from midi_files import DATA, PART, chord_bytes, events_bytes, line_bytes
 
 

@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from drake_mmimit.errors import DatasetError, InputFileError
-from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path
+from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.scenario import DemonstrationConfig
 from drake_mmimit.score import NoteSpan
+from drake_mmimit.teacher import teacher_pad_path
 
 
 def _demo(T=10):

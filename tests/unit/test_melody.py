@@ -7,15 +7,15 @@ import pytest
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, ScenarioError
-from drake_mmimit.imitation.demonstration import (
+from drake_mmimit.layout import NOTE_NAMES
+from drake_mmimit.melody import MELODIES, MelodyNote, melody_text, parse_melody
+from drake_mmimit.scenario import DemonstrationConfig, Scenario, ValidateScenario
+from drake_mmimit.teacher import (
     TEACHER_MAX_SPEED_M_S,
     teacher_pad_path,
     teacher_speeds,
     tempo_schedule,
 )
-from drake_mmimit.layout import NOTE_NAMES
-from drake_mmimit.melody import MELODIES, MelodyNote, melody_text, parse_melody
-from drake_mmimit.scenario import DemonstrationConfig, Scenario, ValidateScenario
 
 
 def test_a_melody_has_white_and_black_keys_repeats_holds_and_rests():

@@ -12,11 +12,12 @@ import pretty_midi
 import pytest
 
 from drake_mmimit.errors import ConfigError, DatasetError, InputFileError
-from drake_mmimit.imitation.demonstration import Demonstration, tempo_schedule
+from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.melody import beats_to_seconds, parse_melody
 from drake_mmimit.music import midi_bytes, read_midi_notes, read_midi_piece
 from drake_mmimit.scenario import DemonstrationConfig
 from drake_mmimit.score import NoteSpan
+from drake_mmimit.teacher import tempo_schedule
 from midi_files import MELODY, PART, chord_bytes, events_bytes, line_bytes
 
 #: MELODY's notes a beat each after a beat of silence (a pickup bar's rest), each sounding 0.9.

@@ -1,4 +1,4 @@
-"""The package's shape (issue #7): no import cycle, no import inside a function to dodge one,
+"""The package's shape: no import cycle, no import inside a function to dodge one,
 every name imported from the module that defines it."""
 
 import ast
@@ -71,6 +71,8 @@ def test_the_import_graph_of_the_package_has_no_cycle():
     assert graph["drake_mmimit.plumbing"] == set()
     assert graph["drake_mmimit.errors"] == set()
     assert "drake_mmimit.station" not in graph["drake_mmimit.scenario"]
+    # What the scenario needs of the teacher (its path, timing and speeds) is below it, in teacher.py.
+    assert not any(d.startswith("drake_mmimit.imitation") for d in graph["drake_mmimit.scenario"])
     assert not any(
         d.startswith("drake_mmimit.experiments")
         for m, ds in graph.items()
@@ -90,6 +92,7 @@ LAYERS = {
         "kinematics",
         "layout",
         "melody",
+        "teacher",
         "geometry",
         "io",
         "npz",
@@ -144,6 +147,60 @@ def _layer(module: str) -> int:
             if short == name or (name.endswith(".*") and short.startswith(name[:-1])):
                 return rank
     raise AssertionError(f"{module} is in no layer of LAYERS: place it")
+
+
+def test_every_module_is_placed_in_one_layer_and_every_placed_name_is_a_module():
+    # A package whose modules span layers (perception/, exploration/, imitation/) is placed module by
+    # module; only the pipelines and the experiments, one layer each, are placed as a whole.
+    placed = [name for names in LAYERS.values() for name in names]
+    assert len(placed) == len(set(placed))
+    short = {m.removeprefix("drake_mmimit.") for m in MODULES if m != "drake_mmimit"}
+    packages = {m for m in short if MODULES[f"drake_mmimit.{m}"].name == "__init__.py"}
+    stale = [n for n in placed if not (n in short or (n.endswith(".*") and n[:-2] in packages))]
+    assert not stale, f"placed but not a module: {stale}"
+    assert [n for n in placed if n.endswith(".*")] == ["pipelines.*", "experiments.*"]
+    for module in MODULES:
+        _layer(module)  # raises for a module in no layer
+    imitation = {m for m in short if m.startswith("imitation.")}
+    assert imitation <= set(placed), f"imitation/ modules placed by no name: {sorted(imitation - set(placed))}"
+
+
+def _declares_a_system(path: Path) -> bool:
+    tree = ast.parse(path.read_text())
+    return any(
+        isinstance(node, ast.ClassDef)
+        and any(isinstance(b, (ast.Name, ast.Attribute)) and ast.unparse(b).endswith("LeafSystem") for b in node.bases)
+        for node in ast.walk(tree)
+    )
+
+
+def _imports_pydrake_systems(path: Path) -> bool:
+    tree = ast.parse(path.read_text())
+    return any(
+        isinstance(node, ast.ImportFrom) and (node.module or "").startswith("pydrake.systems")
+        for node in ast.walk(tree)
+    ) or any(
+        isinstance(node, ast.Import) and any(a.name.startswith("pydrake.systems") for a in node.names)
+        for node in ast.walk(tree)
+    )
+
+
+def test_every_module_below_the_scenario_is_pure_and_the_systems_are_above_it():
+    """A module placed below the scenario makes no system (no LeafSystem, no pydrake.systems):
+    imitation/'s pure cores and its data and files (the demonstration: the recorded references and
+    their file) are there; a module declaring a LeafSystem is in the systems layer or above."""
+    scenario = list(LAYERS).index("scenario")
+    systems = list(LAYERS).index("systems")
+    wrong = []
+    for name, path in MODULES.items():
+        rank = _layer(name)
+        if rank < scenario and (_declares_a_system(path) or _imports_pydrake_systems(path)):
+            wrong.append(f"{name} ({list(LAYERS)[rank]}) makes a system")
+        if _declares_a_system(path) and rank < systems:
+            wrong.append(f"{name} ({list(LAYERS)[rank]}) declares a LeafSystem below the systems layer")
+    assert not wrong
+    assert _layer("drake_mmimit.imitation.demonstration") < scenario
+    assert _layer("drake_mmimit.imitation.wiring") == list(LAYERS).index("wiring")
 
 
 def test_every_module_imports_only_from_its_layer_or_below():
