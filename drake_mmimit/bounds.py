@@ -1,4 +1,4 @@
-"""How large a value a user may write (issue #27, "every magnitude bounded where it enters").
+"""How large a value a user may write (every magnitude bounded where it enters).
 
 A value that parses but would make a run last for hours, or need more memory than the
 machine has, is bad input: it is refused in one line naming the field and the bound, where

@@ -68,7 +68,7 @@ def _positive_int(text: str) -> int:
 
 
 def _at_most(parse: Callable[[str], float], bound: float, unit: str, why: str) -> Callable[[str], float]:
-    """An option type: ``parse`` and at most ``bound`` (issue #27: a value that would take
+    """An option type: ``parse`` and at most ``bound`` (a value that would take
     hours is refused where it enters, in one line naming the option and the bound)."""
 
     def checked(text: str):
@@ -183,7 +183,7 @@ def _print_presses(summary: dict) -> None:
 
 
 def _print_imitation(summary: dict) -> None:
-    # The strict verdict first: the right key at the right moment, nothing else (issue #14).
+    # The strict verdict first: the right key at the right moment, nothing else.
     print(summary["verdict"])
     _print_presses(summary)
     print(f"notes demonstrated: {' '.join(summary['notes_demonstrated'])}")
@@ -491,7 +491,7 @@ IMITATION = [
         action="store_true",
         help="the skin is dead: the controller uses touch inferred from the senses left (paper II-C)",
     ),
-    _option("--deaf", action="store_true", help="nothing heard: the press is made on touch alone (issue #31)"),
+    _option("--deaf", action="store_true", help="nothing heard: the press is made on touch alone"),
     _option(
         "--blind",
         type=_positive_float,

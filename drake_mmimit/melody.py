@@ -1,4 +1,4 @@
-"""A melody for the teacher to play (#17), pure: its notes, their holds and its rests.
+"""A melody for the teacher to play, pure: its notes, their holds and its rests.
 
 The paper's demonstration "can include any number of keys, at different positions on the
 keyboard contained in the robot's visual field" (section III). A melody is written as text,
@@ -9,7 +9,7 @@ one token per note or rest, separated by spaces:
 - ``E4:1.5``: the same key held for 1.5 s;
 - ``R`` or ``R:2``: a rest, the hand lifted above the keys, for ``hold_s`` or 2 s.
 
-That is the paper's slow task, in seconds. **At a tempo** (issue #27: ``demonstration.tempo_bpm``,
+That is the paper's slow task, in seconds. **At a tempo** (``demonstration.tempo_bpm``,
 ``--tempo 60``) the values are note values in beats instead, as a score writes them: ``E4`` is a
 crotchet (one beat), ``E4:0.5`` a quaver, ``E4:2`` a minim, ``R:1`` a crotchet rest; the teacher
 presses each note on its beat (:func:`drake_mmimit.teacher.teacher_pad_path`).

@@ -1,4 +1,4 @@
-"""Music in and out (issue #27), pure: a MIDI file as the teacher's piece, a performance as
+"""Music in and out, pure: a MIDI file as the teacher's piece, a performance as
 MIDI and as sound. No pydrake.
 
 - :func:`read_midi_piece`: a line of a MIDI file (one track, read with pretty_midi after mido

@@ -76,12 +76,9 @@ def _check_vector(prefix: str, name: str, values, size: int, what: str = "one pe
 
 # ---------------------------------------------------------------------------- the parts
 def _default_plant_config() -> MultibodyPlantConfig:
-    # 10 ms (#21): half the physics' CPU of 5 ms (0.062 against 0.12 s a simulated second,
-    # measured) and every periodic event of a run (servo and keyboard 10 ms, skin 20 ms, the
-    # eye at 5 Hz a step before each tick) on its grid; babbling ran in 16-18 s for 100 s
-    # where it took 20-23 s at 5 ms, and the learned press played the paper's pair, two black
-    # keys and the octave's top edge note-accurately on seeds 0-4 on it as at 5 ms (#22's
-    # note). 2 ms until #14, 4 ms in #15.
+    # 10 ms: half the physics' CPU of 5 ms, with every periodic event of a run (servo and
+    # keyboard 10 ms, skin 20 ms, the eye at 5 Hz a step before each tick) on its grid, and the
+    # learned press plays as it did at 5 ms (docs/decisions.md).
     return MultibodyPlantConfig(time_step=0.01, discrete_contact_approximation="sap", contact_model="point")
 
 
@@ -239,13 +236,13 @@ class TrackerConfig:
     (:data:`TRACKER_LEAD_S`) before its tick (``imitation.start_s`` + k ``imitation.period``)
     and before the demonstration's samples (the paper samples at about 5 Hz, section III-B):
     the controller acts on a frame 10 ms old where at 15 Hz it acted on one 67 ms old, and the
-    eye renders a third of the frames (the imitation ran 1.85 times as fast, #21; the hand
-    tracker's displacements follow the projected hand at 5 Hz as well as at 15, #15's
-    ``benchmarks/bench_tracker.py``). ``marker``: the FingertipTracker's colour range for the
-    playing fingertip's marker; ``depth_range_m``: (near, far), the depths the fingertip's
-    depth is normalised by, (z - near) / (far - near) (our choice: 0.2-0.6 m, the arm's reach
-    seen from the eye, so that 1 cm of depth is 0.025, about as much as the 6-7 px it moves the
-    marker in the image at the keyboard)."""
+    eye renders a third of the frames (the hand tracker's displacements follow the projected
+    hand at 5 Hz as well as at 15: ``benchmarks/bench_tracker.py``, docs/decisions.md).
+    ``marker``: the FingertipTracker's colour range for the playing fingertip's marker;
+    ``depth_range_m``: (near, far), the depths the fingertip's depth is normalised by,
+    (z - near) / (far - near) (our choice: 0.2-0.6 m, the arm's reach seen from the eye, so
+    that 1 cm of depth is 0.025, about as much as the 6-7 px it moves the marker in the image
+    at the keyboard)."""
 
     period: float = 0.2
     offset: float = 0.2 - TRACKER_LEAD_S
@@ -291,7 +288,7 @@ class SkinConfig:
 
 @dataclass
 class TrialNoiseConfig:
-    """What makes one trial differ from another besides its babbling (#15): the sensors'
+    """What makes one trial differ from another besides its babbling: the sensors'
     noise and the arm's start, each drawn from the scenario's ``random_seed`` (the same seed
     gives the same run bit for bit; :meth:`Scenario.noiseless` sets them all to 0, and the
     runs are then those of the code before trial noise, a test proves it).
@@ -383,10 +380,9 @@ class ExplorationConfig:
     largest that divides d/2, :func:`babbling_tracker_period`; 0: the senses'
     ``senses.tracker.period``), each frame :data:`TRACKER_LEAD_S` before a sample. Babbling
     records S only at the half-strokes' ends: our default, 1.0 s, renders one frame per
-    sample (babbling ran in 20-23 s for 100 s where it took 38 s at 15 Hz, #21), and the
-    learned press played the same on datasets babbled with it as with a 5 Hz eye (#22's note).
-    (Before #21 a hidden fingertip marker was carried with the hand centre of the frame before,
-    a whole period old at a slow eye; it is now carried with that of its own frame.)
+    sample, and the learned press plays the same on datasets babbled with it as with a 5 Hz
+    eye (docs/decisions.md). A hidden fingertip marker is carried with the hand centre of its
+    own frame (that of the frame before would be a whole period old at a slow eye).
     ``segment_primitives``: babbling runs in segments of this many primitives, each from
     the arm's start (0: one run), so that a long babbling can run on several processes
     (``drake-mmimit piano`` runs them side by side); primitive i is in segment i // this,
@@ -461,7 +457,7 @@ class DemonstrationConfig:
     holds the hand lifted. With one key (section III-C's task: one note, held in
     constant contact) it stops after the first lift.
 
-    **At a tempo** (issue #27; ``tempo_bpm`` > 0, e.g. 60; 0, the default, is the paper's slow
+    **At a tempo** (``tempo_bpm`` > 0, e.g. 60; 0, the default, is the paper's slow
     task above): ``keys`` hold note values in beats (``E4`` one beat, ``E4:0.5`` half), and
     the teacher presses each note on its beat and holds it for its value, the press and the
     lift taking ``tempo_press_beats`` of a beat each and the move to the next key
@@ -470,7 +466,7 @@ class DemonstrationConfig:
     approach to the first key takes ``move_s`` from rest. At 60 beats a minute a crotchet is
     pressed in 0.15 s, held 0.35 s and lifted in 0.15 s, and the finger moves across in
     0.35 s. The pad moves at most ``TEACHER_MAX_SPEED_M_S`` (2 m/s); a tempo that needs more is
-    refused. At a tempo, with ``rate_from_piece`` (the default, #30), the eye, the
+    refused. At a tempo, with ``rate_from_piece`` (the default), the eye, the
     demonstration's samples and the imitation's control run at the piece's rate
     (:func:`piece_rate_hz`: 20 ticks to its shortest note, at most the iCub eye's 30 frames
     a second; 20 Hz at 60 beats a minute, 25 Hz at 120) in place of ``rate_hz``,
@@ -497,7 +493,7 @@ class DemonstrationConfig:
     teacher_rgba: list[float] = field(default_factory=lambda: [0.93, 0.78, 0.62, 1.0])
     tracker_hsv_low: list[int] = field(default_factory=list)
     tracker_hsv_high: list[int] = field(default_factory=list)
-    # A teacher who varies (#15): with ``vary`` every leg of the path takes its duration times
+    # A teacher who varies: with ``vary`` every leg of the path takes its duration times
     # U(1 - timing_jitter, 1 + timing_jitter) and every key is pressed U(-target_jitter_m,
     # +target_jitter_m) off its point along and across the keys, drawn from the scenario's
     # seed (a human's repeat of the same two notes; our bounds: +-10% and +-2 mm, a tenth of
@@ -643,7 +639,7 @@ class DemonstrationConfig:
 
 
 def piece_rate_hz(demonstration: "DemonstrationConfig") -> float:
-    """The rate a piece is recorded and played at (Hz, #30): without a tempo (the paper's slow
+    """The rate a piece is recorded and played at (Hz): without a tempo (the paper's slow
     task) ``rate_hz``, else the slowest of :data:`PIECE_RATES_HZ` that gives the piece's
     shortest note :data:`TICKS_PER_NOTE` ticks (the fastest when none does)."""
     if demonstration.tempo_bpm <= 0 or not demonstration.rate_from_piece:
@@ -675,7 +671,7 @@ def at_rate(scenario: "Scenario", rate_hz: float) -> "Scenario":
 
 
 def at_piece_rate(scenario: "Scenario") -> "Scenario":
-    """``scenario`` at its piece's rate (:func:`piece_rate_hz`, #30): itself for the paper's
+    """``scenario`` at its piece's rate (:func:`piece_rate_hz`): itself for the paper's
     slow task, or with ``demonstration.rate_from_piece`` off."""
     d = scenario.demonstration
     if d.tempo_bpm <= 0 or not d.rate_from_piece:
@@ -704,7 +700,7 @@ class ImitationConfig:
     Faults: ``lock_constrained_joints`` also brakes those joints physically (the station's
     brake); ``dead_skin`` gives the controller an all-zero touch (the true touch is still
     measured, hidden, for the errors), and ``infer_touch`` then feeds it the touch inferred
-    instead (section II-C): ``inference_method`` "state" (the default, issue #31) infers
+    instead (section II-C): ``inference_method`` "state" (the default) infers
     touch's state afresh each tick from the fingertip's image point, its depth and the posture
     over the states babbling visited; "change" (the paper's variant) integrates the change
     inferred from proprioception's, found by the range search ``inference``. ``deaf``: the
@@ -715,7 +711,7 @@ class ImitationConfig:
     (the robot may lag; :mod:`drake_mmimit.score`). ``learning``: learning while playing
     (paper III-B, off by default; :class:`~drake_mmimit.settings.LearningSettings`): stuck
     or void, the range search babbles small probes and adds their columns.
-    ``lookahead`` (#23): "learned" reads the references a lead ahead, the range search's one
+    ``lookahead``: "learned" reads the references a lead ahead, the range search's one
     control period plus the arm's response lag learned from its babbling, the baseline's one
     period, and its touch reference's rises further by the time its pad takes to descend
     (:mod:`drake_mmimit.imitation.timing`); "off"

@@ -6,17 +6,17 @@ were played; it does not say when, or what else sounded. Here, strictest first:
 
 - **note-accurate**: each demonstrated press has a window, the teacher's key down widened by
   ``tolerance_s`` on each side (the robot may lag), but never past the middle of the gap to
-  the neighbouring press (#27: at a note a second, 1 s each side would overlap the next
+  the neighbouring press (at a note a second, 1 s each side would overlap the next
   note's window), so that windows never overlap and a note is scored in exactly one: the
   one its onset falls in. Every window sounds exactly its key, once (a re-strike is an
   extra note), released by the window's end (a note held past it, through the gap or to
-  the run's end, is "held over": wrong, #22), and nothing sounds outside every window. At
+  the run's end, is "held over": wrong), and nothing sounds outside every window. At
   the paper's tempo (8 s between presses) the windows are the widened presses, as before.
-- **on the beat** (#23): note-accurate, and every window's note starting within
+- **on the beat**: note-accurate, and every window's note starting within
   ``beat_tolerance_s`` of the teacher's onset (0.25 s at the paper's tempo; at a tempo, a
   semiquaver of its beat when that is shorter: :func:`beat_tolerance_at`); each window's
   onset error and release error (the robot's less the teacher's, s) are reported.
-- **note-level F1** (#27, music transcription's measure: mir_eval's
+- **note-level F1** (music transcription's measure: mir_eval's
   ``precision_recall_f1_overlap``): a note played matches a teacher's press of the same key
   whose onset is within 50 ms (:data:`NOTE_ONSET_TOLERANCE_S`), each matched once; "onset"
   counts those, "onset_offset" also needs the release within 20% of the press's length (at
@@ -53,7 +53,7 @@ from drake_mmimit.layout import NOTE_NAMES
 DEFAULT_TOLERANCE_S = 1.0
 #: The per-tick F1's sampling interval (s): the keyboard monitor's period.
 DEFAULT_TICK_S = 0.01
-#: How far a note may start from the teacher's to be on the beat (s; #23): a sixteenth note at
+#: How far a note may start from the teacher's to be on the beat (s): a sixteenth note at
 #: 60 beats a minute, the scale of a beginner's timing errors (our choice).
 DEFAULT_BEAT_TOLERANCE_S = 0.25
 #: mir_eval's onset tolerance for a note-level match (s): music transcription's standard.

@@ -207,7 +207,7 @@ def _add_eye(builder, station, scenario: Scenario, hand_tracker, name):
     cam = scenario.eye.camera
     noise = scenario.noise
     image = station.GetOutputPort("camera.rgb_image")
-    if noise.pixel_std > 0:  # the trial's pixel noise (#15), between the eye and both trackers
+    if noise.pixel_std > 0:  # the trial's pixel noise, between the eye and both trackers
         pixels = add_named(
             builder,
             name("eye_noise"),

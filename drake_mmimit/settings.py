@@ -1,8 +1,8 @@
 """The imitation's settings as data (paper section II-B): which neighbours the range search
 finds, how it combines them and how a press is made (:class:`SearchSettings`, by stage), and
 the named variants measured side by side on the same datasets and demonstrations
-(``benchmarks/imitation_variants.py``; the numbers are in the closing notes of issues #8,
-#14 and #22). ``paper`` is the paper's variant: the paper's three modalities, first
+(``benchmarks/imitation_variants.py``; the numbers behind them: docs/decisions.md).
+``paper`` is the paper's variant: the paper's three modalities, first
 half-strokes only, a radius of 0.3, w = pinv(S~) e, touch as a row.
 
 Plain data with its own checks, below both the scenario (whose imitation defaults these
@@ -22,7 +22,7 @@ SOLVERS = ("pinv", "nnls", "jacobian", "servo")
 @dataclass
 class LearningSettings:
     """Learning while playing (paper section III-B: when a search is void the robot "should
-    go back to exploring"; #17). Off by default (``enabled``).
+    go back to exploring"). Off by default (``enabled``).
 
     When a search is void, or the wanted displacement's norm has not fallen below
     (1 - ``stall_fraction``) of its best for ``stall_s`` seconds, the controller babbles
@@ -49,7 +49,7 @@ class LearningSettings:
             value = getattr(self, name)
             if int(value) != value or value < low:
                 raise ConfigError(f"{prefix}{name}: expected a whole number >= {low}, got {value!r}")
-        # Seconds, not control ticks (#30: a change of rate is not a change of behaviour).
+        # Seconds, not control ticks: a change of rate is not a change of behaviour.
         for name in ("stall_s", "half_stroke_s"):
             value = getattr(self, name)
             if not (np.isfinite(value) and 0 < value <= 60.0):
@@ -158,7 +158,7 @@ class PressSettings:
     and lifts when ``overshoot_mm`` deeper than the reference's depth with nothing heard. A
     touch counts only within ``contact_band_mm`` above the reference's depth (a touch sensed
     far above where the teacher's fingertip is is a wrong reading), and a lift ends above the
-    reference's depth when nothing is heard. Deaf (issue #31: ``imitation.deaf``), a descent
+    reference's depth when nothing is heard. Deaf (``imitation.deaf``), a descent
     holds once it touches ``deaf_hold_mm`` deeper than the reference's depth."""
 
     mode: str = "row"
@@ -316,17 +316,17 @@ def _knn20(**kwargs) -> NeighbourSettings:
 
 
 def _presets() -> dict[str, ImitationPreset]:
-    """The named variants (the few that teach something; the rest measured and retired in the
-    closing notes of #8, #14 and #22)."""
+    """The named variants (the few that teach something; the rest were measured and retired,
+    docs/decisions.md)."""
     learned = NeighbourSettings(k_nearest=20, near="posture", include_return=True)
     return {
         # The paper's: a radius of 0.3 around the wanted change, first half-strokes, pinv, the
         # hand's centre, touch as a row.
         "paper": ImitationPreset(SearchSettings()),
         # The 20 nearest changes with the return strokes, touch weighted 0.25, the fingertip's
-        # marker: the default of #14 to #17 (1/10 note-accurate, presses of 10-45 N).
+        # marker: the default before the learned press (it pressed far too hard, docs/decisions.md).
         "knn20_fingertip": ImitationPreset(SearchSettings(_knn20()), list(FINGERTIP_MODALITIES)),
-        # The learned press (#22): the 20 columns babbled nearest the posture fit the local
+        # The learned press: the 20 columns babbled nearest the posture fit the local
         # sensorimotor map, the least joint motion makes the wanted change of the fingertip's
         # image point and depth, and the press is a phase of its own.
         "learned_press": ImitationPreset(
@@ -367,7 +367,7 @@ def _presets() -> dict[str, ImitationPreset]:
 VARIANT_NAMES = tuple(_presets())
 
 #: The default of ImitationConfig: the variant with the best strict score measured over keys it
-#: was not tuned on (benchmarks/imitation_variants.py's tasks, issue #22).
+#: was not tuned on (benchmarks/imitation_variants.py's tasks).
 DEFAULT_VARIANT = "learned_press"
 
 

@@ -220,7 +220,7 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, *, teacher: 
     _add_eye_camera(builder, plant, scene_graph, scenario)
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     # Added after the eye: added before it, this system (even with no event) changed the
-    # runs' trajectories at the last bits, which contact amplified (measured; see #14's note).
+    # runs' trajectories at the last bits, which contact amplified (measured).
     _add_press_forces(builder, plant, scene_graph, keyboard, scenario)
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")

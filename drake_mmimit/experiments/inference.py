@@ -8,7 +8,7 @@ The teacher plays one key (``demonstration.keys``, default F4) and holds it ``ho
 (default 12 s) in a demonstration of ``points`` (default 105) samples; the robot imitates
 with its skin dead, its controller fed the touch inferred from the senses left (section
 II-C; ``imitation.inference_method``: "state", the default, from the fingertip's image point,
-depth and posture over babbled states, issue #31; "change", the paper's variant, integrated
+depth and posture over babbled states; "change", the paper's variant, integrated
 from proprioception's change, :class:`~drake_mmimit.imitation.inference.ModalityInference`).
 As the paper ran it (the skin dead, the press still hearing the key) and harder (the skin dead
 and the robot deaf: the press made on the inferred touch alone). Per repetition, the

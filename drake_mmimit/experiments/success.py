@@ -78,7 +78,7 @@ def csv_text(rows: list[dict]) -> str:
 
 def pooled_note_f1_of(results: list[dict], kind: str) -> float | None:
     """mir_eval's note-level F1 (``kind``: "onset" or "onset_offset") pooled over the
-    results (their summaries) by its counts (issue #27); None when any was written before it."""
+    results (their summaries) by its counts; None when any was written before it."""
     counts = [r["strict"]["note_f1"][kind] for r in results if "note_f1" in r["strict"]]
     if len(counts) < len(results) or not counts:
         return None
@@ -120,7 +120,7 @@ def success_summary(results: list[dict]) -> dict:
 
 
 def _blind_eye_summary(results: list[dict]) -> dict:
-    """With the eye blind around the presses (issue #31): the median over the repetitions of
+    """With the eye blind around the presses: the median over the repetitions of
     each one's median error of the image point inferred from proprioception (px), and the
     largest error of any tick; nothing when the eye saw throughout."""
     blind = [r["blind_eye"] for r in results if r.get("blind_eye")]

@@ -38,7 +38,7 @@ class RangeSearchImitationController(LeafSystem):
     the search; the phase is made from ``touch_reference``, the sensed ``touch`` and
     ``hearing`` (the notes the robot hears sounding, one per key), along the press direction
     learned from the dataset, and kept in the Context (``press_phase``). ``deaf``: the press
-    is made on touch alone (its ``hearing`` input is then connected to silence; issue #31).
+    is made on touch alone (its ``hearing`` input is then connected to silence).
 
     .. pydrake_system::
 
@@ -99,7 +99,7 @@ class RangeSearchImitationController(LeafSystem):
         if settings.solve.solver == "servo":
             raise ConfigError("solve.solver: 'servo' is the LearnedServoController's (imitation/servo_controller.py)")
         self._phased = settings.press.mode == "phase"
-        self._deaf = bool(deaf)  # the press made on touch alone (press.next_phase, issue #31)
+        self._deaf = bool(deaf)  # the press made on touch alone (press.next_phase)
         # With the press a phase of its own, touch is no row of the search: it (with its
         # reference and what the robot hears) makes the phase.
         searched = {m: r for m, r in rows.items() if not (self._phased and m == "touch")}
@@ -165,7 +165,7 @@ class RangeSearchImitationController(LeafSystem):
             self._learning = _Learner(self.core, learning, velocity_range, held, seed, dataset.duration, period, touch)
             self._learned = self.DeclareDiscreteState(self._learning.size)
         # The learned press (the default variant) has an update of its own that makes the same
-        # numbers with less per-tick work (#30: :meth:`_solve_learned_press`); every other
+        # numbers with less per-tick work (:meth:`_solve_learned_press`); every other
         # variant the general one.
         self.learned_press_update = (
             self._phased and self.core.by_posture and self.core.settings.solve.solver == "jacobian"
@@ -328,7 +328,7 @@ class RangeSearchImitationController(LeafSystem):
     def _solve_learned_press(self, context, discrete_state) -> None:
         """:meth:`_solve` for the learned press (neighbours near the posture, the local map's
         jacobian solve, the press phase, nothing learned while playing), rewritten for its cost
-        (#30: at the piece's rate there are up to five times the updates): every input read
+        (at the piece's rate there are up to five times the updates): every input read
         once, the wanted displacement across the press direction computed once while the
         direction stands, the neighbours' columns and the solve's products in buffers made
         when the controller is, no objects made per tick. The same operations in the same

@@ -330,7 +330,7 @@ class Demonstration:
                 fingertip=f.read("fingertip", numbers) if "fingertip" in f else None,
                 fingertip_valid=f.read("fingertip_valid", flags) if "fingertip" in f else None,
                 fingertip_depth=f.read("fingertip_depth", numbers) if "fingertip_depth" in f else None,
-                tempo_bpm=f.read("tempo_bpm", number) if "tempo_bpm" in f else 0.0,  # before #27: none
+                tempo_bpm=f.read("tempo_bpm", number) if "tempo_bpm" in f else 0.0,  # written before tempi were: none
                 tempo_changes=changes,
             )
         except DatasetError as e:

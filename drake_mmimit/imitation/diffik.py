@@ -1,4 +1,4 @@
-"""The model-based baseline (issue #9): what a Drake user with a known model of the robot,
+"""The model-based baseline: what a Drake user with a known model of the robot,
 the camera and the keyboard would do in place of the paper's learned representation.
 
 The visual reference (the teacher hand's tracked centre) is back-projected through the
@@ -14,23 +14,20 @@ under the arm's velocity and position limits, the held joints' velocity bounds s
 tracker has no hand the arm holds still. The paper claims its method needs less
 computation than IK (section I); ``benchmarks/`` measures both.
 
-Aimed with the fingertip's marker (``visual="fingertip"``, issue #14) the same computation
+Aimed with the fingertip's marker (``visual="fingertip"``) the same computation
 uses the marker's point on the playing fingertip in place of the hand's centre, on the
 teacher's hand and the robot's, and presses 8.5 mm deep (past the sounding point, short of
 the stop); the pad descends at most 0.03 m/s. That is the fair model-based rival of the
-learned controller: it sees what the learned one sees (measured in #14: ten white-key pairs
-note-accurate, peak press 0.76-1.51 N). Its timing (the references read ahead, a press begun
+learned controller: it sees what the learned one sees. Its timing (the references read ahead, a press begun
 its descent time early and aimed where the teacher pressed) is
 :mod:`drake_mmimit.imitation.timing`'s. Following the teacher's fingertip in depth as well
-(tried in #23) played F4 G4 as well but stalled short of sounding or struck twice on B4 C5 and
-D4 A4, and was taken out.
+stalled short of sounding or struck twice on some pairs, and was taken out (docs/decisions.md).
 
 At a tempo the keys' height is the key's under the target: over a black key's footprint the pad hovers
 and presses the key's rise higher (aimed at the white keys' height it hovered a few mm above
-the black key and pressed it into its stop: "black" at 60 beats a minute, 0/5 note-accurate,
-notes struck twice or early). At a tempo its visual references are read ahead by its press
-lead as well between presses (:meth:`DiffIKPlanner.lateral_lead_s`), so that its pad is over
-the key when its descent begins.
+the black key and pressed it into its stop, notes struck twice or early). At a tempo its
+visual references are read ahead by its press lead as well between presses
+(:meth:`DiffIKPlanner.lateral_lead_s`), so that its pad is over the key when its descent begins.
 """
 
 from __future__ import annotations
@@ -64,24 +61,23 @@ CLEARANCE_M = 0.025
 PRESS_DEPTH_M = 0.012
 #: Aimed at the fingertip's marker, the pad presses 8.5 mm into the key: past its sounding
 #: point (7 mm of the 10 mm dip), short of its stop, so the press cannot wind up against it
-#: (measured in issue #14: 12 mm into the stop, 10-12 N; 8.5 mm, 1.65 N at most).
+#: (12 mm, into the stop, pressed with 10-12 N; 8.5 mm with under 2 N).
 FINGERTIP_PRESS_DEPTH_M = 0.0085
 #: The visual quantity the baseline aims with -> the point of the hand it stands for.
 AIM_POINTS = {"vision": hand_centre, "fingertip": fingertip_marker_point}
 MAX_PAD_SPEED_M_S = 0.08
-#: The fastest the pad is asked to move down: a press is its own, slower motion (measured in
-#: issue #14: at 0.08 m/s the fingertip struck C4 at 7.2 N for a moment before resting on
-#: it at 0.75 N; at 0.03 m/s down the peak stays near the held force).
+#: The fastest the pad is asked to move down: a press is its own, slower motion (at 0.08 m/s
+#: the fingertip struck the key ten times harder for a moment than it then rested on it; at
+#: 0.03 m/s down the peak stays near the held force).
 MAX_DESCENT_M_S = 0.03
 GAIN = 1.0
-#: At a tempo (#30) the gain per second (1/s) in place of one period's: 10/s, at most one a
-#: period. Measured on "Mary" at 60 beats a minute, 20 Hz, seed 0: 5/s presses 0.2-0.3 s late
-#: (its pad still coming down), 20/s (one a period) overshoots into the key's stop and bounces
-#: back up past its release (two notes in one press, twice in seven), 10/s plays all seven.
+#: At a tempo the gain per second (1/s) in place of one period's: 10/s, at most one a period.
+#: Half of it presses late (its pad still coming down), twice it (one a period) overshoots
+#: into the key's stop and bounces back past its release (docs/decisions.md).
 TEMPO_GAIN_PER_S = 10.0
 #: At a tempo, the fingertip's pad aims 9.5 mm into the key (short of its 10 mm stop): with the
-#: teacher's press time to get there, at 8.5 mm it stalled short of sounding on G4 to C5 (scale
-#: at 60 beats a minute, seed 0: 5/8 windows; 9.5 mm: 8/8 at 0.76 N).
+#: teacher's press time to get there, at 8.5 mm it stalled short of sounding on some keys
+#: (docs/decisions.md).
 TEMPO_PRESS_DEPTH_M = 0.0095
 POSTURE_GAIN = 0.5
 
@@ -166,7 +162,7 @@ class DiffIKPlanner:
         self.max_descent_m_s = float(max_descent_m_s)
         self.max_speed_m_s = float(max_speed_m_s)
         # The servo gain as a fraction of the error closed a period: one (the slow task's), or
-        # the gain per second times the period (#30: a change of rate is not one of behaviour).
+        # the gain per second times the period (a change of rate is not one of behaviour).
         self.gain_per_s = gain_per_s
         self.gain = GAIN if gain_per_s is None else float(gain_per_s) * self.period
         self.key_top = key_top
@@ -177,10 +173,10 @@ class DiffIKPlanner:
 
     def descent_seconds(self) -> float:
         """How long the pad takes to come down from above the keys to its press (s), at its
-        fastest descent: the baseline's own lead for the touch reference's rises (#23)."""
-        if self.gain_per_s is None:  # the slow task's (#23): the descent at its fastest
+        fastest descent: the baseline's own lead for the touch reference's rises."""
+        if self.gain_per_s is None:  # the slow task's: the descent at its fastest
             return (self.pad_height[0] - self.pad_height[1]) / self.max_descent_m_s
-        # At a tempo (#30): its own control loop on the pad's height, tick by tick, from above
+        # At a tempo: its own control loop on the pad's height, tick by tick, from above
         # the keys until the key would sound (the servo's lag aside).
         z, ticks, sound = self.pad_height[0], 0, self.key_top - self.sound_depth_m
         while z > sound and ticks < 1000:
@@ -191,8 +187,8 @@ class DiffIKPlanner:
 
     def press_lead_s(self) -> float:
         """How much earlier than the other references its touch reference's rises are read (s,
-        the lookahead's ``press_s``, #23): the slow task's descent time at its fastest; at a
-        tempo (#30) its own loop's time from above the keys to the key sounding
+        the lookahead's ``press_s``): the slow task's descent time at its fastest; at a
+        tempo its own loop's time from above the keys to the key sounding
         (:meth:`descent_seconds`) less the :meth:`tracking_lag_s` every reference is already
         read ahead by."""
         if self.gain_per_s is None:
@@ -211,7 +207,7 @@ class DiffIKPlanner:
 
     def tracking_lag_s(self) -> float:
         """How late its servo follows a moving target (s): 1/gain for a proportional loop on
-        a ramp, one period at the slow task's gain (the lookahead's reference lead, #23)."""
+        a ramp, one period at the slow task's gain (the lookahead's reference lead)."""
         return self.period if self.gain_per_s is None else 1.0 / self.gain_per_s
 
     def key_rise(self, p_W: np.ndarray) -> float:
@@ -265,7 +261,7 @@ class DiffIKPlanner:
         # Where the ray, met at a black key's height, is over that key's footprint, the pad aims at
         # that key: its target stands the key's rise higher (a white key's target is unchanged). At
         # a tempo only: the slow task's pad starts over F#4, 25 mm above the keys, and raised there
-        # it played F4 G4 differently (onsets within 50 ms of the teacher's: 3/10 -> 2/10, seeds 0-4).
+        # it played F4 G4 differently (fewer onsets within 50 ms of the teacher's).
         if self.gain_per_s is not None:
             over_black = self.back_project(pixel, height + K.BLACK_KEY_RISE) - to_centre
             if self.key_rise(over_black):
@@ -324,7 +320,7 @@ class DiffIKImitationController(LeafSystem):
         press_depth_m: float | None = None,
     ):
         super().__init__()
-        # Its model, public: a caller calibrates from it (the lookahead, #23).
+        # Its model, public: a caller calibrates from it (the lookahead).
         self.planner = DiffIKPlanner(
             scenario,
             period,

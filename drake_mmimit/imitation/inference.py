@@ -6,7 +6,7 @@ of S_m1 near it (range search, kd-tree) give w = pinv(S~_m1) ds_m1, and the chan
 is inferred as S~_m2 w; integrated over the ticks it is the inferred state of m2 (touch
 clipped to [0, 1]). That is the paper's variant ("change"); the default with the skin dead is
 the state inferred afresh each tick from the states babbling visited (:class:`StateInference`
-over :class:`~drake_mmimit.imitation.state_inference.StateInferenceCore`, issue #31), and
+over :class:`~drake_mmimit.imitation.state_inference.StateInferenceCore`), and
 :class:`BlindEye` stands in for the eye's image point and depth from proprioception over a
 stated stretch of the run.
 """
@@ -221,7 +221,7 @@ class StateInference(LeafSystem):
 
 
 class BlindEye(LeafSystem):
-    """An eye blind over stated stretches of time (issue #31): its frames dropped there, the
+    """An eye blind over stated stretches of time: its frames dropped there, the
     visual modalities it senses are inferred from proprioception instead (paper II-C), by a
     local linear map over the babbled states (``core``: proprioception -> the visual rows,
     stacked in the order of ``visual``), anchored on the last frame seen: every ``period`` s

@@ -2,14 +2,14 @@
 
 The paper imitates touch as one more row of the wanted displacement (section II-B: e_T =
 p~* - p~), searched and solved like vision and proprioception. A binary row fitted linearly
-re-strikes, slides and presses at the servo's limit (issue #14). Here a press is made as a
+re-strikes, slides and presses at the servo's limit. Here a press is made as a
 pianist makes it, from what the robot senses and what it learned while babbling:
 
 - **follow**: the touch reference is 0: the fingertip follows its visual references (image
   point and depth). It does not go deeper while it is off its reference across the press
   direction (a neighbour is not brushed on the way in); on its key it no longer slides, and
-  goes down with the teacher's fingertip at the press's pace (#23: waiting on the key's top
-  for the reference to turn, it sounded the key about 0.5 s after the teacher), and a note it
+  goes down with the teacher's fingertip at the press's pace (waiting on the key's top
+  for the reference to turn, it sounded the key late), and a note it
   sounds before the reference wants it is held, not lifted (lifting it to press it again
   would strike it twice). A touch or a note off the reference (a neighbour) is lifted from.
 - **descend**: the touch reference is 1: along the press direction, at most ``approach``
@@ -175,7 +175,7 @@ def next_phase(
     reading, such as an inferred touch's, section II-C), and a lift ends once the fingertip is
     back above the reference's depth with nothing heard, whatever touch says.
 
-    ``deaf`` (issue #31: nothing heard, the press made on touch alone): a descent holds once
+    ``deaf`` (nothing heard, the press made on touch alone): a descent holds once
     the fingertip touches on its key ``deaf_hold_mm`` deeper than the reference's depth (the
     teacher's fingertip with its key down), where a hearing press would hold on the note heard."""
     far_off = lateral_px > 2 * settings.lateral_tolerance_px

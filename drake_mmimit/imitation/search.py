@@ -55,7 +55,7 @@ def _pinv(a: np.ndarray, rcond: float) -> np.ndarray:
     return np.matmul(vt.T, np.multiply(s[:, np.newaxis], u.T))
 
 
-#: The OpenMP threads of one k-nearest query by default (#21): one. A query of one point is a
+#: The OpenMP threads of one k-nearest query by default: one. A query of one point is a
 #: few microseconds of work; pykdtree's OpenMP team costs more than it saves, and under load
 #: (two experiment workers on two cores, each with its own team) its threads wait for each
 #: other: measured with another process busy, p90 24 ms against 17 us single-threaded.
@@ -149,7 +149,7 @@ class RangeSearchImitation:
             raise DatasetError("proprioception: neighbours near the posture need the dataset's proprioception")
         # The searched columns (the valid primitives, then the valid returns) are written once,
         # weighted, into the (columns x rows) array the kd-tree is built on without a copy; A
-        # gets the same columns. No other copy of S or A is made (#15: the build's memory).
+        # gets the same columns. No other copy of S or A is made (the build's memory).
         valid = dataset.valid
         returns = dataset.return_valid if near.include_return and dataset.A_return.shape[1] else None
         n1 = int(np.count_nonzero(valid))
@@ -168,8 +168,8 @@ class RangeSearchImitation:
         np.compress(valid, dataset.A, axis=1, out=self.A[:, :n1])
         if returns is not None:
             np.compress(returns, dataset.A_return, axis=1, out=self.A[:, n1:])
-        # The k nearest by pykdtree (its query costs 6 us where cKDTree's costs 13, measured:
-        # the controller's update, #15), the radius by cKDTree (pykdtree has no ball query).
+        # The k nearest by pykdtree (its query costs half of cKDTree's in the controller's
+        # update, docs/decisions.md), the radius by cKDTree (pykdtree has no ball query).
         k_nearest = near.k_nearest > 0
         if k_nearest:
             limit_query_threads(query_threads)

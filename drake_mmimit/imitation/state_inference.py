@@ -54,12 +54,11 @@ class StateInferenceRecipe:
 
 
 #: Touch from the fingertip's image point and depth: the plane of the keys' tops as the eye
-#: sees them, fitted to the babbled states by logistic regression. Chosen on the III-C runs of
-#: seeds 0-9 (the inferred touch wrong on 6.2% of ticks, mean; median 3.4%), where the 5 nearest
-#: babbled states' vote (depth counted 5 times the image point, the posture a tenth) was wrong on
-#: 24.7% (median 16.8%) and a local linear classifier of 40 on 18.4%: the fingertip held on its
-#: key lies 15-25 px from any state babbling visited, and only a fit that extrapolates the keys'
-#: surface reaches it. The posture is left out: 7 more rows to fit from some 18 touches.
+#: sees them, fitted to the babbled states by logistic regression: wrong on a quarter as many of
+#: the III-C runs' ticks as the nearest babbled states' vote, a third as many as a local linear
+#: classifier (docs/decisions.md). The fingertip held on its key lies 15-25 px from any state
+#: babbling visited, and only a fit that extrapolates the keys' surface reaches it. The posture
+#: is left out: 7 more rows to fit from some 18 touches.
 TOUCH_FROM_SENSES = StateInferenceRecipe({"fingertip": 1.0, "fingertip_depth": 1.0}, ("touch",), "logistic", 1)
 #: The fingertip's image point and depth from the posture: an affine map over the 30 babbled
 #: states nearest it (seed 0, leave-one-out over its babbled states: the image point's median

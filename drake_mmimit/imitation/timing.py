@@ -1,4 +1,4 @@
-"""Timing like a pianist (issue #23), pure numpy: the references read a lead time ahead.
+"""Timing like a pianist, pure numpy: the references read a lead time ahead.
 
 Both controllers play back a demonstration recorded before the run starts: the whole
 reference is known in advance. A controller that closes its loop once a control period

@@ -56,7 +56,7 @@ from drake_mmimit.scenario import ImitationConfig
 DEMONSTRATED = ("vision", "fingertip", "fingertip_depth", "touch", "orientation")
 #: The controllers over what babbling learned (they count neighbours and void searches).
 LEARNED_CONTROLLERS = (RangeSearchImitationController, LearnedServoController)
-#: The demonstrated quantities that say where the teacher's hand is seen (#23: aimed where it
+#: The demonstrated quantities that say where the teacher's hand is seen (aimed where it
 #: pressed while a press is begun early).
 VISUAL = ("vision", "fingertip", "fingertip_depth")
 
@@ -149,7 +149,7 @@ def _references(
         if name in rows:
             if getattr(demonstration, name, None) is None:
                 raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
-            # Read ahead: the reference at t is the demonstration's at t + the lead (#23).
+            # Read ahead: the reference at t is the demonstration's at t + the lead.
             if name == "touch":
                 breaks, _, values = touch
             else:
@@ -179,7 +179,7 @@ def _touch_source(builder, dataset, settings, modality_ports, start, prefix="") 
         return add_named(builder, prefixed(prefix, "dead_skin"), ConstantVectorSource([0.0])).get_output_port(), None
     if dataset is None or "proprioception" not in modality_ports:
         raise ConfigError("infer_touch: expected a dataset and a proprioception port to infer touch from")
-    if settings.inference_method == "state":  # issue #31: the state, from the senses left
+    if settings.inference_method == "state":  # the state, from the senses left
         sources = {m: w for m, w in TOUCH_FROM_SENSES.source.items() if m in modality_ports}
         core = StateInferenceCore.from_dataset(
             dataset, sources, "touch", method=TOUCH_FROM_SENSES.method, k=TOUCH_FROM_SENSES.k
@@ -206,7 +206,7 @@ def _touch_source(builder, dataset, settings, modality_ports, start, prefix="") 
 
 def _blind_eye(builder, dataset, settings, demonstration, modality_ports, validity_ports, start, prefix=""):
     """With ``settings.blind_s`` > 0, the eye blind from that long before to that long after
-    each teacher key-down (issue #31): the visual senses the controller reads (and their
+    each teacher key-down: the visual senses the controller reads (and their
     validity) pass through a :class:`BlindEye` that infers them from proprioception there.
     Returns the ports to read from then on and the BlindEye (None when not blind)."""
     if settings.blind_s <= 0:
@@ -274,7 +274,7 @@ def _connect_slots(builder, controller, modality_ports, validity_ports, referenc
 
 
 def imitation_lookahead(settings: ImitationConfig, dataset, controller: LeafSystem | None) -> Lookahead:
-    """How far ahead the controller reads its references (#23): none with ``lookahead`` "off";
+    """How far ahead the controller reads its references: none with ``lookahead`` "off";
     with "learned", one control period plus the arm's response lag learned from ``dataset``'s
     babbling for the range search, and one period, its touch rises its descent time further, for
     the model-based baseline (``controller`` a DiffIKImitationController, calibrated from its own
@@ -477,7 +477,7 @@ def AddImitation(
     ``velocity_range`` ((vmin, vmax) rad/s per joint: babbling's) drawn from ``seed``. With the
     press a phase of its own (``settings.search.press.mode`` "phase") the controller also hears:
     ``extra_inputs["hearing"]``, the notes sounding (one value per key, 1 sounding).
-    ``lookahead`` (:class:`~drake_mmimit.imitation.timing.Lookahead`, #23): the controller reads
+    ``lookahead`` (:class:`~drake_mmimit.imitation.timing.Lookahead`): the controller reads
     its references that far ahead; by default as ``settings.lookahead`` says
     (:func:`imitation_lookahead`: "learned", one period plus the lag learned from ``dataset``;
     "off", none: the paper's playback). ``references``: one's own reference source for a
@@ -529,7 +529,7 @@ def AddImitation(
         raise ConfigError(f"extra_inputs: {unused} are not inputs of the controller; its inputs are {inputs}")
     if lookahead is None:
         lookahead = imitation_lookahead(settings, dataset, controller)
-    # Faults of issue #31: a blind eye (the fingertip inferred from proprioception around each
+    # Faults: a blind eye (the fingertip inferred from proprioception around each
     # press) and deafness (nothing heard).
     eye_ports, eye_valid = dict(modality_ports), dict(validity_ports)
     modality_ports, validity_ports, blind = _blind_eye(
@@ -561,7 +561,7 @@ def AddImitation(
         )
         teacher = {m: s.get_output_port() for m, s in at_own_time.items()} | own
     logged = {}
-    if blind is not None:  # what the eye rendered beside what was inferred (issue #31)
+    if blind is not None:  # what the eye rendered beside what was inferred
         logged["blind"] = blind.GetOutputPort("blind")
         for m in IMAGE_FROM_POSTURE.targets:
             if m in eye_ports:

@@ -240,7 +240,7 @@ class FingertipTracker(LeafSystem):
 
 
 class PixelNoise(LeafSystem):
-    """The eye's sensor noise (#15): ``color_image`` with Gaussian noise of ``std`` grey
+    """The eye's sensor noise: ``color_image`` with Gaussian noise of ``std`` grey
     levels on each colour channel of each pixel, new at each frame (a window of a table
     drawn once from ``seed``, at an offset drawn from the frame's tick on a ``period`` grid,
     :class:`~drake_mmimit.perception.noise.PixelNoiseTable`: a run repeats bit for bit),

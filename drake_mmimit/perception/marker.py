@@ -13,7 +13,7 @@ The offset pairs a marker and a hand centre of the same frame: a tracker ticking
 hand's tracker reads the hand centre of the frame before, so :func:`step_marker` takes the
 offset at the next tick (from the point it kept and the hand centre then published, both of
 one frame) and :func:`carried_point` places a hidden marker with the hand centre of its own
-frame when it is asked (#21: at 5 Hz a hand centre one frame old was 0.2 s old).
+frame when it is asked (at 5 Hz a hand centre one frame old is 0.2 s old).
 """
 
 import math

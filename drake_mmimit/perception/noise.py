@@ -1,4 +1,4 @@
-"""Sensor noise of a trial (#15), pure numpy: the eye's pixel noise and the encoders' noise.
+"""Sensor noise of a trial, pure numpy: the eye's pixel noise and the encoders' noise.
 
 Each draw is seeded by (seed, tick), so that a run repeats bit for bit whatever else asks
 for the same reading, and another seed gives other noise. The systems that apply them are

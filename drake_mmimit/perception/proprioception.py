@@ -33,7 +33,7 @@ class Proprioception(LeafSystem):
         - position_sensed
 
     Cheap and stateless: direct-feedthrough outputs (readers sample them from their own
-    periodic events). With ``noise_std`` > 0 (rad) the encoders are noisy (#15): each
+    periodic events). With ``noise_std`` > 0 (rad) the encoders are noisy: each
     reading adds N(0, noise_std^2) to each joint, drawn from (``seed``, the reading's
     time on a 1 ms grid), so every reader at one instant sees the same angles and a run
     repeats bit for bit. ``position_sensed`` is the joint angles so read (rad); with no

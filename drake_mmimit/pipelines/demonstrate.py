@@ -70,8 +70,8 @@ class DemonstrationRun:
 
 
 def teacher_scenario(scenario: Scenario) -> Scenario:
-    """The scenario the demonstration runs in: at the piece's rate (:func:`at_piece_rate`,
-    #30), the tracker's colour range set to the teacher hand's
+    """The scenario the demonstration runs in: at the piece's rate (:func:`at_piece_rate`),
+    the tracker's colour range set to the teacher hand's
     (``demonstration.tracker_hsv_low``/``high``) when one is given."""
     scenario = at_piece_rate(scenario)
     demo = scenario.demonstration
@@ -277,7 +277,7 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
     t_end = float(d.times[-1])
     files = {
         "demonstration": str(d.save(out / "demonstration.npz")),
-        # The teacher's presses as the keyboard heard them, as MIDI and sound (#27).
+        # The teacher's presses as the keyboard heard them, as MIDI and sound.
         "teacher_midi": str(
             write_bytes_atomic(
                 out / "teacher.mid", midi_bytes(d.key_events, t_end, d.tempo_bpm or 120.0, "teacher", d.tempo_changes)

@@ -113,7 +113,7 @@ def figure_4(
     px) the demonstrated trajectory in black. When the run saw the playing fingertip's marker,
     a second panel draws its trajectories, the region they cover (their convex hull) and, with
     ``keys_px`` (note -> its key's pressing point in the image, px), the keys: what of the
-    keyboard babbling covered (#22)."""
+    keyboard babbling covered."""
     vision = _signal_px(run)
     if vision is None:
         raise ValueError("figure_4: the run recorded no vision (or no image size)")
@@ -397,7 +397,7 @@ def figure_piano_roll(score, played, note_names, t_end: float | None = None, tit
     green when it is its window's one right note, red otherwise (a wrong key, a re-strike,
     a stray note). ``score`` is a :class:`~drake_mmimit.score.StrictScore`, ``played`` the
     robot's :class:`~drake_mmimit.score.NoteSpan` list, on the same clock. Each window's
-    onset error is drawn (#23): a line from the teacher's onset to the robot's, labelled with
+    onset error is drawn: a line from the teacher's onset to the robot's, labelled with
     it (s)."""
     names = list(note_names)
     right = [w.sounded[0] for w in score.windows if w.right]

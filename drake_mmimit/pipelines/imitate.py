@@ -88,7 +88,7 @@ class ImitationResult:
     variant: dict
     inferred_touch: np.ndarray | None = None
     true_touch: np.ndarray | None = None
-    blind_eye: dict | None = None  # issue #31: the blind stretches and the inferred image point's error
+    blind_eye: dict | None = None  # the blind stretches and the inferred image point's error
     wall_seconds: float = 0.0
     frames: list[np.ndarray] = field(default_factory=list, repr=False)
     frame_times: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
@@ -111,7 +111,7 @@ class ImitationResult:
     press_forces: dict = field(default_factory=dict)
     # (T,) whether the robot's fingertip marker was seen at each control tick (else carried).
     fingertip_seen: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
-    # Learning while playing (#17): whether it ran, the columns it added, the time probing.
+    # Learning while playing: whether it ran, the columns it added, the time probing.
     learning: bool = False
     learned_columns: int = 0
     learning_seconds: float = 0.0
@@ -121,10 +121,10 @@ class ImitationResult:
     press_phase: np.ndarray | None = field(default=None, repr=False)
     depth_near_mm: float = 200.0
     depth_mm_per_unit: float = 400.0
-    # How the run was made (#21): the package version, the seeds, the controller and variant,
+    # How the run was made: the package version, the seeds, the controller and variant,
     # the trial noise and the whole scenario (LoadScenario(data=run["scenario_yaml"]) rebuilds it).
     run: dict = field(default_factory=dict)
-    # (T, J) rad/s: the velocity command as the arm applied it at each control tick (#29).
+    # (T, J) rad/s: the velocity command as the arm applied it at each control tick.
     commands: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
 
     @property
@@ -186,7 +186,7 @@ class ImitationResult:
         return out
 
     def other_contact(self) -> dict:
-        """What touched the keyboard besides the playing fingertip, and how hard (issue #28): the
+        """What touched the keyboard besides the playing fingertip, and how hard: the
         largest such force over the run (N), its geometry and when (on the imitation's clock),
         and the clause the verdict ends with."""
         forces = self.press_forces
@@ -250,7 +250,7 @@ class ImitationResult:
 def imitation_scenario(scenario: Scenario, demonstration: Demonstration | None = None) -> Scenario:
     """The scenario imitation runs in: the held joints also braked when asked
     (``imitation.lock_constrained_joints``), and with a ``demonstration`` recorded at a tempo
-    its eye and control at the rate it was recorded at (#30: :func:`at_rate`, unless
+    its eye and control at the rate it was recorded at (:func:`at_rate`, unless
     ``demonstration.rate_from_piece`` is off). Build the station and the senses from it
     (``MakeStation(imitation_scenario(scenario, demonstration))``); :func:`AddPianoImitation`
     checks they were."""
@@ -294,7 +294,7 @@ def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[s
     """The model-based baseline's pad heights, speeds and gain (a model-based user picks the
     ones the task needs, as the teacher's path does): the slow task's (25 mm above the keys,
     3 cm/s down, 8 cm/s at most, the error closed in a period); at a tempo (the
-    demonstration's ``tempo_bpm``, #30) the teacher's own: its finger ``tempo_clearance_m``
+    demonstration's ``tempo_bpm``) the teacher's own: its finger ``tempo_clearance_m``
     above the keys, coming down in its press time (a ``tempo_press_beats`` of a beat), as fast
     as the teacher's finger moves at its fastest, the servo at
     :data:`~drake_mmimit.imitation.diffik.TEMPO_GAIN_PER_S` (at most one a period), the pad
@@ -314,11 +314,10 @@ def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[s
 
 
 def press_at_tempo(settings: ImitationConfig, scenario: Scenario, demonstration: Demonstration) -> ImitationConfig:
-    """The learned press at a tempo (#30): its approach, descent and lift at the teacher's own
+    """The learned press at a tempo: its approach, descent and lift at the teacher's own
     pace (its finger's stroke in its press time: 123 mm/s at 60 beats a minute, at most the
-    press's bound of 200), not the slow task's 40, 15 and 25 mm/s; a copy of ``settings``.
-    Measured at 60 beats a minute (mary and scale, seeds 0-4): windows right 9/75 -> 45/75,
-    peak presses up to 10 N; the descent at a third of the pace: 8/75, 7.4 N."""
+    press's bound of 200), not the slow task's 40, 15 and 25 mm/s, which press too late at a
+    tempo (docs/decisions.md); a copy of ``settings``."""
     d = scenario.demonstration
     pace_mm_s = (
         1000.0
@@ -416,7 +415,7 @@ def _check_locks(station, scenario: Scenario) -> None:
 
 
 def _check_eye_rate(senses: Senses, scenario: Scenario) -> None:
-    """The senses' eye ticks at the rate the imitation runs at (#30: a demonstration recorded
+    """The senses' eye ticks at the rate the imitation runs at (a demonstration recorded
     at a tempo is played at its own rate)."""
     period = getattr(senses.hand_tracker, "period", None)
     if period is not None and abs(period - scenario.senses.tracker.period) > 1e-12:
@@ -626,7 +625,7 @@ def _result(
 
 
 def blind_eye_errors(logged: dict[str, np.ndarray], image_size: tuple[int, int]) -> dict:
-    """The blind eye's ticks (issue #31) and how far the fingertip's image point inferred from
+    """The blind eye's ticks and how far the fingertip's image point inferred from
     proprioception was from the marker the eye rendered there (px), where the eye saw it."""
     blind = logged["blind"][:, 0] > 0.5
     seen = blind & (logged["fingertip_eye_valid"][:, 0] > 0.5) if "fingertip_eye_valid" in logged else blind
@@ -732,7 +731,7 @@ def reference_at(breaks: np.ndarray, values: np.ndarray, t: float) -> np.ndarray
 
 
 def write_performance(result: ImitationResult, out: Path) -> dict[str, str]:
-    """The run as music (issue #27): teacher.mid (the teacher's presses as the keyboard heard
+    """The run as music: teacher.mid (the teacher's presses as the keyboard heard
     them), robot.mid (the robot's notes as they sounded, from the keyboard's events) and
     performance.wav (both as sound, teacher left and robot right, as long as the run), on the
     imitation's clock; the MIDI files at the piece's tempo map, as the teacher played it (120,
