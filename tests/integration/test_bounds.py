@@ -10,6 +10,8 @@ from drake_mmimit.experiments.repetitions import check_repetitions
 from drake_mmimit.pipelines.explore import run_exploration
 from drake_mmimit.scenario import Scenario
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.mark.parametrize(
     "argv, message",

@@ -8,6 +8,8 @@ from drake_mmimit import cli
 from drake_mmimit.experiments.sweep import check_config
 from drake_mmimit.perception.tactile import TactileBinarizer
 
+pytestmark = pytest.mark.slow
+
 
 def test_a_bug_raising_value_error_inside_a_system_shows_its_traceback(tmp_path, monkeypatch):
     def broken_update(self, context, discrete_state):

@@ -4,8 +4,12 @@
 import dataclasses
 import json
 
+import pytest
+
 from drake_mmimit.cli import main
 from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
+
+pytestmark = pytest.mark.slow
 
 #: The default piece (F4 then G4), played faster so the test stays short.
 SHORT_PIECE = "demonstration: {keys: [F4, G4], lead_in_s: 0.5, move_s: 2.5, press_s: 1.0, hold_s: 1.5, points: 0}\n"

@@ -5,11 +5,14 @@ import re
 
 import cv2
 import numpy as np
+import pytest
 
 from drake_mmimit.cli import main
 from drake_mmimit.geometry import X_WEye, intrinsics, keyboard_centre
 from drake_mmimit.kinematics import project
 from drake_mmimit.scenario import Scenario
+
+pytestmark = pytest.mark.slow
 
 
 def test_scene_writes_png_showing_arm_and_keyboard_and_offline_html(tmp_path, capsys):

@@ -25,6 +25,8 @@ from drake_mmimit.cli import main
 from drake_mmimit.errors import ConfigError, DatasetError, ScenarioError
 from drake_mmimit.geometry import arm_start_deg
 
+pytestmark = pytest.mark.slow
+
 README = Path(__file__).resolve().parents[2] / "README.md"
 #: The first line of the README's hand-wired piano.
 BY_HAND = "# A diagram of one's own: what drake-mmimit piano runs."

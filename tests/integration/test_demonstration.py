@@ -8,6 +8,8 @@ from drake_mmimit.io import write_video_atomic
 from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
 from drake_mmimit.scenario import Scenario
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def demo_run():

@@ -20,6 +20,8 @@ from drake_mmimit.pipelines.explore import run_exploration
 from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import LoadScenario
 
+pytestmark = pytest.mark.slow
+
 TINY = Path(__file__).resolve().parent.parent / "data" / "tiny_experiment.yaml"
 
 

@@ -14,6 +14,8 @@ from drake_mmimit.pipelines.explore import explore, run_exploration, sample_prim
 from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario
 from drake_mmimit.station import MakeStation
 
+pytestmark = pytest.mark.slow
+
 
 def _projected_palm(scenario, q_rows):
     plant = MakeStation(scenario).GetSubsystemByName("plant")

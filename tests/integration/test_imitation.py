@@ -17,6 +17,8 @@ from drake_mmimit.pipelines.imitate import imitate, write_imitation
 from drake_mmimit.scenario import Scenario
 from drake_mmimit.settings import Variant
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def explored():

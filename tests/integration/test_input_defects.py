@@ -14,6 +14,8 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.scenario import LoadScenario, Scenario
 
+pytestmark = pytest.mark.slow
+
 
 def _demonstration() -> Demonstration:
     t = np.arange(10) * 0.2

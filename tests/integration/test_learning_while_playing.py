@@ -11,6 +11,8 @@ from drake_mmimit.pipelines.demonstrate import run_demonstration
 from drake_mmimit.pipelines.explore import run_exploration
 from drake_mmimit.pipelines.imitate import imitate
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def small():

@@ -17,6 +17,8 @@ from drake_mmimit.score import NoteSpan
 from drake_mmimit.teacher import tempo_schedule
 from midi_files import DATA, PART, chord_bytes, events_bytes, line_bytes
 
+pytestmark = pytest.mark.slow
+
 
 def test_piano_plays_a_midi_file_and_writes_the_performance_as_midi_and_sound_as_long_as_the_run(tmp_path, capsys):
     out = tmp_path / "midi"

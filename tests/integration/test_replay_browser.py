@@ -16,9 +16,12 @@ from drake_mmimit.pipelines.imitate import imitate, write_imitation
 from drake_mmimit.scenario import Scenario
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None, reason="needs Debian's chromium for the browser check: apt-get install chromium"
-)
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(
+        CHROMIUM is None, reason="needs Debian's chromium for the browser check: apt-get install chromium"
+    ),
+]
 
 # WebGL in headless Chromium here: the old headless mode with SwiftShader (the new one drew a
 # white page). No network: every host resolves to nothing, and the browser's own services

@@ -39,6 +39,8 @@ from drake_mmimit.plumbing import HAND_TEXTURE, models_dir
 from drake_mmimit.scenario import ImitationConfig
 from drake_mmimit.settings import NeighbourSettings, SearchSettings, SolveSettings
 
+pytestmark = pytest.mark.slow
+
 LINK = 0.12
 
 

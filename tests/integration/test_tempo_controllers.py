@@ -6,6 +6,8 @@ import pytest
 
 from drake_mmimit.scenario import Scenario
 
+pytestmark = pytest.mark.slow
+
 
 def test_the_baseline_at_a_tempo_takes_the_teachers_heights_and_press_time_and_the_slow_tasks_without_one():
     # Issue #30: a model-based user picks the heights the task needs, as the teacher's path does.

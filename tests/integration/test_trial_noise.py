@@ -20,6 +20,8 @@ from drake_mmimit.pipelines.explore import run_exploration
 from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.scenario import Scenario
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def golden_rerun() -> dict[str, np.ndarray]:

@@ -60,6 +60,7 @@ def test_dut_echoes_a_timed_out_or_locked_command_as_zero():
     np.testing.assert_allclose(dut.GetOutputPort("velocity_commanded").Eval(context), [0.0, 0.0])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sign", [+1.0, -1.0])
 def test_constant_command_never_takes_a_joint_past_its_limit(sign):
     command = ConstantVectorSource(sign * np.deg2rad(np.full(7, 80.0)))
@@ -71,6 +72,7 @@ def test_constant_command_never_takes_a_joint_past_its_limit(sign):
     assert np.sum(np.abs(q[-1] - at_limit) < np.deg2rad(1.0)) >= 5  # most joints got there
 
 
+@pytest.mark.slow
 def test_arm_comes_to_rest_100ms_after_the_command_stops():
     command = ConstantVectorSource(np.deg2rad([0, 0, 0, 30.0, 0, 0, 0]))
     # The sender stamps its command until t = 0.3 s, then stops sending.
@@ -86,6 +88,7 @@ def test_arm_comes_to_rest_100ms_after_the_command_stops():
     assert np.ptp(q_elbow[t > 0.6]) < np.deg2rad(0.05)
 
 
+@pytest.mark.slow
 def test_locked_joint_does_not_move_under_command():
     scenario = Scenario().noiseless()  # the arm starts at home_deg
     scenario.arm.locked_joints = ["shoulder_yaw"]

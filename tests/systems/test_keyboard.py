@@ -52,6 +52,7 @@ def test_dut_counts_the_events_its_log_has_no_room_for():
     assert dut.dropped_events(context) == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("note", ["E4", "A#4"])
 def test_pressing_a_key_with_a_fingertip_sounds_that_note_only(note):
     scenario = Scenario()
@@ -73,6 +74,7 @@ def test_pressing_a_key_with_a_fingertip_sounds_that_note_only(note):
     assert notes_played(events) == [note]
 
 
+@pytest.mark.slow
 def test_the_station_says_which_geometry_pressed_a_key_and_how_hard():
     """Issue "Play the piece", item 2: the fingertip pressing E4 is named, with its peak force."""
     scenario = Scenario()

@@ -1,6 +1,7 @@
 """The senses in the station (issue #3, items 2, 3 and 5)."""
 
 import numpy as np
+import pytest
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -31,6 +32,7 @@ def _log(builder, port, size, period):
     return sink
 
 
+@pytest.mark.slow
 def test_tracked_hand_follows_the_projected_hand_while_babbling():
     scenario = Scenario()
     builder = DiagramBuilder()
@@ -75,6 +77,7 @@ def test_tracked_hand_follows_the_projected_hand_while_babbling():
         assert r >= 0.9, (axis, r)
 
 
+@pytest.mark.slow
 def test_a_fingertip_press_lights_that_fingertip_and_touch_follows_within_200ms():
     scenario = Scenario().noiseless()  # no blinking: which taxels the contact lights
     builder = DiagramBuilder()
@@ -104,6 +107,7 @@ def test_a_fingertip_press_lights_that_fingertip_and_touch_follows_within_200ms(
     assert tc_log.data()[0][-1] == 0.0  # released at the end
 
 
+@pytest.mark.slow
 def test_blinking_skin_without_contact_never_makes_a_touch():
     scenario = Scenario()
     scenario.noise.taxel_blink_probability = 0.05
@@ -200,6 +204,7 @@ def test_taxels_light_in_meshcat_when_on_and_follow_the_hand():
     assert not any(meshcat.properties[(f"/taxels/{i:03d}/on", "visible")] for i in range(60))
 
 
+@pytest.mark.slow
 def test_taxels_are_drawn_on_the_hand_in_meshcat():
     scenario = Scenario()
     meshcat = Meshcat()
@@ -225,6 +230,7 @@ def _taxels_during_a_press(scenario):
     return taxels.FindLog(simulator.get_context()).data().T
 
 
+@pytest.mark.slow
 def test_a_force_threshold_keeps_the_taxels_off_until_the_contact_presses_that_hard():
     light, firm, impossible = (Scenario().noiseless() for _ in range(3))  # no blinking
     firm.senses.skin.min_force_n = 1.2  # the key's spring gives about 1 N; its stop more
@@ -235,6 +241,7 @@ def test_a_force_threshold_keeps_the_taxels_off_until_the_contact_presses_that_h
     assert not _taxels_during_a_press(impossible).any()
 
 
+@pytest.mark.slow
 def test_the_tracked_fingertip_marker_sits_on_the_projected_marker_while_babbling():
     """Issue #14, item 4: the FingertipTracker's point against the marker's point projected
     through the eye's model, over 10 s of the default babbling; how often the marker is seen."""

@@ -69,6 +69,7 @@ def _render(dut, context):
     return dut.GetOutputPort("camera.rgb_image").Eval(context).data[:, :, :3].copy()
 
 
+@pytest.mark.slow
 def test_left_eye_sees_the_hand_at_home(scenario):
     dut = MakeStation(scenario)
     context = dut.CreateDefaultContext()
@@ -114,6 +115,7 @@ def _joint_trajectory(scenario, seconds=0.3):
     return np.array(traj)
 
 
+@pytest.mark.slow
 def test_same_scenario_and_seed_give_bit_identical_joint_trajectories(scenario):
     a = _joint_trajectory(scenario)
     b = _joint_trajectory(scenario)
@@ -131,6 +133,7 @@ def test_missing_scenario_file_names_it(tmp_path):
         LoadScenario(filename=tmp_path / "nope.yaml")
 
 
+@pytest.mark.slow
 def test_the_eye_draws_capsules_as_cylinders_and_its_image_barely_changes():
     """The speed-up of issue #10: no capsule left in the perception role, and the eye's
     home image within a grey level of the capsules' on average (under 2% of its pixels
