@@ -21,7 +21,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.geometry import X_WKeyboard
-from drake_mmimit.imitation.demonstration import Demonstration, teacher_pad_path, tempo_schedule
+from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import NoteEvent, notes_played
 from drake_mmimit.logs import PortLog
@@ -35,6 +35,7 @@ from drake_mmimit.scripted import pad_position
 from drake_mmimit.seeding import rng_for
 from drake_mmimit.senses import ModalityNormalisation, Senses
 from drake_mmimit.station import X_WTeacherBase
+from drake_mmimit.teacher import teacher_pad_path, tempo_schedule
 from drake_mmimit.viz import EyeFrameRecorder
 
 
@@ -69,8 +70,8 @@ class DemonstrationRun:
 
 
 def teacher_scenario(scenario: Scenario) -> Scenario:
-    """The scenario the demonstration runs in: at the piece's rate (:func:`at_piece_rate`,
-    #30), the tracker's colour range set to the teacher hand's
+    """The scenario the demonstration runs in: at the piece's rate (:func:`at_piece_rate`),
+    the tracker's colour range set to the teacher hand's
     (``demonstration.tracker_hsv_low``/``high``) when one is given."""
     scenario = at_piece_rate(scenario)
     demo = scenario.demonstration
@@ -276,7 +277,7 @@ def write_demonstration(run: DemonstrationRun, out: str | Path, fps: float | Non
     t_end = float(d.times[-1])
     files = {
         "demonstration": str(d.save(out / "demonstration.npz")),
-        # The teacher's presses as the keyboard heard them, as MIDI and sound (#27).
+        # The teacher's presses as the keyboard heard them, as MIDI and sound.
         "teacher_midi": str(
             write_bytes_atomic(
                 out / "teacher.mid", midi_bytes(d.key_events, t_end, d.tempo_bpm or 120.0, "teacher", d.tempo_changes)
