@@ -6,13 +6,12 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-from numpy.linalg import _umath_linalg
 from pydrake.systems.framework import LeafSystem
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation import press
-from drake_mmimit.imitation.search import ActiveRows, RangeSearchImitation, _pinv
+from drake_mmimit.imitation.search import ActiveRows, RangeSearchImitation
 from drake_mmimit.settings import LearningSettings, SearchSettings
 
 
@@ -164,17 +163,6 @@ class RangeSearchImitationController(LeafSystem):
             touch = self._references[names.index("touch")] if "touch" in names else None
             self._learning = _Learner(self.core, learning, velocity_range, held, seed, dataset.duration, period, touch)
             self._learned = self.DeclareDiscreteState(self._learning.size)
-        # The learned press (the default variant) has an update of its own that makes the same
-        # numbers with less per-tick work (:meth:`_solve_learned_press`); every other
-        # variant the general one.
-        self.learned_press_update = (
-            self._phased and self.core.by_posture and self.core.settings.solve.solver == "jacobian"
-        )
-        self.learned_press_update = self.learned_press_update and not (self._posture or self._hold)
-        self.learned_press_update = self.learned_press_update and self._learning is None
-        if self.learned_press_update:
-            self._fast = _LearnedPressBuffers(self.core, self._geometry)
-        self.update = self._solve_learned_press if self.learned_press_update else self._solve
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, start, self.update)
         self.DeclarePeriodicDiscreteUpdateEvent(send_period, start, self._send)
         ticket = {self.discrete_state_ticket(self._state)}
@@ -226,7 +214,8 @@ class RangeSearchImitationController(LeafSystem):
             k += n
         return self._e
 
-    def _solve(self, context, discrete_state) -> None:
+    def update(self, context, discrete_state) -> None:
+        """One control tick (the periodic update it declares)."""
         x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         J = self._J
         if not all(port.Eval(context)[0] > 0.5 for port in self._valid):
@@ -325,153 +314,9 @@ class RangeSearchImitationController(LeafSystem):
         )
         return self._wanted if moves else None
 
-    def _solve_learned_press(self, context, discrete_state) -> None:
-        """:meth:`_solve` for the learned press (neighbours near the posture, the local map's
-        jacobian solve, the press phase, nothing learned while playing), rewritten for its cost
-        (at the piece's rate there are up to five times the updates): every input read
-        once, the wanted displacement across the press direction computed once while the
-        direction stands, the neighbours' columns and the solve's products in buffers made
-        when the controller is, no objects made per tick. The same operations in the same
-        order on the same numbers: the same commands, phases and state bit for bit (a test
-        runs both on recorded inputs)."""
-        x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
-        J = self._J
-        for port in self._valid:
-            if not port.Eval(context)[0] > 0.5:
-                x[:J] = 0.0
-                x[J + 1] = 0.0
-                x[J + 3] += 1.0
-                return
-        f = self._fast
-        posture = self._proprioception.Eval(context)
-        e, r, k = self._e, self._r, 0
-        for (sensed, rows, n), reference in zip(self._sensed, self._references, strict=True):
-            ref = reference.Eval(context)
-            np.subtract(ref, sensed.Eval(context)[rows], out=e[k : k + n])
-            r[k : k + n] = ref
-            k += n
-        # The press (as _press does it).
-        y = discrete_state.get_mutable_vector(self._press_state).get_mutable_value()
-        M, L = f.M, self._lookback
-        history = y[: L * M].reshape(L, M)
-        if y[-1] < 0.5:
-            history[:] = r
-            y[L * M : L * M + M] = self.press_direction.vector
-            y[-2] = self.press_direction.per_mm
-            y[-1] = 1.0
-        else:
-            history[:-1] = history[1:]
-            history[-1] = r
-        settings = self.core.settings.press
-        vector = y[L * M : L * M + M]
-        sensed_touch, touch_reference = self._touch
-        heard = bool((self._hearing.Eval(context) > 0.5).any())
-        touching = sensed_touch.Eval(context)[0] > 0.5
-        wanted = self._wanted
-        along = float(e @ vector)
-        np.multiply(vector, along, out=wanted)
-        np.subtract(e, wanted, out=wanted)
-        before = int(x[2 * J + 5])
-        geometry = self._geometry
-        lateral = float(np.hypot(wanted[f.x] * f.width, wanted[f.y] * f.height))
-        phase = press.next_phase(
-            before,
-            touch_reference=touch_reference.Eval(context)[0] > 0.5,
-            touching=touching,
-            heard=heard,
-            lateral_px=lateral,
-            overshoot_mm=-along / y[-2],
-            settings=settings,
-            deaf=self._deaf,
-        )
-        if phase == press.DESCEND and before == press.FOLLOW and settings.direction == "teacher":
-            direction = press.teacher_direction(history, geometry, self.press_direction)
-            y[L * M : L * M + M] = direction.vector
-            y[-2] = direction.per_mm
-            vector = y[L * M : L * M + M]
-            along = float(e @ vector)
-            np.multiply(vector, along, out=wanted)
-            np.subtract(e, wanted, out=wanted)
-            lateral = float(np.hypot(wanted[f.x] * f.width, wanted[f.y] * f.height))
-        x[2 * J + 5] = phase
-        if phase == press.HOLD:
-            wanted[:] = 0.0
-            x[:J] = 0.0
-            return
-        # press.wanted_displacement, on the residual across the press direction made above
-        per_mm = float(y[-2])
-        touching = (touching or heard) and along / per_mm < settings.contact_band_mm
-        off = lateral > settings.lateral_tolerance_px
-        per_tick = per_mm * self._period
-        if phase == press.LIFT:
-            wanted[f.x] = 0.0
-            wanted[f.y] = 0.0
-            wanted[f.depth] = 0.0
-            wanted -= settings.lift_mm_s * per_tick * vector
-        elif touching:
-            wanted[f.x] = 0.0
-            wanted[f.y] = 0.0
-            wanted[f.depth] = 0.0
-            descent = settings.descent_mm_s * per_tick
-            wanted += (descent if phase == press.DESCEND else min(along, descent)) * vector
-        else:
-            if phase == press.DESCEND and not off:
-                step = min(max(along, settings.descent_mm_s * per_tick), settings.approach_mm_s * per_tick)
-            else:
-                step = min(along, settings.approach_mm_s * per_tick) if not off else min(along, 0.0)
-            wanted += step * vector
-        # The solve (RangeSearchImitation.command's, neighbours near the posture, jacobian)
-        if not np.isfinite(wanted.sum()):
-            self.core.command(wanted, posture=posture)  # raises the core's one-line error
-        core = self.core
-        f.query[0] = posture
-        idx = core._tree.query(f.query, k=f.k)[1].reshape(-1)
-        idx.sort()
-        core._SW.take(idx, axis=1, out=f.S)
-        core.A.take(idx, axis=1, out=f.A)
-        np.matmul(f.A, f.A.T, out=f.G)
-        np.add(f.G, f.ridge_eye, out=f.G)
-        _inverse(f.G, out=f.G_inv)
-        np.matmul(f.S, f.A.T, out=f.SA)
-        np.matmul(f.SA, f.G_inv, out=f.map)
-        M_pinv = _pinv(f.map, f.rcond)
-        np.multiply(core._w, wanted, out=f.target)
-        np.matmul(M_pinv, f.target, out=f.v)
-        np.multiply(core._scale, f.v, out=x[:J])
-        x[J + 1] = f.k
-
     def _send(self, context, discrete_state) -> None:
         x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         x[self._J] = context.get_time()
-
-
-class _LearnedPressBuffers:
-    """What :meth:`RangeSearchImitationController._solve_learned_press` works in, made once:
-    the neighbours' columns of S and A, the local map's products, the press's rows."""
-
-    def __init__(self, core: RangeSearchImitation, geometry: press.PressGeometry):
-        J, M = core.J, core.M
-        self.M = M
-        self.k = min(int(core.settings.neighbours.k_nearest), core.N)
-        self.query = np.empty((1, core._query.shape[1]))
-        self.S, self.A = np.empty((M, self.k)), np.empty((J, self.k))
-        self.G, self.G_inv = np.empty((J, J)), np.empty((J, J))
-        self.SA, self.map = np.empty((M, J)), np.empty((M, J))
-        self.target, self.v = np.empty(M), np.empty(J)
-        self.ridge_eye = core.settings.solve.ridge * np.eye(J)
-        self.rcond = core.settings.solve.rcond
-        self.x, self.y = geometry.image_rows
-        self.depth = geometry.depth_row
-        self.width, self.height = geometry.image_size
-
-
-def _inverse(a: np.ndarray, out: np.ndarray) -> None:
-    """``np.linalg.inv(a)`` into ``out``: numpy's own LAPACK call (its generalized ufunc),
-    without its wrapper; a singular matrix (LAPACK's result not finite) raises as numpy's does
-    (the solve's matrix A~ A~^T + ridge I is positive definite: it never is)."""
-    _umath_linalg.inv(a, signature="d->d", out=out)
-    if not np.isfinite(out.sum()):
-        raise np.linalg.LinAlgError("Singular matrix")
 
 
 class _Learner:

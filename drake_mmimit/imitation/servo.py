@@ -199,6 +199,7 @@ class LearnedServo:
         self.V = np.zeros(3)
         self.v = np.zeros(J)
         self.neighbours = 0
+        self.fits = 0  # how often the local map was fitted (once per change of neighbours)
 
     # -- the learned Jacobian ------------------------------------------------------------
     def _fit(self, q: np.ndarray) -> None:
@@ -210,6 +211,7 @@ class LearnedServo:
         if np.array_equal(idx, self._idx):
             return
         self._idx[:] = idx
+        self.fits += 1
         S, A = self._S[:, idx], self._A[:, idx]
         # S~ = M A~ in least squares with a ridge: M^T = (A~ A~^T + ridge I)^-1 A~ S~^T.
         G = A @ A.T

@@ -161,10 +161,13 @@ def test_the_null_space_pull_does_not_move_the_fingertip():
 def test_the_local_map_is_refitted_only_when_the_neighbours_change():
     dut, state = _dut(), _state()
     _step(dut, state, [0.5, 0.5, 0.5], [0.5, 0.5, 0.5])
-    first = dut._Mf.copy()
-    dut._Mf[:] = 0.0  # a refit would write it again
-    _step(dut, state, [0.5, 0.5, 0.5], [0.5, 0.5, 0.5])
-    assert not dut._Mf.any() and first.any()
+    _step(dut, state, [0.5, 0.5, 0.5], [0.5, 0.5, 0.5])  # the same posture: the same neighbours
+    assert dut.fits == 1
+    out = np.zeros(J)
+    far = np.full(J, 0.5)
+    far[0] = 0.35
+    dut.step(state, far, np.full(3, 0.5), np.full(3, 0.5), touch_reference=False, touching=False, heard=False, out=out)
+    assert dut.fits == 2
 
 
 def test_the_lead_of_its_touch_reference_is_its_own_loops_descent_and_slower_at_a_lower_gain():
