@@ -199,21 +199,25 @@ class PressSettings:
 @dataclass
 class ServoSettings:
     """The baseline's law on the learned models (``solve.solver`` "servo",
-    :mod:`drake_mmimit.imitation.servo`). The fingertip's image point and depth are servoed at
-    ``gain_per_s`` (1/s) towards their references read ahead, the references' own motion fed
-    forward (``feedforward``; never downwards: onto a key the fingertip comes at its own gain),
-    its touch reference's rises read earlier by its own loop's descent (``lead_touch``; else it
-    follows the teacher's descent as it comes), at most ``speed_margin`` times as fast as the
-    teacher's fingertip moved at its fastest (never slower than ``min_lateral_px_s`` across the
-    image and ``min_depth_mm_s`` in depth). Between notes it aims ``hover_mm`` higher than the
-    teacher's fingertip; in a press ``press_mm`` deeper (than the teacher's
-    fingertip, and with ``learn_offset`` than where its own fingertip sounded the keys before, on
-    the mean), on towards the stop at ``onward_mm_s``
-    while it does not sound (and never faster than that while touching a key unheard: pressed,
-    not struck), at most ``overshoot_mm`` further; no deeper while more than
-    ``lateral_tolerance_px`` off its reference across the image (a touch there, with none
-    wanted, is lifted from). The start posture is pulled in the learned map's null space at
-    ``posture_gain`` (1/s); ``damping``: the damped least squares', relative to the map's scale;
+    :mod:`drake_mmimit.imitation.servo`).
+
+    The fingertip's image point and depth are servoed at ``gain_per_s`` (1/s) towards their
+    references read ahead, the references' own motion fed forward (``feedforward``; never
+    downwards: onto a key the fingertip comes at its own gain), its touch reference's rises
+    read earlier by its own loop's descent (``lead_touch``; else it follows the teacher's
+    descent as it comes), at most ``speed_margin`` times as fast as the teacher's fingertip
+    moved at its fastest (never slower than ``min_lateral_px_s`` across the image and
+    ``min_depth_mm_s`` in depth).
+
+    Between notes it aims where the teacher's fingertip was, ``hover_mm`` higher while more
+    than ``lateral_tolerance_px`` off it across the image. In a press it aims ``press_mm``
+    deeper than the teacher's fingertip (and, with ``learn_offset``, than where its own
+    fingertip sounded the keys before, on the mean), on towards the stop at ``onward_mm_s``
+    while the key does not sound (never faster than that while touching a key unheard:
+    pressed, not struck), at most ``overshoot_mm`` further; no deeper while more than
+    ``lateral_tolerance_px`` off its reference (a touch there, with none wanted, is lifted
+    from). The start posture is pulled in the learned map's null space at ``posture_gain``
+    (1/s); ``damping``: the damped least squares', relative to the map's scale;
     ``max_joint_speed_deg_s``: the arm's velocity limit (the whole command scaled down to it)."""
 
     gain_per_s: float = 10.0

@@ -279,7 +279,9 @@ class LearnedServo:
         else:
             target[:] = r
             if phase == FOLLOW:
-                target[2] += state.offset[0] - cfg.hover_mm * self.per_mm
+                target[2] += state.offset[0]
+                if lateral_px > cfg.lateral_tolerance_px:  # moving across: higher, clear of the keys passed
+                    target[2] -= cfg.hover_mm * self.per_mm
                 if heard:  # a note sounding early on its own key: no deeper (struck twice when lifted)
                     target[2] = min(target[2], s[2])
             else:  # PRESS: the teacher's depth, deeper; on towards the stop while it does not sound
