@@ -1,6 +1,7 @@
 """Issue #29: the library a Drake user composes. The README's hand-wired diagram is the run
 ``drake-mmimit piano`` makes, bit for bit; two rigs with prefixes build and run in one
-diagram; a mis-wiring is a one-line error naming it; every README snippet runs as written.
+diagram; a mis-wiring is a one-line error naming it; every Python snippet of the README and of
+docs/ runs as written.
 
 One short piece (F4 alone) and N = 6, shared by the tests of this module (the README's own
 snippet makes them)."""
@@ -27,25 +28,29 @@ from drake_mmimit.geometry import arm_start_deg
 
 pytestmark = pytest.mark.slow
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+ROOT = Path(__file__).resolve().parents[2]
+README = ROOT / "README.md"
+#: The pages whose ```python blocks run as written: the README and every page of docs/ (a block
+#: not meant to run is fenced as ```text; tests/unit/test_structure.py refuses an unnamed fence).
+PAGES = [README, *sorted((ROOT / "docs").glob("*.md"))]
 #: The first line of the README's hand-wired piano.
 BY_HAND = "# A diagram of one's own: what drake-mmimit piano runs."
 
 
-def readme_snippets() -> list[str]:
-    return re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+def python_snippets(page: Path = README) -> list[str]:
+    return re.findall(r"^```python\n(.*?)^```", page.read_text(), re.S | re.M)
 
 
-def _run(code: str) -> dict:
+def _run(code: str, page: Path = README) -> dict:
     namespace = {"__name__": "readme_snippet"}
-    exec(compile(code, str(README), "exec"), namespace)
+    exec(compile(code, str(page), "exec"), namespace)
     return namespace
 
 
 @pytest.fixture(scope="module")
 def by_hand() -> dict:
     """The README's hand-wired piano, run as written."""
-    (code,) = [c for c in readme_snippets() if c.startswith(BY_HAND)]
+    (code,) = [c for c in python_snippets(README) if c.startswith(BY_HAND)]
     return _run(code)
 
 
@@ -437,11 +442,14 @@ def test_import_drake_mmimit_gives_the_public_api_with_its_docstring():
     assert done.returncode == 0, done.stderr[-500:]
 
 
-def test_every_python_snippet_of_the_readme_runs_as_written(by_hand):
-    """Must-show 4: each snippet in a fresh namespace (the hand-wired piano ran in ``by_hand``)."""
-    snippets = readme_snippets()
-    assert len(snippets) >= 3 and any(c.startswith(BY_HAND) for c in snippets)
-    for code in snippets:
-        if not code.startswith(BY_HAND):
-            _run(code)
+def test_every_python_snippet_of_the_readme_and_docs_runs_as_written(by_hand):
+    """Each ```python block of README.md and docs/*.md in a fresh namespace (the hand-wired piano
+    ran in ``by_hand``), none skipped."""
+    snippets = {page.relative_to(ROOT).as_posix(): python_snippets(page) for page in PAGES}
+    assert len(snippets["README.md"]) >= 2 and any(c.startswith(BY_HAND) for c in snippets["README.md"])
+    assert snippets["docs/method.md"], "the senses' snippet"
+    for page in PAGES:
+        for code in python_snippets(page):
+            if not (page == README and code.startswith(BY_HAND)):
+                _run(code, page)
     assert by_hand["summary"]["verdict"] == by_hand["result"].summary()["verdict"]
