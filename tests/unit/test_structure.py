@@ -81,7 +81,7 @@ def test_the_import_graph_of_the_package_has_no_cycle():
     )
 
 
-# The layers, bottom first (README, "Layout"); a module imports only from its own layer or
+# The layers, bottom first (docs/models.md, "Layout"); a module imports only from its own layer or
 # those below it. Every module must be placed here: a new one is placed on purpose.
 LAYERS = {
     "bottom": ["errors", "plumbing", "seeding", "naming"],
