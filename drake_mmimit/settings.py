@@ -196,6 +196,9 @@ class PressSettings:
                 raise ConfigError(f"{prefix}{name}: expected a number in (0, {top:g}], got {value!r}")
 
 
+TOUCH_LEADS = ("none", "lag", "descent")
+
+
 @dataclass
 class ServoSettings:
     """The baseline's law on the learned models (``solve.solver`` "servo",
@@ -204,8 +207,9 @@ class ServoSettings:
     The fingertip's image point and depth are servoed at ``gain_per_s`` (1/s) towards their
     references read ahead, the references' own motion fed forward (``feedforward``; never
     downwards: onto a key the fingertip comes at its own gain), its touch reference's rises
-    read earlier by its own loop's descent (``lead_touch``; else it follows the teacher's
-    descent as it comes), at most ``speed_margin`` times as fast as the teacher's fingertip
+    read earlier (``touch_lead``: "lag", by its depth loop's lag behind a descent it follows,
+    1/``gain_per_s``; "descent", by its own loop's whole descent from the teacher's hover;
+    "none"), at most ``speed_margin`` times as fast as the teacher's fingertip
     moved at its fastest (never slower than ``min_lateral_px_s`` across the image and
     ``min_depth_mm_s`` in depth).
 
@@ -222,7 +226,7 @@ class ServoSettings:
 
     gain_per_s: float = 10.0
     feedforward: bool = True
-    lead_touch: bool = False
+    touch_lead: str = "none"
     hover_mm: float = 0.0
     press_mm: float = 1.5
     learn_offset: bool = True
@@ -251,6 +255,8 @@ class ServoSettings:
             ("damping", 0.0, 1.0, True),
             ("max_joint_speed_deg_s", 0.0, 1000.0, False),
         )
+        if self.touch_lead not in TOUCH_LEADS:
+            raise ConfigError(f"{prefix}touch_lead: expected one of {list(TOUCH_LEADS)}, got {self.touch_lead!r}")
         for name, low, top, zero in limits:
             value = getattr(self, name)
             ok = np.isfinite(value) and (low <= value if zero else low < value) and value <= top

@@ -344,11 +344,15 @@ class LearnedServo:
 
     def press_lead_s(self) -> float:
         """How much earlier than the other references the touch reference's rises are read
-        (s): this servo's own loop, tick by tick, from the teacher's hover (``hover_mm``
-        higher) down to where the teacher's key went down, aimed ``press_mm`` past it."""
+        (s), as ``touch_lead`` says: "lag", the lag of its depth loop behind a descent it
+        follows (1/gain: the descent is not fed forward); "descent", its own loop, tick by tick,
+        from the teacher's hover (``hover_mm`` higher) down to where the teacher's key went
+        down, aimed ``press_mm`` past it; "none"."""
         cfg, T = self.settings, self.period
-        if self.pace.descent_mm <= 0 or not cfg.lead_touch:
+        if cfg.touch_lead == "none" or self.pace.descent_mm <= 0:
             return 0.0
+        if cfg.touch_lead == "lag":
+            return 1.0 / self.gain_per_s
         z, ticks = -(self.pace.descent_mm + cfg.hover_mm), 0
         while z < 0.0 and ticks < 1000:
             z += T * min(self.gain_per_s * (cfg.press_mm - z), self.depth_mm_s)

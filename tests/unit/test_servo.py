@@ -171,10 +171,13 @@ def test_the_local_map_is_refitted_only_when_the_neighbours_change():
 
 
 def test_the_lead_of_its_touch_reference_is_its_own_loops_descent_and_slower_at_a_lower_gain():
-    fast = _dut(ServoSettings(gain_per_s=10.0, lead_touch=True))
-    slow = _dut(ServoSettings(gain_per_s=5.0, lead_touch=True))
+    fast = _dut(ServoSettings(gain_per_s=10.0, touch_lead="descent"))
+    slow = _dut(ServoSettings(gain_per_s=5.0, touch_lead="descent"))
     assert 0.1 < fast.press_lead_s() < slow.press_lead_s() < 2.0
-    assert _dut(ServoSettings(lead_touch=False)).press_lead_s() == 0.0  # it follows the teacher's descent
+    assert _dut(ServoSettings(touch_lead="none")).press_lead_s() == 0.0  # it follows the teacher's descent
+    assert _dut(ServoSettings(gain_per_s=10.0, touch_lead="lag")).press_lead_s() == pytest.approx(0.1)
+    with pytest.raises(ConfigError, match="servo.touch_lead: expected one of"):
+        _dut(ServoSettings(touch_lead="early"))
 
 
 def test_the_teachers_pace_is_read_from_its_fingertip():
