@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pydrake.common.value import Value
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 from pydrake.systems.sensors import ImageRgba8U
@@ -181,6 +181,23 @@ def test_two_rigs_with_their_own_prefixes_build_and_run_in_one_diagram(by_hand):
     solo = _imitation_rig(alone, scenario, dataset, demonstration, "left")
     single = solo.imitation.read(_simulate(alone, 1.0))
     assert all(np.array_equal(single[k], both[0][k]) for k in single)
+
+
+def test_the_logs_count_the_control_ticks_when_the_simulator_publishes_every_step(by_hand):
+    """``SimulatorConfig(publish_every_time_step=True)`` forces a publish at every step; the
+    logs record on their own period only, so the ticks read back are the same."""
+    logged = []
+    for every_step in (False, True):
+        builder = DiagramBuilder()
+        piano = _imitation_rig(builder, by_hand["scenario"], by_hand["dataset"], by_hand["demonstration"], "rig")
+        simulator = Simulator(builder.Build())
+        ApplySimulatorConfig(SimulatorConfig(publish_every_time_step=every_step), simulator)
+        simulator.AdvanceTo(1.0)
+        logged.append((piano.imitation.read(simulator.get_context()), piano.press_log.read(simulator.get_context())))
+    (ticks, presses), (ticks_every_step, presses_every_step) = logged
+    assert len(ticks["time"]) == 3 and len(ticks_every_step["time"]) == 3
+    assert all(np.array_equal(ticks[k], ticks_every_step[k]) for k in ticks)
+    assert np.array_equal(presses["time"], presses_every_step["time"])
 
 
 def test_one_s_own_reference_source_stands_in_for_the_demonstration_s(by_hand):
