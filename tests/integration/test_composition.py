@@ -3,10 +3,12 @@
 diagram; a mis-wiring is a one-line error naming it; every Python snippet of the README and of
 docs/ runs as written.
 
-One short piece (F4 alone) and N = 6, shared by the tests of this module (the README's own
-snippet makes them)."""
+One note (F4 alone, at the paper's timing) and N = 6, shared by the tests of this module (the
+README's own snippet makes them)."""
 
+import contextlib
 import copy
+import io
 import json
 import re
 import subprocess
@@ -49,9 +51,19 @@ def _run(code: str, page: Path = README) -> dict:
 
 @pytest.fixture(scope="module")
 def by_hand() -> dict:
-    """The README's hand-wired piano, run as written."""
+    """The README's hand-wired piano, run as written; ``printed``: what it printed."""
     (code,) = [c for c in python_snippets(README) if c.startswith(BY_HAND)]
-    return _run(code)
+    with contextlib.redirect_stdout(io.StringIO()) as printed:
+        namespace = _run(code)
+    return {**namespace, "printed": printed.getvalue()}
+
+
+def test_the_readme_diagram_wired_by_hand_plays_its_note(by_hand):
+    """The first run a Drake user makes by hand: the learned controller on 6 primitives plays
+    the teacher's F4, and the snippet prints the verdict saying so."""
+    assert by_hand["printed"].startswith("NOTE-ACCURATE (1/1 windows right"), by_hand["printed"]
+    assert by_hand["summary"]["note_accurate"] is True
+    assert by_hand["scenario"].imitation.controller == "range_search"  # the learned one, not the model-based diffik
 
 
 @pytest.fixture(scope="module")
