@@ -218,19 +218,28 @@ def AddPianoExploration(
     senses: Senses,
     scenario: Scenario,
     primitives: ActuationPrimitives,
-    modalities: Sequence[str] = tuple(ICUB_MODALITIES),
+    modalities: Sequence[str] | None = None,
     prefix: str = "",
 ) -> Exploration:
     """The babbling ``run_exploration`` runs (paper II-A), added to a diagram of one's own: the
     iCub ``station`` (a MakeStation diagram in ``builder``) and its ``senses``
     (:func:`~drake_mmimit.senses.AddSenses`), both built from ``scenario`` (a segment's, from
     :func:`babbling_segment`); every modality of ``modalities`` (and its validity) recorded and
-    logged at the eye's period, the command as the arm applied it. Run it past
+    logged at the eye's period, the command as the arm applied it (``modalities`` None: every
+    modality the senses sense, all of :data:`~drake_mmimit.senses.ICUB_MODALITIES` but
+    ``orientation`` when one's own hand tracker has no ``hand_orientation``). Run it past
     ``primitives.end_time + exploration.send_period`` and read it with
     :func:`ReadExplorationRun`. ``prefix`` names every system added."""
     check_prefix(prefix)
-    _check_modalities(modalities)
     ports = senses.modality_ports()
+    if modalities is None:
+        modalities = [m for m in ICUB_MODALITIES if m in ports]
+    _check_modalities(modalities)
+    if "orientation" in modalities and "orientation" not in ports:
+        raise ConfigError(
+            "modalities: 'orientation' needs the hand tracker's output 'hand_orientation' (1), which "
+            f"{type(senses.hand_tracker).__name__} has not (leave it out of modalities)"
+        )
     validity = {m: p for m, p in senses.validity_ports().items() if m in modalities}
     return AddExploration(
         builder=builder,

@@ -449,6 +449,35 @@ def test_one_s_own_tracker_swaps_in_and_one_without_its_ports_is_refused(wiring)
     _one_line(e)
 
 
+def test_one_s_own_tracker_without_orientation_babbles_what_it_senses_and_is_refused_orientation():
+    """``hand_orientation`` is optional for one's own tracker: the babbling's default modalities
+    are those the senses sense; orientation asked for by name is one line naming the output."""
+    scenario = dm.Scenario()
+    scenario.exploration.duration = 0.4  # one short primitive
+    segment = dm.babbling_segment(scenario, 1)
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(segment.scenario))
+    senses = dm.AddSenses(builder=builder, station=station, scenario=segment.scenario, hand_tracker=_StillTracker())
+    added = len(builder.GetSystems())
+    with pytest.raises(ConfigError, match=r"^modalities: 'orientation' needs the hand tracker's output 'hand_orientat"):
+        dm.AddPianoExploration(
+            builder=builder,
+            station=station,
+            senses=senses,
+            scenario=segment.scenario,
+            primitives=segment.primitives,
+            modalities=["vision", "orientation"],
+        )
+    assert len(builder.GetSystems()) == added  # refused before anything is added
+    babbling = dm.AddPianoExploration(
+        builder=builder, station=station, senses=senses, scenario=segment.scenario, primitives=segment.primitives
+    )
+    context = _simulate(builder, segment.primitives.end_time + babbling.send_period)
+    dataset = dm.ReadExplorationRun(babbling, context, segment.scenario, provenance=segment.provenance).dataset
+    assert dataset.modalities == [m for m in dm.ICUB_MODALITIES if m != "orientation"]
+    assert dataset.blocks["vision"].shape == (2, 1)  # the still tracker's centre, one column
+
+
 def test_a_camera_whose_size_breaks_its_intrinsics_is_a_scenario_error_naming_the_field():
     with pytest.raises(ScenarioError, match=r"^eye.camera.center_x: expected in \(0, camera.width = 160\) px") as e:
         dm.LoadScenario(data="eye: {camera: {width: 160}}")
