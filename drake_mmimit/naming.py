@@ -6,6 +6,8 @@ process at ``Build`` on two systems of one name).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from drake_mmimit.errors import ConfigError
 
 
@@ -29,3 +31,31 @@ def add_named(builder, name: str, system):
             f"prefix: a system named {name!r} is already in the builder (give each rig a prefix of its own)"
         )
     return builder.AddNamedSystem(name, system)
+
+
+def in_builder(builder, system) -> bool:
+    """Whether ``system`` itself (not another of its name) was added to ``builder``."""
+    name = system.get_name()
+    return builder.HasSubsystemNamed(name) and builder.GetSubsystemByName(name) is system
+
+
+def check_in_builder(builder, systems: Mapping[str, object]) -> None:
+    """Each of ``systems`` (field -> system) is in ``builder``, refused in one line naming the
+    first that is not, before anything is added (Drake's own refusal at ``Connect`` is a
+    paragraph, and what was added before it stays in the builder)."""
+    for field, system in systems.items():
+        if not in_builder(builder, system):
+            raise ConfigError(
+                f"{field}: {system.get_name()!r} is not in this builder (it was added to another; "
+                "build the station, the senses and what is wired to them in one builder)"
+            )
+
+
+def check_ports_in_builder(builder, field: str, ports: Mapping[str, object]) -> None:
+    """Each port of ``ports`` (name -> InputPort or OutputPort) is on a system in ``builder``."""
+    for key, port in ports.items():
+        owner = port.get_system()
+        if not in_builder(builder, owner):
+            raise ConfigError(
+                f"{field}[{key!r}]: {port.get_name()!r} is on {owner.get_name()!r}, a system not in this builder"
+            )

@@ -14,7 +14,7 @@ dataset and a demonstration can be compared by a machine, not by reading prose.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from pydrake.geometry import GeometryId, Meshcat
@@ -22,7 +22,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, Outpu
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError
-from drake_mmimit.naming import add_named, check_prefix, prefixed
+from drake_mmimit.naming import add_named, check_in_builder, check_prefix, prefixed
 from drake_mmimit.perception.hand_tracking import FingertipTracker, HandTracker, PixelNoise
 from drake_mmimit.perception.proprioception import Proprioception
 from drake_mmimit.perception.tactile import TactileBinarizer, TactileSkin
@@ -112,6 +112,10 @@ class Senses:
     tactile_binarizer: TactileBinarizer
     proprioception: Proprioception
     fingertip_tracker: FingertipTracker
+
+    def systems(self) -> dict[str, LeafSystem]:
+        """``senses.<field>`` -> each sense system (what a pipeline checks is in its builder)."""
+        return {f"senses.{f.name}": getattr(self, f.name) for f in fields(self)}
 
     def modality_ports(self) -> dict[str, OutputPort]:
         """Each modality of :data:`ICUB_MODALITIES` -> the output port that senses it (no
@@ -313,6 +317,7 @@ def AddSenses(
     _check_station(station)
     if hand_tracker is not None:
         _check_tracker(hand_tracker)
+    check_in_builder(builder, {"station": station})
     name = lambda n: prefixed(prefix, n)  # noqa: E731
     noise = scenario.noise
     tracker, fingertip = _add_eye(builder, station, scenario, hand_tracker, name)

@@ -49,7 +49,7 @@ from drake_mmimit.imitation.timing import (
 )
 from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.logs import PortLog
-from drake_mmimit.naming import add_named, check_prefix, prefixed
+from drake_mmimit.naming import add_named, check_ports_in_builder, check_prefix, in_builder, prefixed
 from drake_mmimit.scenario import ImitationConfig
 
 #: The rows a demonstration can give a reference for (proprioception's comes from the held joints).
@@ -328,10 +328,10 @@ def _check_ports(
     velocity_range=None,
 ) -> None:
     """Every port the caller names is known and of its size (one line naming it)."""
-    owner = velocity_input.get_system().get_name()
+    owner = velocity_input.get_system()
     if not builder_has(owner):
         raise ConfigError(
-            f"velocity_input: {velocity_input.get_name()!r} is on {owner!r}, a system not in this builder"
+            f"velocity_input: {velocity_input.get_name()!r} is on {owner.get_name()!r}, a system not in this builder"
         )
     unknown = [m for m in validity_ports if m not in modality_ports]
     if unknown:
@@ -502,8 +502,22 @@ def AddImitation(
             f"modality_ports: expected a port for each imitated modality, missing {missing} "
             f"(given {list(modality_ports)})"
         )
+    # Every port on a system of this builder, checked before anything is added to it.
+    for field, ports in (
+        ("modality_ports", modality_ports),
+        ("validity_ports", validity_ports),
+        ("references", own),
+        ("extra_inputs", extra_inputs),
+        ("log_ports", dict(log_ports or {})),
+    ):
+        check_ports_in_builder(builder, field, ports)
+    if timestamp_input is not None and not in_builder(builder, timestamp_input.get_system()):
+        raise ConfigError(
+            f"timestamp_input: {timestamp_input.get_name()!r} is on {timestamp_input.get_system().get_name()!r}, "
+            "a system not in this builder"
+        )
     _check_ports(
-        builder.HasSubsystemNamed,
+        lambda system: in_builder(builder, system),
         dataset,
         rows,
         modality_ports,

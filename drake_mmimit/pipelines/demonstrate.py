@@ -26,7 +26,7 @@ from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_at
 from drake_mmimit.keyboard import NoteEvent, notes_played
 from drake_mmimit.logs import PortLog
 from drake_mmimit.music import midi_bytes, wav_bytes
-from drake_mmimit.naming import add_named, check_prefix, prefixed
+from drake_mmimit.naming import add_named, check_in_builder, check_prefix, prefixed
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import TEACHER_INSTANCE
 from drake_mmimit.scenario import DemonstrationConfig, DumpScenario, LoadScenario, Scenario, at_piece_rate
@@ -162,6 +162,7 @@ def AddDemonstration(
         raise ConfigError(
             "senses.hand_tracker: expected an output port 'hand_orientation' (the demonstration records it)"
         )
+    check_in_builder(builder, {"station": station, **senses.systems()})
     demo = scenario.demonstration
     command = add_named(builder, prefixed(prefix, "teacher_command"), MakeTeacherCommand(scenario))
     builder.Connect(command.get_output_port(), station.GetInputPort(f"{TEACHER_INSTANCE}.desired_state"))

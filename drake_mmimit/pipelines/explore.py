@@ -30,7 +30,7 @@ from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic
 from drake_mmimit.kinematics import palm_pose, project
 from drake_mmimit.layout import NOTE_NAMES, fingertip_marker_point, key_top_point
-from drake_mmimit.naming import check_prefix
+from drake_mmimit.naming import check_in_builder, check_prefix
 from drake_mmimit.pipelines.figures import figure_2, figure_4
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
@@ -240,6 +240,7 @@ def AddPianoExploration(
             "modalities: 'orientation' needs the hand tracker's output 'hand_orientation' (1), which "
             f"{type(senses.hand_tracker).__name__} has not (leave it out of modalities)"
         )
+    check_in_builder(builder, {"station": station, **senses.systems()})
     validity = {m: p for m, p in senses.validity_ports().items() if m in modalities}
     return AddExploration(
         builder=builder,

@@ -41,7 +41,7 @@ from drake_mmimit.kinematics import palm_pose
 from drake_mmimit.layout import NOTE_NAMES, PLAYING_TIP_GEOMETRY, hand_centre
 from drake_mmimit.logs import PortLog
 from drake_mmimit.music import midi_bytes, wav_bytes
-from drake_mmimit.naming import add_named, check_prefix, prefixed
+from drake_mmimit.naming import add_named, check_in_builder, check_prefix, prefixed
 from drake_mmimit.perception.proprioception import normalise_joints
 from drake_mmimit.pipelines.demonstrate import annotate
 from drake_mmimit.pipelines.figures import figure_5, figure_piano_roll
@@ -454,6 +454,7 @@ def AddPianoImitation(
     scenario = imitation_scenario(scenario, demonstration)
     check_imitation_inputs(dataset, demonstration, scenario)
     _check_eye_rate(senses, scenario)
+    check_in_builder(builder, {"station": station, **senses.systems()})
     sensed = senses.modality_ports()
     joints = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")
     # The range search hears the notes sounding (its press ends on the key heard).

@@ -360,7 +360,7 @@ def test_a_port_of_the_wrong_size_or_a_name_nothing_reads_is_refused_in_one_line
     with pytest.raises(ConfigError, match=r"^velocity_input: expected a 7-vector"):
         _add_imitation(wiring, velocity_input=station.GetInputPort("icub.command_timestamp"))
     # The ports of a station that is not in the builder wired to (Drake's refusal is a paragraph).
-    outside = r"^velocity_input: 'icub.velocity' is on 'station', a system not in this builder$"
+    outside = r"^modality_ports\['proprioception'\]: 'proprioception' is on 'proprioception', a system not in this"
     with pytest.raises(ConfigError, match=outside) as e:
         _add_imitation(wiring, builder=DiagramBuilder())  # a fresh builder, the senses of another
     _one_line(e)
@@ -371,9 +371,80 @@ def test_a_port_of_the_wrong_size_or_a_name_nothing_reads_is_refused_in_one_line
         scenario=wiring["scenario"],
         prefix="other",
     )
-    outside = r"^controller input 'proprioception': its source 'proprioception' is on 'other.proprioception', a system"
+    outside = r"^modality_ports\['proprioception'\]: 'proprioception' is on 'other.proprioception', a system not in"
     with pytest.raises(ConfigError, match=outside):
         _add_imitation(wiring, modality_ports=elsewhere.modality_ports())
+    # Another builder's station of the same name: the system itself is compared, not its name.
+    outside = r"^velocity_input: 'icub.velocity' is on 'station', a system not in this builder$"
+    with pytest.raises(ConfigError, match=outside) as e:
+        _add_imitation(wiring, velocity_input=other.GetSubsystemByName("station").GetInputPort("icub.velocity"))
+    _one_line(e)
+
+
+def test_senses_or_a_station_of_another_builder_are_refused_in_one_line_before_anything_is_added(wiring):
+    """Another builder's systems of the same names (``station``, ``hand_tracker``, ...): refused
+    where they enter, and the builder is left as it was."""
+    scenario, dataset, demonstration = wiring["scenario"], wiring["dataset"], wiring["demonstration"]
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(scenario))
+    senses = dm.AddSenses(builder=builder, station=station, scenario=scenario)
+    before = len(builder.GetSystems())
+    theirs, their_station = wiring["senses"], wiring["station"]
+    segment = dm.babbling_segment(scenario, 6)
+    attempts = [
+        (
+            r"^station: 'station' is not in this builder",
+            lambda: dm.AddSenses(builder=builder, station=their_station, scenario=scenario, prefix="two"),
+        ),
+        (
+            r"^senses.hand_tracker: 'hand_tracker' is not in this builder",
+            lambda: dm.AddPianoImitation(
+                builder=builder,
+                station=station,
+                senses=theirs,
+                scenario=scenario,
+                dataset=dataset,
+                demonstration=demonstration,
+            ),
+        ),
+        (
+            r"^station: 'station' is not in this builder \(",
+            lambda: dm.AddPianoImitation(
+                builder=builder,
+                station=their_station,
+                senses=senses,
+                scenario=scenario,
+                dataset=dataset,
+                demonstration=demonstration,
+            ),
+        ),
+        (
+            r"^senses.hand_tracker: 'hand_tracker' is not in this builder",
+            lambda: dm.AddPianoExploration(
+                builder=builder,
+                station=station,
+                senses=theirs,
+                scenario=segment.scenario,
+                primitives=segment.primitives,
+            ),
+        ),
+        (
+            r"^modality_ports\['proprioception'\]: 'proprioception' is on 'proprioception', a system not",
+            lambda: _add_imitation({**wiring, "builder": builder, "station": station}),
+        ),
+    ]
+    for message, attempt in attempts:
+        with pytest.raises(ConfigError, match=message) as e:
+            attempt()
+        _one_line(e)
+        assert len(builder.GetSystems()) == before, message
+    teacher = dm.teacher_scenario(scenario)
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(teacher, teacher=True))
+    with pytest.raises(ConfigError, match=r"^senses.hand_tracker: 'hand_tracker' is not in this builder") as e:
+        dm.AddDemonstration(builder=builder, station=station, senses=theirs, scenario=teacher)
+    _one_line(e)
+    assert len(builder.GetSystems()) == 1
 
 
 def test_a_station_built_without_the_brakes_the_imitation_asks_for_is_refused(wiring):
