@@ -8,6 +8,9 @@ arm's :class:`~drake_mmimit.arm.JointVelocityInterface` and the
 ``<instance>.<signal>``. The schema it is built from is :mod:`drake_mmimit.scenario`.
 """
 
+import copy
+import weakref
+
 import numpy as np
 from pydrake.geometry import (
     Capsule,
@@ -228,7 +231,21 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None, *, teacher: 
         AddMeshcat(builder, plant, scene_graph, meshcat)
     diagram = builder.Build()
     diagram.set_name("station")
+    _BUILT_FROM[diagram] = copy.deepcopy(scenario)
     return diagram
+
+
+#: Each station MakeStation built -> a copy of the scenario it was built from.
+_BUILT_FROM: weakref.WeakKeyDictionary[Diagram, Scenario] = weakref.WeakKeyDictionary()
+
+
+def StationScenario(station: Diagram) -> Scenario | None:
+    """The scenario ``station`` was built from (a copy), or None when MakeStation did not build it:
+    what the wiring compares with its own scenario."""
+    try:
+        return _BUILT_FROM.get(station)
+    except TypeError:  # not weak-referenceable: not one of ours
+        return None
 
 
 def CapsulesAsCylinders(plant, scene_graph) -> int:

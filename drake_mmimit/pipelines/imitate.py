@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import yaml
 from pydrake.geometry import Rgba
 
 from drake_mmimit import icub_constants as K
@@ -63,6 +64,7 @@ from drake_mmimit.score import (
 from drake_mmimit.seeding import derive_seed
 from drake_mmimit.senses import Senses
 from drake_mmimit.settings import variant_name
+from drake_mmimit.station import StationScenario
 from drake_mmimit.teacher import teacher_speeds
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
@@ -414,6 +416,38 @@ def _check_locks(station, scenario: Scenario) -> None:
         )
 
 
+#: What the station's scenario and the imitation's must agree on: the trial (its seed and noise:
+#: the arm's start posture), the plant, the arm, the keyboard and the eye.
+STATION_SECTIONS = ("random_seed", "plant_config", "arm", "keyboard", "eye", "noise")
+
+
+def _first_difference(a, b, path: str = ""):
+    """The first dotted field at which the plain data ``a`` and ``b`` differ, with both values."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in [*a, *(k for k in b if k not in a)]:
+            found = _first_difference(a.get(key), b.get(key), f"{path}.{key}" if path else str(key))
+            if found is not None:
+                return found
+        return None
+    return None if a == b else (path, a, b)
+
+
+def _check_station_scenario(station, scenario: Scenario) -> None:
+    """The station was built from the imitation's scenario, where they must agree
+    (:data:`STATION_SECTIONS`); a station MakeStation did not build is not compared."""
+    built_from = StationScenario(station)
+    if built_from is None:
+        return
+    theirs, ours = (yaml.safe_load(DumpScenario(s)) for s in (built_from, scenario))
+    found = _first_difference({k: theirs[k] for k in STATION_SECTIONS}, {k: ours[k] for k in STATION_SECTIONS})
+    if found is not None:
+        field, built, wanted = found
+        raise ConfigError(
+            f"station: built from a scenario with {field} = {built!r}, the imitation's is {wanted!r} "
+            "(build it with MakeStation(imitation_scenario(scenario)))"
+        )
+
+
 def _check_eye_rate(senses: Senses, scenario: Scenario) -> None:
     """The senses' eye ticks at the rate the imitation runs at (a demonstration recorded
     at a tempo is played at its own rate)."""
@@ -453,6 +487,7 @@ def AddPianoImitation(
     _check_locks(station, scenario)
     scenario = imitation_scenario(scenario, demonstration)
     check_imitation_inputs(dataset, demonstration, scenario)
+    _check_station_scenario(station, scenario)
     _check_eye_rate(senses, scenario)
     check_in_builder(builder, {"station": station, **senses.systems()})
     sensed = senses.modality_ports()

@@ -462,6 +462,40 @@ def test_a_station_built_without_the_brakes_the_imitation_asks_for_is_refused(wi
         )
 
 
+def test_a_station_of_another_trial_camera_or_keyboard_than_the_imitation_s_is_refused_in_one_line(wiring):
+    """The station's scenario and the imitation's agree on the trial (the seed, the noise), the
+    plant, the arm, the keyboard and the eye: a station of seed 1 under an imitation of seed 7
+    is refused naming the field."""
+    scenario = wiring["scenario"]
+    changes = {
+        "random_seed = 1, the imitation's is 7": lambda s: setattr(s, "random_seed", 1),
+        "eye.camera.focal.x = 200.0, the imitation's is 219.057": lambda s: setattr(s.eye.camera.focal, "x", 200.0),
+        "keyboard.x = -0.2, the imitation's is -0.22": lambda s: setattr(s.keyboard, "x", -0.2),
+    }
+    for message, change in changes.items():
+        built_from = copy.deepcopy(scenario)
+        change(built_from)
+        imitating = copy.deepcopy(scenario)
+        imitating.random_seed = 7 if built_from.random_seed == 1 else scenario.random_seed
+        builder = DiagramBuilder()
+        station = builder.AddNamedSystem("station", dm.MakeStation(built_from))
+        senses = dm.AddSenses(builder=builder, station=station, scenario=imitating)
+        before = len(builder.GetSystems())
+        with pytest.raises(
+            ConfigError, match=rf"^station: built from a scenario with {re.escape(message)} \(build"
+        ) as e:
+            dm.AddPianoImitation(
+                builder=builder,
+                station=station,
+                senses=senses,
+                scenario=imitating,
+                dataset=wiring["dataset"],
+                demonstration=wiring["demonstration"],
+            )
+        _one_line(e)
+        assert len(builder.GetSystems()) == before
+
+
 def test_a_dataset_of_another_robot_is_refused_before_wiring(wiring):
     dataset = copy.deepcopy(wiring["dataset"])
     dataset.joint_names = [f"j{k}" for k in range(7)]
