@@ -32,15 +32,20 @@ The public API, what ``drake-mmimit piano`` is built from and a Drake user compo
 - imitation (II-B, II-C): :func:`AddImitation` (any robot), :func:`AddPianoImitation`,
   :func:`ReadImitationResult`, :func:`imitate`, :func:`write_imitation`, :func:`imitation_scenario`,
   :func:`start_proprioception`, :func:`imitation_lookahead`, :class:`ImitationResult`, :class:`Variant`;
-- the score (III-A): :func:`strict_score`, :func:`lenient_success`, :func:`clean_success`.
+- the score (III-A): :func:`strict_score`, :func:`lenient_success`, :func:`clean_success`;
+- what the Add* functions return: :class:`Senses` (its tracker's ports :data:`TRACKER_OUTPUTS`),
+  :class:`Exploration`, :class:`ExplorationRun`, :class:`BabblingSegment`,
+  :class:`DemonstrationRecorder`, :class:`Imitation`, :class:`PianoImitation`, and
+  :func:`StationScenario` (what a station was built from);
+- the errors (bad input, one line naming the field): :class:`InputError` and its
+  :class:`ConfigError`, :class:`ScenarioError`, :class:`DatasetError`, :class:`InputFileError`,
+  :class:`OutputPathError`.
 
 Names are imported on first use (PEP 562), so that ``import drake_mmimit.score`` (a pure
 core) loads no pydrake.
 """
 
-from __future__ import annotations
-
-import importlib
+import importlib as _importlib
 
 #: Each public name -> the module that defines it.
 _EXPORTS = {
@@ -50,13 +55,19 @@ _EXPORTS = {
     "ValidateScenario": "drake_mmimit.scenario",
     "ImitationConfig": "drake_mmimit.scenario",
     "MakeStation": "drake_mmimit.station",
+    "StationScenario": "drake_mmimit.station",
     "AddSenses": "drake_mmimit.senses",
+    "Senses": "drake_mmimit.senses",
+    "TRACKER_OUTPUTS": "drake_mmimit.senses",
     "ModalityNormalisation": "drake_mmimit.senses",
     "ICUB_MODALITIES": "drake_mmimit.senses",
     "AddExploration": "drake_mmimit.exploration.wiring",
     "ActuationPrimitives": "drake_mmimit.exploration.primitives",
     "SensorimotorDataset": "drake_mmimit.exploration.dataset",
+    "Exploration": "drake_mmimit.exploration.wiring",
+    "ExplorationRun": "drake_mmimit.exploration.wiring",
     "AddPianoExploration": "drake_mmimit.pipelines.explore",
+    "BabblingSegment": "drake_mmimit.pipelines.explore",
     "babbling_segment": "drake_mmimit.pipelines.explore",
     "ReadExplorationRun": "drake_mmimit.pipelines.explore",
     "join_babbling_segments": "drake_mmimit.pipelines.explore",
@@ -64,15 +75,18 @@ _EXPORTS = {
     "run_exploration": "drake_mmimit.pipelines.explore",
     "Demonstration": "drake_mmimit.imitation.demonstration",
     "AddDemonstration": "drake_mmimit.pipelines.demonstrate",
+    "DemonstrationRecorder": "drake_mmimit.pipelines.demonstrate",
     "ReadDemonstrationRun": "drake_mmimit.pipelines.demonstrate",
     "teacher_scenario": "drake_mmimit.pipelines.demonstrate",
     "demonstrate": "drake_mmimit.pipelines.demonstrate",
     "run_demonstration": "drake_mmimit.pipelines.demonstrate",
     "AddImitation": "drake_mmimit.imitation.wiring",
+    "Imitation": "drake_mmimit.imitation.wiring",
     "imitation_lookahead": "drake_mmimit.imitation.wiring",
     "RangeSearchImitationController": "drake_mmimit.imitation.controller",
     "DiffIKImitationController": "drake_mmimit.imitation.diffik",
     "AddPianoImitation": "drake_mmimit.pipelines.imitate",
+    "PianoImitation": "drake_mmimit.pipelines.imitate",
     "ReadImitationResult": "drake_mmimit.pipelines.imitate",
     "ImitationResult": "drake_mmimit.pipelines.imitate",
     "imitation_scenario": "drake_mmimit.pipelines.imitate",
@@ -83,6 +97,13 @@ _EXPORTS = {
     "strict_score": "drake_mmimit.score",
     "lenient_success": "drake_mmimit.score",
     "clean_success": "drake_mmimit.score",
+    # The errors: bad input refused where it enters, each message one line naming the field.
+    "InputError": "drake_mmimit.errors",
+    "ConfigError": "drake_mmimit.errors",
+    "ScenarioError": "drake_mmimit.errors",
+    "DatasetError": "drake_mmimit.errors",
+    "InputFileError": "drake_mmimit.errors",
+    "OutputPathError": "drake_mmimit.errors",
 }
 
 __all__ = sorted(_EXPORTS)
@@ -92,10 +113,11 @@ def __getattr__(name: str):
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'drake_mmimit' has no attribute {name!r}; the public API is {__all__}")
-    value = getattr(importlib.import_module(module), name)
+    value = getattr(_importlib.import_module(module), name)
     globals()[name] = value  # once imported, a plain attribute
     return value
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    """The public API and the module's own dunder names (no helper of this file)."""
+    return sorted({n for n in globals() if n.startswith("__")} | set(__all__))

@@ -298,7 +298,7 @@ def _export(builder, name, tracker, skin, binarizer, proprioception, fingertip) 
 def AddSenses(
     *,
     builder: DiagramBuilder,
-    station,
+    station: Diagram,
     scenario: Scenario,
     meshcat: Meshcat | None = None,
     export: bool = True,

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.framework import Context, DiagramBuilder, InputPort, OutputPort
 
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.babbling import BabblingSource
@@ -152,11 +152,11 @@ class Exploration:
     modalities: tuple[str, ...]
     validity: tuple[str, ...]
 
-    def dataset(self, root_context, **kwargs) -> SensorimotorDataset:
+    def dataset(self, root_context: Context, **kwargs) -> SensorimotorDataset:
         """The recorder's dataset (see :meth:`SensorimotorRecorder.dataset` for ``kwargs``)."""
         return self.recorder.dataset(root_context, **kwargs)
 
-    def run(self, root_context, *, wall_seconds: float = 0.0, final_image=None, **kwargs) -> ExplorationRun:
+    def run(self, root_context: Context, *, wall_seconds: float = 0.0, final_image=None, **kwargs) -> ExplorationRun:
         """The dataset and the logs (AddExploration with ``log_period``) as one ExplorationRun."""
         if self.log is None:
             raise ConfigError("log_period: expected AddExploration(..., log_period=...) to log the run")

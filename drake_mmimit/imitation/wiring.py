@@ -27,7 +27,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem, OutputPort
+from pydrake.systems.framework import Context, DiagramBuilder, InputPort, LeafSystem, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -88,7 +88,7 @@ class Imitation:
         """When the run should stop: one control tick past the demonstration's end."""
         return self.start + self.duration + self.period + 1e-6
 
-    def read(self, root_context) -> dict[str, np.ndarray]:
+    def read(self, root_context: Context) -> dict[str, np.ndarray]:
         """The log at the control ticks of the demonstration's span; ``time`` on the
         imitation's clock (0 at the demonstration's first valid sample)."""
         logged = self.log.read(root_context)
@@ -98,7 +98,7 @@ class Imitation:
         out["time"] = t[ticks] - self.start
         return out
 
-    def counters(self, root_context) -> dict[str, int]:
+    def counters(self, root_context: Context) -> dict[str, int]:
         """The range search's void searches, skipped ticks, columns learned while playing and
         control ticks spent probing (0 for other controllers)."""
         names = ("void_searches", "skipped_ticks", "learned_columns", "learning_ticks")

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -137,7 +138,7 @@ class DemonstrationRecorder:
     recorder: EyeFrameRecorder
     samples: PortLog
     per_frame: PortLog
-    station: object
+    station: Diagram
     scenario: Scenario
 
     @property
@@ -147,7 +148,7 @@ class DemonstrationRecorder:
 
 
 def AddDemonstration(
-    *, builder, station, senses: Senses, scenario: Scenario, prefix: str = ""
+    *, builder: DiagramBuilder, station: Diagram, senses: Senses, scenario: Scenario, prefix: str = ""
 ) -> DemonstrationRecorder:
     """The teacher's demonstration (paper III) added to a diagram of one's own: the teacher's
     hand moved along its path (:func:`MakeTeacherCommand`) on ``station`` (a MakeStation
@@ -200,7 +201,7 @@ def AddDemonstration(
 
 
 def ReadDemonstrationRun(
-    demonstration: DemonstrationRecorder, root_context, *, wall_seconds: float = 0.0
+    demonstration: DemonstrationRecorder, root_context: Context, *, wall_seconds: float = 0.0
 ) -> DemonstrationRun:
     """The Demonstration (``demonstration.record_points()`` samples at ``rate_hz``), the eye's
     frames with the tracked centre at each and the note events of a run of

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from tqdm import tqdm
 
 from drake_mmimit import icub_constants as K
@@ -213,8 +214,8 @@ def _provenance(scenario: Scenario, n: int) -> dict:
 
 def AddPianoExploration(
     *,
-    builder,
-    station,
+    builder: DiagramBuilder,
+    station: Diagram,
     senses: Senses,
     scenario: Scenario,
     primitives: ActuationPrimitives,
@@ -258,11 +259,11 @@ def AddPianoExploration(
 
 def ReadExplorationRun(
     exploration: Exploration,
-    root_context,
+    root_context: Context,
     scenario: Scenario,
     *,
     wall_seconds: float = 0.0,
-    final_image=None,
+    final_image: np.ndarray | None = None,
     provenance: dict | None = None,
 ) -> ExplorationRun:
     """The dataset (S and A, paper Eq. 2-6, normalised as ``scenario`` says) and the logs of a

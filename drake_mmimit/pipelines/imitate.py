@@ -16,12 +16,14 @@ log, over :func:`~drake_mmimit.imitation.wiring.AddImitation`) and :func:`ReadIm
 
 import copy
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import yaml
 from pydrake.geometry import Rgba
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, OutputPort
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, DatasetError
@@ -203,7 +205,27 @@ class ImitationResult:
             )
         return {"largest_force_n": force, "geometry": who if force > 0.0 else None, "said": said}
 
+    def series(self) -> dict:
+        """Every tick's time, executed and reference per modality and neighbours, the teacher's
+        presses and the robot's notes (and the press phase and the inferred touch when logged):
+        result.json's ``series``."""
+        series = {
+            "times": self.times.tolist(),
+            "executed": {m: v.tolist() for m, v in self.executed.items()},
+            "reference": {m: v.tolist() for m, v in self.reference.items()},
+            "neighbours": self.neighbours.tolist(),
+            "teacher_presses": [list(p) for p in self.presses],
+            "robot_notes": [[n.key, n.on, n.off if np.isfinite(n.off) else None] for n in self.played],
+        }
+        if self.press_phase is not None:
+            series["press_phase"] = self.press_phase.tolist()
+        if self.inferred_touch is not None:
+            series["inferred_touch"] = self.inferred_touch.tolist()
+        return series
+
     def summary(self) -> dict:
+        """The run's numbers and verdict: result.json but its ``series`` (:meth:`series`) and its
+        ``files`` (what :func:`write_imitation` wrote, in the summary it returns)."""
         px = self.vision_error_px()
         score = self.score
         contact = self.other_contact()
@@ -382,7 +404,7 @@ class PianoImitation:
 
     imitation: Imitation
     press_log: PortLog
-    station: object
+    station: Diagram
     scenario: Scenario
     dataset: SensorimotorDataset | None
     demonstration: Demonstration
@@ -461,14 +483,14 @@ def _check_eye_rate(senses: Senses, scenario: Scenario) -> None:
 
 def AddPianoImitation(
     *,
-    builder,
-    station,
+    builder: DiagramBuilder,
+    station: Diagram,
     senses: Senses,
     scenario: Scenario,
     dataset: SensorimotorDataset | None,
     demonstration: Demonstration,
-    controller=None,
-    references=None,
+    controller: LeafSystem | None = None,
+    references: Mapping[str, OutputPort] | None = None,
     record_frames: bool = False,
     prefix: str = "",
 ) -> PianoImitation:
@@ -538,7 +560,7 @@ def AddPianoImitation(
     return PianoImitation(imitation, press_log, station, scenario, dataset, demonstration, settings, frames)
 
 
-def ReadImitationResult(piano: PianoImitation, root_context, *, wall_seconds: float = 0.0) -> ImitationResult:
+def ReadImitationResult(piano: PianoImitation, root_context: Context, *, wall_seconds: float = 0.0) -> ImitationResult:
     """The :class:`ImitationResult` of a run of ``piano`` (:func:`AddPianoImitation`) from the
     diagram's context after it: the executed and reference trajectories, the notes, the strict
     score with who pressed what how hard, the eye's frames when recorded; what ``imitate``
@@ -816,17 +838,5 @@ def write_imitation(result: ImitationResult, out: str | Path) -> dict:
     files.update(write_performance(result, out))
     files["result"] = str(out / "result.json")
     summary = {**result.summary(), "files": files}
-    series = {
-        "times": result.times.tolist(),
-        "executed": {m: v.tolist() for m, v in result.executed.items()},
-        "reference": {m: v.tolist() for m, v in result.reference.items()},
-        "neighbours": result.neighbours.tolist(),
-        "teacher_presses": [list(p) for p in result.presses],
-        "robot_notes": [[n.key, n.on, n.off if np.isfinite(n.off) else None] for n in result.played],
-    }
-    if result.press_phase is not None:
-        series["press_phase"] = result.press_phase.tolist()
-    if result.inferred_touch is not None:
-        series["inferred_touch"] = result.inferred_touch.tolist()
-    write_json_atomic(out / "result.json", {**summary, "series": series})
+    write_json_atomic(out / "result.json", {**summary, "series": result.series()})
     return summary

@@ -8,11 +8,13 @@ README's own snippet makes them)."""
 
 import contextlib
 import copy
+import inspect
 import io
 import json
 import re
 import subprocess
 import sys
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -102,6 +104,9 @@ def test_the_readme_diagram_wired_by_hand_is_the_piano_run_bit_for_bit(by_hand, 
     for key in ("verdict", "strict", "note_accurate", "notes_played", "press_forces", "errors_normalised"):
         assert ours[key] == saved[key], key
     assert result.summary()["verdict"] == saved["verdict"] and written["notes_played"] == saved["notes_played"]
+    # result.json is the summary with its series and the files written, nothing else.
+    whole = {**result.summary(), "series": result.series(), "files": written["files"]}
+    assert json.dumps(ours, sort_keys=True) == json.dumps(whole, sort_keys=True)
     assert set(written["files"]) == set(saved["files"]) - {"replay"}  # the Meshcat replay is the command's own
     assert len(result.frames) == len(result.frame_times) > 10
     # The commands, tick by tick: imitate() (what the command runs) on the command's own inputs.
@@ -603,6 +608,24 @@ def test_import_drake_mmimit_gives_the_public_api_with_its_docstring():
     code = "import sys, drake_mmimit, drake_mmimit.score; assert 'pydrake' not in sys.modules, 'pydrake loaded'"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-500:]
+
+
+def test_the_public_names_are_exported_and_typed():
+    """What the Add* functions return and the errors they raise are in ``dm``; ``dir(dm)`` is the
+    API (no helper of the package's own file); the package is typed (PEP 561) and the public
+    Add*/Read* functions annotate every parameter."""
+    for name in ("Senses", "TRACKER_OUTPUTS", "PianoImitation", "Imitation", "Exploration", "StationScenario"):
+        assert name in dm.__all__ and getattr(dm, name) is not None, name
+    for error in ("InputError", "ConfigError", "ScenarioError", "DatasetError", "InputFileError", "OutputPathError"):
+        assert issubclass(getattr(dm, error), ValueError), error
+    assert dm.ConfigError is ConfigError and dm.TRACKER_OUTPUTS == {"hand_position": 2, "valid": 1}
+    assert [n for n in dir(dm) if not n.startswith("__")] == sorted(dm.__all__)
+    assert (ROOT / "drake_mmimit" / "py.typed").is_file()
+    for name in dm.__all__:
+        if name.startswith(("Add", "Read")) and callable(getattr(dm, name)):
+            function = getattr(dm, name)
+            hints = typing.get_type_hints(function)
+            assert [p for p in inspect.signature(function).parameters if p not in hints] == [], name
 
 
 def test_every_python_snippet_of_the_readme_and_docs_runs_as_written(by_hand):

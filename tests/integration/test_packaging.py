@@ -31,3 +31,4 @@ def test_the_built_wheel_carries_the_license_its_metadata_and_every_subpackage(t
     for package in sorted(p for p in (ROOT / "drake_mmimit").iterdir() if (p / "__init__.py").is_file()):
         assert f"drake_mmimit/{package.name}/__init__.py" in names, package.name
     assert "drake_mmimit/models/icub_left_arm.sdf" in names
+    assert "drake_mmimit/py.typed" in names  # PEP 561: the package is typed
