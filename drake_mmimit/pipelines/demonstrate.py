@@ -16,6 +16,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -26,7 +27,7 @@ from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_at
 from drake_mmimit.keyboard import NoteEvent, notes_played
 from drake_mmimit.logs import PortLog
 from drake_mmimit.music import midi_bytes, wav_bytes
-from drake_mmimit.naming import add_named, check_prefix, prefixed
+from drake_mmimit.naming import add_named, check_in_builder, check_prefix, prefixed
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import TEACHER_INSTANCE
 from drake_mmimit.scenario import DemonstrationConfig, DumpScenario, LoadScenario, Scenario, at_piece_rate
@@ -137,7 +138,7 @@ class DemonstrationRecorder:
     recorder: EyeFrameRecorder
     samples: PortLog
     per_frame: PortLog
-    station: object
+    station: Diagram
     scenario: Scenario
 
     @property
@@ -147,7 +148,7 @@ class DemonstrationRecorder:
 
 
 def AddDemonstration(
-    *, builder, station, senses: Senses, scenario: Scenario, prefix: str = ""
+    *, builder: DiagramBuilder, station: Diagram, senses: Senses, scenario: Scenario, prefix: str = ""
 ) -> DemonstrationRecorder:
     """The teacher's demonstration (paper III) added to a diagram of one's own: the teacher's
     hand moved along its path (:func:`MakeTeacherCommand`) on ``station`` (a MakeStation
@@ -162,6 +163,7 @@ def AddDemonstration(
         raise ConfigError(
             "senses.hand_tracker: expected an output port 'hand_orientation' (the demonstration records it)"
         )
+    check_in_builder(builder, {"station": station, **senses.systems()})
     demo = scenario.demonstration
     command = add_named(builder, prefixed(prefix, "teacher_command"), MakeTeacherCommand(scenario))
     builder.Connect(command.get_output_port(), station.GetInputPort(f"{TEACHER_INSTANCE}.desired_state"))
@@ -199,7 +201,7 @@ def AddDemonstration(
 
 
 def ReadDemonstrationRun(
-    demonstration: DemonstrationRecorder, root_context, *, wall_seconds: float = 0.0
+    demonstration: DemonstrationRecorder, root_context: Context, *, wall_seconds: float = 0.0
 ) -> DemonstrationRun:
     """The Demonstration (``demonstration.record_points()`` samples at ``rate_hz``), the eye's
     frames with the tracked centre at each and the note events of a run of

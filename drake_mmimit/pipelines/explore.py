@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from tqdm import tqdm
 
 from drake_mmimit import icub_constants as K
@@ -30,7 +31,7 @@ from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic
 from drake_mmimit.kinematics import palm_pose, project
 from drake_mmimit.layout import NOTE_NAMES, fingertip_marker_point, key_top_point
-from drake_mmimit.naming import check_prefix
+from drake_mmimit.naming import check_in_builder, check_prefix
 from drake_mmimit.pipelines.figures import figure_2, figure_4
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
 from drake_mmimit.plumbing import ARM_INSTANCE
@@ -213,24 +214,34 @@ def _provenance(scenario: Scenario, n: int) -> dict:
 
 def AddPianoExploration(
     *,
-    builder,
-    station,
+    builder: DiagramBuilder,
+    station: Diagram,
     senses: Senses,
     scenario: Scenario,
     primitives: ActuationPrimitives,
-    modalities: Sequence[str] = tuple(ICUB_MODALITIES),
+    modalities: Sequence[str] | None = None,
     prefix: str = "",
 ) -> Exploration:
     """The babbling ``run_exploration`` runs (paper II-A), added to a diagram of one's own: the
     iCub ``station`` (a MakeStation diagram in ``builder``) and its ``senses``
     (:func:`~drake_mmimit.senses.AddSenses`), both built from ``scenario`` (a segment's, from
     :func:`babbling_segment`); every modality of ``modalities`` (and its validity) recorded and
-    logged at the eye's period, the command as the arm applied it. Run it past
+    logged at the eye's period, the command as the arm applied it (``modalities`` None: every
+    modality the senses sense, all of :data:`~drake_mmimit.senses.ICUB_MODALITIES` but
+    ``orientation`` when one's own hand tracker has no ``hand_orientation``). Run it past
     ``primitives.end_time + exploration.send_period`` and read it with
     :func:`ReadExplorationRun`. ``prefix`` names every system added."""
     check_prefix(prefix)
-    _check_modalities(modalities)
     ports = senses.modality_ports()
+    if modalities is None:
+        modalities = [m for m in ICUB_MODALITIES if m in ports]
+    _check_modalities(modalities)
+    if "orientation" in modalities and "orientation" not in ports:
+        raise ConfigError(
+            "modalities: 'orientation' needs the hand tracker's output 'hand_orientation' (1), which "
+            f"{type(senses.hand_tracker).__name__} has not (leave it out of modalities)"
+        )
+    check_in_builder(builder, {"station": station, **senses.systems()})
     validity = {m: p for m, p in senses.validity_ports().items() if m in modalities}
     return AddExploration(
         builder=builder,
@@ -248,11 +259,11 @@ def AddPianoExploration(
 
 def ReadExplorationRun(
     exploration: Exploration,
-    root_context,
+    root_context: Context,
     scenario: Scenario,
     *,
     wall_seconds: float = 0.0,
-    final_image=None,
+    final_image: np.ndarray | None = None,
     provenance: dict | None = None,
 ) -> ExplorationRun:
     """The dataset (S and A, paper Eq. 2-6, normalised as ``scenario`` says) and the logs of a

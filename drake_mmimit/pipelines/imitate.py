@@ -16,11 +16,14 @@ log, over :func:`~drake_mmimit.imitation.wiring.AddImitation`) and :func:`ReadIm
 
 import copy
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import yaml
 from pydrake.geometry import Rgba
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, OutputPort
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError, DatasetError
@@ -41,7 +44,7 @@ from drake_mmimit.kinematics import palm_pose
 from drake_mmimit.layout import NOTE_NAMES, PLAYING_TIP_GEOMETRY, hand_centre
 from drake_mmimit.logs import PortLog
 from drake_mmimit.music import midi_bytes, wav_bytes
-from drake_mmimit.naming import add_named, check_prefix, prefixed
+from drake_mmimit.naming import add_named, check_in_builder, check_prefix, prefixed
 from drake_mmimit.perception.proprioception import normalise_joints
 from drake_mmimit.pipelines.demonstrate import annotate
 from drake_mmimit.pipelines.figures import figure_5, figure_piano_roll
@@ -63,6 +66,7 @@ from drake_mmimit.score import (
 from drake_mmimit.seeding import derive_seed
 from drake_mmimit.senses import Senses
 from drake_mmimit.settings import variant_name
+from drake_mmimit.station import StationScenario
 from drake_mmimit.teacher import teacher_speeds
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
@@ -201,7 +205,27 @@ class ImitationResult:
             )
         return {"largest_force_n": force, "geometry": who if force > 0.0 else None, "said": said}
 
+    def series(self) -> dict:
+        """Every tick's time, executed and reference per modality and neighbours, the teacher's
+        presses and the robot's notes (and the press phase and the inferred touch when logged):
+        result.json's ``series``."""
+        series = {
+            "times": self.times.tolist(),
+            "executed": {m: v.tolist() for m, v in self.executed.items()},
+            "reference": {m: v.tolist() for m, v in self.reference.items()},
+            "neighbours": self.neighbours.tolist(),
+            "teacher_presses": [list(p) for p in self.presses],
+            "robot_notes": [[n.key, n.on, n.off if np.isfinite(n.off) else None] for n in self.played],
+        }
+        if self.press_phase is not None:
+            series["press_phase"] = self.press_phase.tolist()
+        if self.inferred_touch is not None:
+            series["inferred_touch"] = self.inferred_touch.tolist()
+        return series
+
     def summary(self) -> dict:
+        """The run's numbers and verdict: result.json but its ``series`` (:meth:`series`) and its
+        ``files`` (what :func:`write_imitation` wrote, in the summary it returns)."""
         px = self.vision_error_px()
         score = self.score
         contact = self.other_contact()
@@ -380,7 +404,7 @@ class PianoImitation:
 
     imitation: Imitation
     press_log: PortLog
-    station: object
+    station: Diagram
     scenario: Scenario
     dataset: SensorimotorDataset | None
     demonstration: Demonstration
@@ -414,6 +438,38 @@ def _check_locks(station, scenario: Scenario) -> None:
         )
 
 
+#: What the station's scenario and the imitation's must agree on: the trial (its seed and noise:
+#: the arm's start posture), the plant, the arm, the keyboard and the eye.
+STATION_SECTIONS = ("random_seed", "plant_config", "arm", "keyboard", "eye", "noise")
+
+
+def _first_difference(a, b, path: str = ""):
+    """The first dotted field at which the plain data ``a`` and ``b`` differ, with both values."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in [*a, *(k for k in b if k not in a)]:
+            found = _first_difference(a.get(key), b.get(key), f"{path}.{key}" if path else str(key))
+            if found is not None:
+                return found
+        return None
+    return None if a == b else (path, a, b)
+
+
+def _check_station_scenario(station, scenario: Scenario) -> None:
+    """The station was built from the imitation's scenario, where they must agree
+    (:data:`STATION_SECTIONS`); a station MakeStation did not build is not compared."""
+    built_from = StationScenario(station)
+    if built_from is None:
+        return
+    theirs, ours = (yaml.safe_load(DumpScenario(s)) for s in (built_from, scenario))
+    found = _first_difference({k: theirs[k] for k in STATION_SECTIONS}, {k: ours[k] for k in STATION_SECTIONS})
+    if found is not None:
+        field, built, wanted = found
+        raise ConfigError(
+            f"station: built from a scenario with {field} = {built!r}, the imitation's is {wanted!r} "
+            "(build it with MakeStation(imitation_scenario(scenario)))"
+        )
+
+
 def _check_eye_rate(senses: Senses, scenario: Scenario) -> None:
     """The senses' eye ticks at the rate the imitation runs at (a demonstration recorded
     at a tempo is played at its own rate)."""
@@ -427,14 +483,14 @@ def _check_eye_rate(senses: Senses, scenario: Scenario) -> None:
 
 def AddPianoImitation(
     *,
-    builder,
-    station,
+    builder: DiagramBuilder,
+    station: Diagram,
     senses: Senses,
     scenario: Scenario,
     dataset: SensorimotorDataset | None,
     demonstration: Demonstration,
-    controller=None,
-    references=None,
+    controller: LeafSystem | None = None,
+    references: Mapping[str, OutputPort] | None = None,
     record_frames: bool = False,
     prefix: str = "",
 ) -> PianoImitation:
@@ -453,7 +509,9 @@ def AddPianoImitation(
     _check_locks(station, scenario)
     scenario = imitation_scenario(scenario, demonstration)
     check_imitation_inputs(dataset, demonstration, scenario)
+    _check_station_scenario(station, scenario)
     _check_eye_rate(senses, scenario)
+    check_in_builder(builder, {"station": station, **senses.systems()})
     sensed = senses.modality_ports()
     joints = station.GetOutputPort(f"{ARM_INSTANCE}.position_measured")
     # The range search hears the notes sounding (its press ends on the key heard).
@@ -502,7 +560,7 @@ def AddPianoImitation(
     return PianoImitation(imitation, press_log, station, scenario, dataset, demonstration, settings, frames)
 
 
-def ReadImitationResult(piano: PianoImitation, root_context, *, wall_seconds: float = 0.0) -> ImitationResult:
+def ReadImitationResult(piano: PianoImitation, root_context: Context, *, wall_seconds: float = 0.0) -> ImitationResult:
     """The :class:`ImitationResult` of a run of ``piano`` (:func:`AddPianoImitation`) from the
     diagram's context after it: the executed and reference trajectories, the notes, the strict
     score with who pressed what how hard, the eye's frames when recorded; what ``imitate``
@@ -780,17 +838,5 @@ def write_imitation(result: ImitationResult, out: str | Path) -> dict:
     files.update(write_performance(result, out))
     files["result"] = str(out / "result.json")
     summary = {**result.summary(), "files": files}
-    series = {
-        "times": result.times.tolist(),
-        "executed": {m: v.tolist() for m, v in result.executed.items()},
-        "reference": {m: v.tolist() for m, v in result.reference.items()},
-        "neighbours": result.neighbours.tolist(),
-        "teacher_presses": [list(p) for p in result.presses],
-        "robot_notes": [[n.key, n.on, n.off if np.isfinite(n.off) else None] for n in result.played],
-    }
-    if result.press_phase is not None:
-        series["press_phase"] = result.press_phase.tolist()
-    if result.inferred_touch is not None:
-        series["inferred_touch"] = result.inferred_touch.tolist()
-    write_json_atomic(out / "result.json", {**summary, "series": series})
+    write_json_atomic(out / "result.json", {**summary, "series": result.series()})
     return summary

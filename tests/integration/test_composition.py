@@ -3,20 +3,24 @@
 diagram; a mis-wiring is a one-line error naming it; every Python snippet of the README and of
 docs/ runs as written.
 
-One short piece (F4 alone) and N = 6, shared by the tests of this module (the README's own
-snippet makes them)."""
+One note (F4 alone, at the paper's timing) and N = 6, shared by the tests of this module (the
+README's own snippet makes them)."""
 
+import contextlib
 import copy
+import inspect
+import io
 import json
 import re
 import subprocess
 import sys
+import typing
 from pathlib import Path
 
 import numpy as np
 import pytest
 from pydrake.common.value import Value
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 from pydrake.systems.sensors import ImageRgba8U
@@ -49,9 +53,19 @@ def _run(code: str, page: Path = README) -> dict:
 
 @pytest.fixture(scope="module")
 def by_hand() -> dict:
-    """The README's hand-wired piano, run as written."""
+    """The README's hand-wired piano, run as written; ``printed``: what it printed."""
     (code,) = [c for c in python_snippets(README) if c.startswith(BY_HAND)]
-    return _run(code)
+    with contextlib.redirect_stdout(io.StringIO()) as printed:
+        namespace = _run(code)
+    return {**namespace, "printed": printed.getvalue()}
+
+
+def test_the_readme_diagram_wired_by_hand_plays_its_note(by_hand):
+    """The first run a Drake user makes by hand: the learned controller on 6 primitives plays
+    the teacher's F4, and the snippet prints the verdict saying so."""
+    assert by_hand["printed"].startswith("NOTE-ACCURATE (1/1 windows right"), by_hand["printed"]
+    assert by_hand["summary"]["note_accurate"] is True
+    assert by_hand["scenario"].imitation.controller == "range_search"  # the learned one, not the model-based diffik
 
 
 @pytest.fixture(scope="module")
@@ -90,6 +104,9 @@ def test_the_readme_diagram_wired_by_hand_is_the_piano_run_bit_for_bit(by_hand, 
     for key in ("verdict", "strict", "note_accurate", "notes_played", "press_forces", "errors_normalised"):
         assert ours[key] == saved[key], key
     assert result.summary()["verdict"] == saved["verdict"] and written["notes_played"] == saved["notes_played"]
+    # result.json is the summary with its series and the files written, nothing else.
+    whole = {**result.summary(), "series": result.series(), "files": written["files"]}
+    assert json.dumps(ours, sort_keys=True) == json.dumps(whole, sort_keys=True)
     assert set(written["files"]) == set(saved["files"]) - {"replay"}  # the Meshcat replay is the command's own
     assert len(result.frames) == len(result.frame_times) > 10
     # The commands, tick by tick: imitate() (what the command runs) on the command's own inputs.
@@ -181,6 +198,23 @@ def test_two_rigs_with_their_own_prefixes_build_and_run_in_one_diagram(by_hand):
     solo = _imitation_rig(alone, scenario, dataset, demonstration, "left")
     single = solo.imitation.read(_simulate(alone, 1.0))
     assert all(np.array_equal(single[k], both[0][k]) for k in single)
+
+
+def test_the_logs_count_the_control_ticks_when_the_simulator_publishes_every_step(by_hand):
+    """``SimulatorConfig(publish_every_time_step=True)`` forces a publish at every step; the
+    logs record on their own period only, so the ticks read back are the same."""
+    logged = []
+    for every_step in (False, True):
+        builder = DiagramBuilder()
+        piano = _imitation_rig(builder, by_hand["scenario"], by_hand["dataset"], by_hand["demonstration"], "rig")
+        simulator = Simulator(builder.Build())
+        ApplySimulatorConfig(SimulatorConfig(publish_every_time_step=every_step), simulator)
+        simulator.AdvanceTo(1.0)
+        logged.append((piano.imitation.read(simulator.get_context()), piano.press_log.read(simulator.get_context())))
+    (ticks, presses), (ticks_every_step, presses_every_step) = logged
+    assert len(ticks["time"]) == 3 and len(ticks_every_step["time"]) == 3
+    assert all(np.array_equal(ticks[k], ticks_every_step[k]) for k in ticks)
+    assert np.array_equal(presses["time"], presses_every_step["time"])
 
 
 def test_one_s_own_reference_source_stands_in_for_the_demonstration_s(by_hand):
@@ -331,7 +365,7 @@ def test_a_port_of_the_wrong_size_or_a_name_nothing_reads_is_refused_in_one_line
     with pytest.raises(ConfigError, match=r"^velocity_input: expected a 7-vector"):
         _add_imitation(wiring, velocity_input=station.GetInputPort("icub.command_timestamp"))
     # The ports of a station that is not in the builder wired to (Drake's refusal is a paragraph).
-    outside = r"^velocity_input: 'icub.velocity' is on 'station', a system not in this builder$"
+    outside = r"^modality_ports\['proprioception'\]: 'proprioception' is on 'proprioception', a system not in this"
     with pytest.raises(ConfigError, match=outside) as e:
         _add_imitation(wiring, builder=DiagramBuilder())  # a fresh builder, the senses of another
     _one_line(e)
@@ -342,9 +376,80 @@ def test_a_port_of_the_wrong_size_or_a_name_nothing_reads_is_refused_in_one_line
         scenario=wiring["scenario"],
         prefix="other",
     )
-    outside = r"^controller input 'proprioception': its source 'proprioception' is on 'other.proprioception', a system"
+    outside = r"^modality_ports\['proprioception'\]: 'proprioception' is on 'other.proprioception', a system not in"
     with pytest.raises(ConfigError, match=outside):
         _add_imitation(wiring, modality_ports=elsewhere.modality_ports())
+    # Another builder's station of the same name: the system itself is compared, not its name.
+    outside = r"^velocity_input: 'icub.velocity' is on 'station', a system not in this builder$"
+    with pytest.raises(ConfigError, match=outside) as e:
+        _add_imitation(wiring, velocity_input=other.GetSubsystemByName("station").GetInputPort("icub.velocity"))
+    _one_line(e)
+
+
+def test_senses_or_a_station_of_another_builder_are_refused_in_one_line_before_anything_is_added(wiring):
+    """Another builder's systems of the same names (``station``, ``hand_tracker``, ...): refused
+    where they enter, and the builder is left as it was."""
+    scenario, dataset, demonstration = wiring["scenario"], wiring["dataset"], wiring["demonstration"]
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(scenario))
+    senses = dm.AddSenses(builder=builder, station=station, scenario=scenario)
+    before = len(builder.GetSystems())
+    theirs, their_station = wiring["senses"], wiring["station"]
+    segment = dm.babbling_segment(scenario, 6)
+    attempts = [
+        (
+            r"^station: 'station' is not in this builder",
+            lambda: dm.AddSenses(builder=builder, station=their_station, scenario=scenario, prefix="two"),
+        ),
+        (
+            r"^senses.hand_tracker: 'hand_tracker' is not in this builder",
+            lambda: dm.AddPianoImitation(
+                builder=builder,
+                station=station,
+                senses=theirs,
+                scenario=scenario,
+                dataset=dataset,
+                demonstration=demonstration,
+            ),
+        ),
+        (
+            r"^station: 'station' is not in this builder \(",
+            lambda: dm.AddPianoImitation(
+                builder=builder,
+                station=their_station,
+                senses=senses,
+                scenario=scenario,
+                dataset=dataset,
+                demonstration=demonstration,
+            ),
+        ),
+        (
+            r"^senses.hand_tracker: 'hand_tracker' is not in this builder",
+            lambda: dm.AddPianoExploration(
+                builder=builder,
+                station=station,
+                senses=theirs,
+                scenario=segment.scenario,
+                primitives=segment.primitives,
+            ),
+        ),
+        (
+            r"^modality_ports\['proprioception'\]: 'proprioception' is on 'proprioception', a system not",
+            lambda: _add_imitation({**wiring, "builder": builder, "station": station}),
+        ),
+    ]
+    for message, attempt in attempts:
+        with pytest.raises(ConfigError, match=message) as e:
+            attempt()
+        _one_line(e)
+        assert len(builder.GetSystems()) == before, message
+    teacher = dm.teacher_scenario(scenario)
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(teacher, teacher=True))
+    with pytest.raises(ConfigError, match=r"^senses.hand_tracker: 'hand_tracker' is not in this builder") as e:
+        dm.AddDemonstration(builder=builder, station=station, senses=theirs, scenario=teacher)
+    _one_line(e)
+    assert len(builder.GetSystems()) == 1
 
 
 def test_a_station_built_without_the_brakes_the_imitation_asks_for_is_refused(wiring):
@@ -360,6 +465,40 @@ def test_a_station_built_without_the_brakes_the_imitation_asks_for_is_refused(wi
             dataset=wiring["dataset"],
             demonstration=wiring["demonstration"],
         )
+
+
+def test_a_station_of_another_trial_camera_or_keyboard_than_the_imitation_s_is_refused_in_one_line(wiring):
+    """The station's scenario and the imitation's agree on the trial (the seed, the noise), the
+    plant, the arm, the keyboard and the eye: a station of seed 1 under an imitation of seed 7
+    is refused naming the field."""
+    scenario = wiring["scenario"]
+    changes = {
+        "random_seed = 1, the imitation's is 7": lambda s: setattr(s, "random_seed", 1),
+        "eye.camera.focal.x = 200.0, the imitation's is 219.057": lambda s: setattr(s.eye.camera.focal, "x", 200.0),
+        "keyboard.x = -0.2, the imitation's is -0.22": lambda s: setattr(s.keyboard, "x", -0.2),
+    }
+    for message, change in changes.items():
+        built_from = copy.deepcopy(scenario)
+        change(built_from)
+        imitating = copy.deepcopy(scenario)
+        imitating.random_seed = 7 if built_from.random_seed == 1 else scenario.random_seed
+        builder = DiagramBuilder()
+        station = builder.AddNamedSystem("station", dm.MakeStation(built_from))
+        senses = dm.AddSenses(builder=builder, station=station, scenario=imitating)
+        before = len(builder.GetSystems())
+        with pytest.raises(
+            ConfigError, match=rf"^station: built from a scenario with {re.escape(message)} \(build"
+        ) as e:
+            dm.AddPianoImitation(
+                builder=builder,
+                station=station,
+                senses=senses,
+                scenario=imitating,
+                dataset=wiring["dataset"],
+                demonstration=wiring["demonstration"],
+            )
+        _one_line(e)
+        assert len(builder.GetSystems()) == before
 
 
 def test_a_dataset_of_another_robot_is_refused_before_wiring(wiring):
@@ -420,6 +559,35 @@ def test_one_s_own_tracker_swaps_in_and_one_without_its_ports_is_refused(wiring)
     _one_line(e)
 
 
+def test_one_s_own_tracker_without_orientation_babbles_what_it_senses_and_is_refused_orientation():
+    """``hand_orientation`` is optional for one's own tracker: the babbling's default modalities
+    are those the senses sense; orientation asked for by name is one line naming the output."""
+    scenario = dm.Scenario()
+    scenario.exploration.duration = 0.4  # one short primitive
+    segment = dm.babbling_segment(scenario, 1)
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", dm.MakeStation(segment.scenario))
+    senses = dm.AddSenses(builder=builder, station=station, scenario=segment.scenario, hand_tracker=_StillTracker())
+    added = len(builder.GetSystems())
+    with pytest.raises(ConfigError, match=r"^modalities: 'orientation' needs the hand tracker's output 'hand_orientat"):
+        dm.AddPianoExploration(
+            builder=builder,
+            station=station,
+            senses=senses,
+            scenario=segment.scenario,
+            primitives=segment.primitives,
+            modalities=["vision", "orientation"],
+        )
+    assert len(builder.GetSystems()) == added  # refused before anything is added
+    babbling = dm.AddPianoExploration(
+        builder=builder, station=station, senses=senses, scenario=segment.scenario, primitives=segment.primitives
+    )
+    context = _simulate(builder, segment.primitives.end_time + babbling.send_period)
+    dataset = dm.ReadExplorationRun(babbling, context, segment.scenario, provenance=segment.provenance).dataset
+    assert dataset.modalities == [m for m in dm.ICUB_MODALITIES if m != "orientation"]
+    assert dataset.blocks["vision"].shape == (2, 1)  # the still tracker's centre, one column
+
+
 def test_a_camera_whose_size_breaks_its_intrinsics_is_a_scenario_error_naming_the_field():
     with pytest.raises(ScenarioError, match=r"^eye.camera.center_x: expected in \(0, camera.width = 160\) px") as e:
         dm.LoadScenario(data="eye: {camera: {width: 160}}")
@@ -440,6 +608,24 @@ def test_import_drake_mmimit_gives_the_public_api_with_its_docstring():
     code = "import sys, drake_mmimit, drake_mmimit.score; assert 'pydrake' not in sys.modules, 'pydrake loaded'"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-500:]
+
+
+def test_the_public_names_are_exported_and_typed():
+    """What the Add* functions return and the errors they raise are in ``dm``; ``dir(dm)`` is the
+    API (no helper of the package's own file); the package is typed (PEP 561) and the public
+    Add*/Read* functions annotate every parameter."""
+    for name in ("Senses", "TRACKER_OUTPUTS", "PianoImitation", "Imitation", "Exploration", "StationScenario"):
+        assert name in dm.__all__ and getattr(dm, name) is not None, name
+    for error in ("InputError", "ConfigError", "ScenarioError", "DatasetError", "InputFileError", "OutputPathError"):
+        assert issubclass(getattr(dm, error), ValueError), error
+    assert dm.ConfigError is ConfigError and dm.TRACKER_OUTPUTS == {"hand_position": 2, "valid": 1}
+    assert [n for n in dir(dm) if not n.startswith("__")] == sorted(dm.__all__)
+    assert (ROOT / "drake_mmimit" / "py.typed").is_file()
+    for name in dm.__all__:
+        if name.startswith(("Add", "Read")) and callable(getattr(dm, name)):
+            function = getattr(dm, name)
+            hints = typing.get_type_hints(function)
+            assert [p for p in inspect.signature(function).parameters if p not in hints] == [], name
 
 
 def test_every_python_snippet_of_the_readme_and_docs_runs_as_written(by_hand):
