@@ -314,7 +314,8 @@ class LearnedServo:
                         ff[:2] = 0.0
                 V += ff
         state.reference[:] = r
-        if touching and phase in (FOLLOW, PRESS):  # on a key, not yet heard: pressed, not struck
+        near = phase in (FOLLOW, PRESS) and (target[2] - s[2]) * self.units[2] < cfg.slow_zone_mm
+        if touching or near:  # on a key, or within the slow zone above its aim: pressed, not struck
             V[2] = min(V[2], cfg.onward_mm_s * self.per_mm)
         # Speeds bounded per second, across the image and in depth.
         lateral = float(np.hypot(V[0] * self.units[0], V[1] * self.units[1]))
