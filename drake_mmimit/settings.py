@@ -220,9 +220,10 @@ class ServoSettings:
     while the key does not sound (never faster than that while touching a key unheard, or
     within ``slow_zone_mm`` above its aim: pressed, not struck), at most ``overshoot_mm``
     further; no deeper while more than ``lateral_tolerance_px`` off its reference (a touch
-    there, with none wanted, is lifted from). The start posture is pulled in the learned map's null space at ``posture_gain``
-    (1/s); ``damping``: the damped least squares', relative to the map's scale;
-    ``max_joint_speed_deg_s``: the arm's velocity limit (the whole command scaled down to it)."""
+    there, with none wanted, is lifted from). The start posture is pulled in the learned map's
+    null space at ``posture_gain`` (1/s); ``damping``: the damped least squares', relative to
+    the map's scale; ``max_joint_speed_deg_s``: the arm's velocity limit (the whole command
+    scaled down to it)."""
 
     gain_per_s: float = 10.0
     feedforward: bool = True
