@@ -35,6 +35,7 @@ from pykdtree.kdtree import KDTree
 from scipy.linalg import cho_factor, cho_solve
 
 from drake_mmimit.errors import ConfigError, DatasetError
+from drake_mmimit.imitation.search import QUERY_THREADS, limit_query_threads
 from drake_mmimit.settings import ServoSettings
 
 FOLLOW = 0
@@ -178,6 +179,7 @@ class LearnedServo:
         self.span = np.asarray(span, float)
         self.max_joint_speed = float(max_joint_speed)
         self._S, self._A = S, A
+        limit_query_threads(QUERY_THREADS)  # one query of one point: OpenMP's team costs more than it saves
         self._tree = KDTree(np.ascontiguousarray(starts.T))
         self._query = np.empty((1, J))
         # The senses' units: one normalised unit of each row in px or mm.
