@@ -200,6 +200,12 @@ class LearnedServo:
         self.target = np.zeros(3)
         self.V = np.zeros(3)
         self.v = np.zeros(J)
+        self._ff = np.zeros(3)
+        Jf = len(self.free)
+        self._pull, self._posture, self._q = np.zeros(Jf), np.zeros(Jf), np.zeros(Jf)
+        self._span = self.span[self.free].copy()
+        self._vf, self._vn = np.zeros(Jf), np.zeros(Jf)
+        self._lo, self._hi = np.zeros(J), np.zeros(J)
         self.neighbours = 0
         self.fits = 0  # how often the local map was fitted (once per change of neighbours)
 
@@ -310,7 +316,9 @@ class LearnedServo:
             np.subtract(target, s, out=V)
             V *= self.gain_per_s
             if cfg.feedforward:
-                ff = (r - state.reference) / T
+                ff = self._ff
+                np.subtract(r, state.reference, out=ff)
+                ff /= T
                 # Down onto a key the fingertip comes at its own gain, slowing towards its aim
                 # (the teacher's descent fed forward strikes the key at the teacher's speed),
                 # and the image point with it: a descent moves the teacher's image point too
@@ -339,13 +347,28 @@ class LearnedServo:
         self.neighbours = self.k
         v = self.v
         v[:] = 0.0
-        pull = cfg.posture_gain * (state.posture[self.free] - q[self.free]) * self.span[self.free]
-        v[self.free] = self._Mf_pinv @ V + self._null @ pull
+        pull = self._pull
+        np.take(state.posture, self.free, out=self._posture)
+        np.take(q, self.free, out=self._q)
+        np.subtract(self._posture, self._q, out=pull)
+        np.multiply(cfg.posture_gain, pull, out=pull)
+        np.multiply(pull, self._span, out=pull)
+        np.matmul(self._Mf_pinv, V, out=self._vf)
+        np.matmul(self._null, pull, out=self._vn)
+        np.add(self._vf, self._vn, out=self._vf)
+        v[self.free] = self._vf
         # The joint limits kept (normalised posture within its margin one period from now) and
         # the arm's velocity limit (the whole command scaled: its direction kept).
-        lo = (LIMIT_MARGIN - q) * self.span / T
-        hi = (1.0 - LIMIT_MARGIN - q) * self.span / T
-        np.clip(v, np.minimum(lo, 0.0), np.maximum(hi, 0.0), out=v)
+        lo, hi = self._lo, self._hi
+        np.subtract(LIMIT_MARGIN, q, out=lo)
+        np.multiply(lo, self.span, out=lo)
+        np.divide(lo, T, out=lo)
+        np.minimum(lo, 0.0, out=lo)
+        np.subtract(1.0 - LIMIT_MARGIN, q, out=hi)
+        np.multiply(hi, self.span, out=hi)
+        np.divide(hi, T, out=hi)
+        np.maximum(hi, 0.0, out=hi)
+        np.clip(v, lo, hi, out=v)
         fastest = float(np.max(np.abs(v)))
         if fastest > self.max_joint_speed:
             v *= self.max_joint_speed / fastest
