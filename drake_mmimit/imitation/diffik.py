@@ -79,6 +79,11 @@ TEMPO_GAIN_PER_S = 10.0
 #: teacher's press time to get there, at 8.5 mm it stalled short of sounding on some keys
 #: (docs/decisions.md).
 TEMPO_PRESS_DEPTH_M = 0.0095
+#: At a tempo its visual references are read ahead by its press lead, but by no more than this
+#: fraction of the teacher's move between keys: read further ahead, the pad leaves the key it
+#: holds while the teacher's finger is still lifting from it (at 120 beats a minute, where the
+#: move is 0.175 s, the full 0.1 s lead left the C4 of "Mary" silent on every seed).
+LATERAL_LEAD_OF_MOVE = 0.25
 POSTURE_GAIN = 0.5
 
 
@@ -106,6 +111,7 @@ class DiffIKPlanner:
         max_speed_m_s: float = MAX_PAD_SPEED_M_S,
         gain_per_s: float | None = None,
         press_depth_m: float | None = None,
+        move_s: float | None = None,
     ):
         if aim not in AIM_POINTS:
             raise ConfigError(f"aim: expected one of {list(AIM_POINTS)}, got {aim!r}")
@@ -164,6 +170,9 @@ class DiffIKPlanner:
         # The servo gain as a fraction of the error closed a period: one (the slow task's), or
         # the gain per second times the period (a change of rate is not one of behaviour).
         self.gain_per_s = gain_per_s
+        if move_s is not None and not (np.isfinite(move_s) and move_s > 0):
+            raise ConfigError(f"move_s: expected the teacher's move between keys in s (> 0), got {move_s!r}")
+        self.move_s = move_s
         self.gain = GAIN if gain_per_s is None else float(gain_per_s) * self.period
         self.key_top = key_top
         self.sound_depth_m = scenario.keyboard.sound_fraction * K.KEY_DIP
@@ -202,8 +211,14 @@ class DiffIKPlanner:
         the teacher's finger is (moved across in step with the other references, the pad came
         down while still moving, landed a few mm beside the key's point after a leap and stalled
         short of sounding, held by the key: C4 to G4 in "Twinkle" at 60 beats a minute, in four
-        runs of five). None in the slow task, whose pad comes down long after it has arrived."""
-        return 0.0 if self.gain_per_s is None else self.press_lead_s()
+        runs of five), but by no more than :data:`LATERAL_LEAD_OF_MOVE` of the teacher's move
+        between keys (``move_s``, when given). None in the slow task, whose pad comes down long
+        after it has arrived."""
+        if self.gain_per_s is None:
+            return 0.0
+        if self.move_s is None:
+            return self.press_lead_s()
+        return min(self.press_lead_s(), LATERAL_LEAD_OF_MOVE * self.move_s)
 
     def tracking_lag_s(self) -> float:
         """How late its servo follows a moving target (s): 1/gain for a proportional loop on
@@ -318,6 +333,7 @@ class DiffIKImitationController(LeafSystem):
         max_speed_m_s: float = MAX_PAD_SPEED_M_S,
         gain_per_s: float | None = None,
         press_depth_m: float | None = None,
+        move_s: float | None = None,
     ):
         super().__init__()
         # Its model, public: a caller calibrates from it (the lookahead).
@@ -331,6 +347,7 @@ class DiffIKImitationController(LeafSystem):
             max_speed_m_s=max_speed_m_s,
             gain_per_s=gain_per_s,
             press_depth_m=press_depth_m,
+            move_s=move_s,
         )
         n = self.planner.plant.num_positions()
         self._q = self.DeclareVectorInputPort("joint_positions", n)

@@ -322,7 +322,8 @@ def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[s
     above the keys, coming down in its press time (a ``tempo_press_beats`` of a beat), as fast
     as the teacher's finger moves at its fastest, the servo at
     :data:`~drake_mmimit.imitation.diffik.TEMPO_GAIN_PER_S` (at most one a period), the pad
-    aimed :data:`~drake_mmimit.imitation.diffik.TEMPO_PRESS_DEPTH_M` into the key."""
+    aimed :data:`~drake_mmimit.imitation.diffik.TEMPO_PRESS_DEPTH_M` into the key, its visual
+    lead bounded by the teacher's move between keys (``tempo_move_beats`` of a beat)."""
     if demonstration.tempo_bpm <= 0:
         return {}
     d = copy.deepcopy(scenario.demonstration)
@@ -334,6 +335,7 @@ def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[s
         "max_speed_m_s": min(2.0, max(MAX_PAD_SPEED_M_S, *teacher_speeds(d).values())),
         "gain_per_s": min(TEMPO_GAIN_PER_S, 1.0 / scenario.imitation.period),
         "press_depth_m": TEMPO_PRESS_DEPTH_M,
+        "move_s": d.tempo_move_beats * 60.0 / demonstration.fastest_tempo_bpm,
     }
 
 

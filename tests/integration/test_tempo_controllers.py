@@ -4,6 +4,7 @@ and press time, the learned press the teacher's pace; without a tempo, the slow 
 import numpy as np
 import pytest
 
+from drake_mmimit.errors import ConfigError
 from drake_mmimit.scenario import Scenario
 
 pytestmark = pytest.mark.slow
@@ -125,6 +126,15 @@ def test_the_baselines_gain_is_per_second_and_its_leads_come_from_its_own_loop()
     assert fast.descent_seconds() == pytest.approx(0.2)
     assert fast.press_lead_s() == pytest.approx(0.1)
     assert fast.lateral_lead_s() == fast.press_lead_s()  # over the key when its led descent begins
+    # ... but never more than a quarter of the teacher's move between keys (at 120 beats a minute,
+    # 0.175 s: it would leave the key it holds while the teacher is still lifting from it)
+    kwargs = dict(aim="fingertip", clearance_m=0.01, max_descent_m_s=0.123, gain_per_s=10.0, press_depth_m=0.0095)
+    at60 = DiffIKPlanner(scenario, 0.05, [2], move_s=0.35, **kwargs)
+    at120 = DiffIKPlanner(scenario, 0.04, [2], move_s=0.175, **kwargs)
+    assert at60.lateral_lead_s() == pytest.approx(min(at60.press_lead_s(), 0.0875))
+    assert at120.lateral_lead_s() == pytest.approx(0.04375) and at120.lateral_lead_s() < at120.press_lead_s()
+    with pytest.raises(ConfigError, match="move_s: expected the teacher's move between keys"):
+        DiffIKPlanner(scenario, 0.05, [2], move_s=0.0, **kwargs)
     same_at_20hz = DiffIKPlanner(scenario, 0.025, [2], aim="fingertip", gain_per_s=10.0)
     assert same_at_20hz.gain == pytest.approx(0.25)  # a change of rate is not one of gain
 
