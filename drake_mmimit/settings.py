@@ -217,11 +217,10 @@ class ServoSettings:
     than ``lateral_tolerance_px`` off it across the image. In a press it aims ``press_mm``
     deeper than the teacher's fingertip (and, with ``learn_offset``, than where its own
     fingertip sounded the keys before, on the mean), on towards the stop at ``onward_mm_s``
-    while the key does not sound (never faster than that while touching a key unheard, or
-    within ``slow_zone_mm`` above its aim: pressed, not struck), at most ``overshoot_mm``
-    further; the key heard, still (or, with ``hold_mm``, held that much deeper than where it
-    sounded, gently); no deeper while more than ``lateral_tolerance_px`` off its reference (a touch
-    there, with none wanted, is lifted from). The start posture is pulled in the learned map's
+    while the key does not sound (never faster than that while touching a key unheard:
+    pressed, not struck), at most ``overshoot_mm`` further; the key heard, still; no deeper
+    while more than ``lateral_tolerance_px`` off its reference (a touch there, with none
+    wanted, is lifted from). The start posture is pulled in the learned map's
     null space at ``posture_gain`` (1/s); ``damping``: the damped least squares', relative to
     the map's scale; ``max_joint_speed_deg_s``: the arm's velocity limit (the whole command
     scaled down to it)."""
@@ -233,8 +232,6 @@ class ServoSettings:
     press_mm: float = 1.5
     learn_offset: bool = True
     onward_mm_s: float = 40.0
-    slow_zone_mm: float = 0.0
-    hold_mm: float = 0.0
     overshoot_mm: float = 10.0
     lateral_tolerance_px: float = 5.5
     speed_margin: float = 3.0
@@ -250,8 +247,6 @@ class ServoSettings:
             ("hover_mm", 0.0, 50.0, True),
             ("press_mm", 0.0, 20.0, True),
             ("onward_mm_s", 0.0, 200.0, False),
-            ("slow_zone_mm", 0.0, 50.0, True),
-            ("hold_mm", 0.0, 10.0, True),
             ("overshoot_mm", 0.0, 50.0, True),
             ("lateral_tolerance_px", 0.0, 100.0, False),
             ("speed_margin", 0.0, 10.0, False),

@@ -271,23 +271,16 @@ class LearnedServo:
         target, V = self.target, self.V
         contact = touching or heard
         if phase == HOLD:  # the key heard where it is wanted: still (the arm's servo holds it down)
-            if before != HOLD:
-                state.aim[0] = s[2] + cfg.hold_mm * self.per_mm
-                if cfg.learn_offset:
-                    # Where its own fingertip sounds a key against where the teacher's did: its
-                    # marker is not the teacher's, nor is its finger held alike (a running mean).
-                    n = state.offset[1] + 1.0
-                    state.offset[0] += (s[2] - r[2] - state.offset[0]) / n
-                    state.offset[1] = n
-            if cfg.hold_mm <= 0.0:
-                out[:] = 0.0
-                state.reference[:] = r
-                return phase
-            # Held ``hold_mm`` deeper than where the key sounded, gently: a key held long is not
-            # let rise past its sounding point by its spring.
-            V[0] = V[1] = 0.0
-            V[2] = min(self.gain_per_s * (state.aim[0] - s[2]), cfg.onward_mm_s * self.per_mm)
-        elif phase == LIFT:
+            if before != HOLD and cfg.learn_offset:
+                # Where its own fingertip sounds a key against where the teacher's did: its
+                # marker is not the teacher's, nor is its finger held alike (a running mean).
+                n = state.offset[1] + 1.0
+                state.offset[0] += (s[2] - r[2] - state.offset[0]) / n
+                state.offset[1] = n
+            out[:] = 0.0
+            state.reference[:] = r
+            return phase
+        if phase == LIFT:
             # Straight up off the key at the teacher's pace, no sliding across it.
             V[0] = V[1] = 0.0
             V[2] = -self.depth_mm_s * self.per_mm
@@ -331,8 +324,7 @@ class LearnedServo:
                         ff[:2] = 0.0
                 V += ff
         state.reference[:] = r
-        near = phase in (FOLLOW, PRESS) and (target[2] - s[2]) * self.units[2] < cfg.slow_zone_mm
-        if touching or near:  # on a key, or within the slow zone above its aim: pressed, not struck
+        if touching and phase in (FOLLOW, PRESS):  # on a key, not yet heard: pressed, not struck
             V[2] = min(V[2], cfg.onward_mm_s * self.per_mm)
         # Speeds bounded per second, across the image and in depth.
         lateral = float(np.hypot(V[0] * self.units[0], V[1] * self.units[1]))

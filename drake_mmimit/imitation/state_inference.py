@@ -67,24 +67,6 @@ TOUCH_FROM_SENSES = StateInferenceRecipe({"fingertip": 1.0, "fingertip_depth": 1
 IMAGE_FROM_POSTURE = StateInferenceRecipe({"proprioception": 1.0}, ("fingertip", "fingertip_depth"), "local_linear", 30)
 
 
-def key_surface(dataset: SensorimotorDataset) -> np.ndarray:
-    """The keys' tops as the eye sees the robot's own fingertip, learned from babbling: the
-    depth (normalised) where touch begins at each image point, ``c[0] * x + c[1] * y + c[2]``
-    (x, y the fingertip's image point, normalised), from the logistic plane of
-    :data:`TOUCH_FROM_SENSES` over the states babbling visited (where its probability of
-    touch is one half)."""
-    sources = {"fingertip": 1.0, "fingertip_depth": 1.0}
-    core = StateInferenceCore.from_dataset(dataset, sources, "touch", method="logistic")
-    mean, std, w = core.boundary()
-    if not w[2] > 0:
-        raise DatasetError("touch: babbling's touches do not lie deeper than its free states (babble more)")
-    # sum_i w_i (s_i - m_i) / std_i + w_b = 0, solved for the depth s_2
-    a = -std[2] * w[0] / (w[2] * std[0])
-    b = -std[2] * w[1] / (w[2] * std[1])
-    c = mean[2] - std[2] * w[3] / w[2] - a * mean[0] - b * mean[1]
-    return np.array([a, b, c])
-
-
 class StateInferenceCore:
     """s^_m2 from s_m1 over babbled states (paper II-C), by ``method`` over the ``k`` nearest.
 
@@ -178,13 +160,6 @@ class StateInferenceCore:
         X = np.vstack([self.S1[seen][:, idx] - s[seen, None], np.ones(len(idx))]).T
         B, *_ = np.linalg.lstsq(X, self.S2[:, idx].T, rcond=None)
         return B[-1]
-
-    def boundary(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The logistic plane over every source row: (mean, spread, weights), the probability
-        of touch being 1 / (1 + exp(-(((s - mean) / spread) @ weights[:-1] + weights[-1])))."""
-        if self.method != "logistic":
-            raise ConfigError(f"method: the boundary is the 'logistic' fit's, this core's is {self.method!r}")
-        return self._plane(np.ones(self.S1.shape[0], bool))
 
     def _plane(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The logistic plane over the source ``rows`` (a mask; fitted once per mask): the
