@@ -10,14 +10,16 @@ few durations and distances of how the hand plays it, which a ``DemonstrationCon
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
 from drake_mmimit import icub_constants as K
 from drake_mmimit.layout import key_top_point
-from drake_mmimit.melody import MelodyNote, TimedNote, articulation_s, fastest_tempo, timed_notes
+from drake_mmimit.melody import MelodyNote, TimedNote, articulation_s, fastest_tempo, parse_melody, timed_notes
 
 
 class TeacherScript(Protocol):
@@ -42,6 +44,66 @@ class TeacherScript(Protocol):
     tempo_clearance_m: float
 
     def melody(self) -> list[MelodyNote]: ...
+
+
+@dataclass
+class TeacherPiece:
+    """What the teacher played, as a demonstration records it (a :class:`TeacherScript`): the
+    piece (``keys``, their values in beats at ``tempo_bpm`` under ``tempo_changes``, (beat, bpm)
+    pairs; in seconds for the paper's slow task, ``tempo_bpm`` 0), how the hand played it (the
+    durations, heights and beats of its legs, and how much a varying teacher varied) and how it
+    was recorded (``points``, 0: as many as the path needed, from ``record_start_s``; the rate
+    from the piece when ``rate_from_piece``). The fields are those of
+    :class:`~drake_mmimit.scenario.DemonstrationConfig` of the same names, documented there:
+    :meth:`of` reads them off one, :meth:`onto` writes them back."""
+
+    keys: list[str]
+    tempo_bpm: float
+    tempo_changes: list[list[float]]
+    lead_in_s: float
+    move_s: float
+    press_s: float
+    hold_s: float
+    clearance_m: float
+    press_depth_m: float
+    tempo_press_beats: float
+    tempo_move_beats: float
+    tempo_clearance_m: float
+    vary: bool
+    timing_jitter: float
+    target_jitter_m: float
+    points: int
+    record_start_s: float
+    rate_from_piece: bool
+
+    def __post_init__(self):
+        self.keys = [str(k) for k in self.keys]
+        self.tempo_changes = [[float(b), float(bpm)] for b, bpm in self.tempo_changes]
+
+    @classmethod
+    def names(cls) -> list[str]:
+        return [f.name for f in dataclasses.fields(cls)]
+
+    @classmethod
+    def of(cls, script: Any, **changes) -> TeacherPiece:
+        """The piece of ``script`` (a DemonstrationConfig, or anything with these fields), a copy;
+        ``changes`` replace fields."""
+        return cls(**{name: copy.deepcopy(getattr(script, name)) for name in cls.names()} | changes)
+
+    def onto(self, script: Any) -> None:
+        """Writes the piece into ``script`` (a DemonstrationConfig), field by field."""
+        for name in self.names():
+            setattr(script, name, copy.deepcopy(getattr(self, name)))
+
+    def to_dict(self) -> dict:
+        return {name: getattr(self, name) for name in self.names()}
+
+    def melody(self) -> list[MelodyNote]:
+        return parse_melody(self.keys, "teacher.keys", "beats" if self.tempo_bpm > 0 else "seconds")
+
+    @property
+    def fastest_tempo_bpm(self) -> float:
+        return fastest_tempo(self.tempo_bpm, self.tempo_changes)
 
 
 #: The fastest the teacher's playing pad may move (m/s): a pianist's hand in a quick leap

@@ -31,6 +31,7 @@ from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.npz import NpzFields, flags, json_mapping, number, numbers, strings, text, whole_number
 from drake_mmimit.perception.optical_flow import FlowTrackerConfig, track_video
 from drake_mmimit.score import NoteSpan
+from drake_mmimit.teacher import TeacherPiece
 
 #: 2: the teacher's key events (key_names, key_on_s, key_off_s); version 1 files had none.
 SCHEMA_VERSION = 2
@@ -54,7 +55,10 @@ class Demonstration:
     (optional; valid where ``fingertip_valid`` is). ``tempo_bpm``: the piece's tempo, beats a
     minute (0: the paper's slow task, or not known): what the score's beat tolerance and the
     written MIDI files read; ``tempo_changes``: the piece's later tempi as (s on the samples'
-    clock, beats a minute) pairs, when it follows a tempo map (empty: one tempo).
+    clock, beats a minute) pairs, when it follows a tempo map (empty: one tempo). ``teacher``:
+    what the teacher played and how (:class:`~drake_mmimit.teacher.TeacherPiece`: the piece in
+    beats, its tempo map, the hand's timing and heights), what the imitation's tuning at a tempo
+    and its scenario are made from (None: not recorded, as in a video's or an older file's).
     """
 
     times: np.ndarray
@@ -72,6 +76,7 @@ class Demonstration:
     fingertip_depth: np.ndarray | None = None
     tempo_bpm: float = 0.0
     tempo_changes: list[tuple[float, float]] = field(default_factory=list)
+    teacher: TeacherPiece | None = None
 
     def __post_init__(self):
         self.times = np.asarray(self.times, float)
@@ -152,6 +157,11 @@ class Demonstration:
             raise DatasetError(
                 f"tempo_changes: expected (s, bpm) pairs at increasing times, each tempo in (0, {MAX_TEMPO_BPM:g}], "
                 f"beside a tempo_bpm > 0, got {self.tempo_changes[:3]!r}"
+            )
+        if self.teacher is not None and self.teacher.tempo_bpm != self.tempo_bpm:
+            raise DatasetError(
+                f"teacher.tempo_bpm: expected the demonstration's tempo {self.tempo_bpm:g}, "
+                f"got {self.teacher.tempo_bpm:g}"
             )
 
     def _presses_from_touch(self) -> list[NoteSpan]:
@@ -282,6 +292,8 @@ class Demonstration:
         if self.tempo_changes:  # only then, so that a one-tempo piece's file is as it always was
             arrays["tempo_change_s"] = np.array([t for t, _ in self.tempo_changes], float)
             arrays["tempo_change_bpm"] = np.array([bpm for _, bpm in self.tempo_changes], float)
+        if self.teacher is not None:  # only then, so that a piece-less file is as it always was
+            arrays["teacher_json"] = np.array(json.dumps(self.teacher.to_dict(), sort_keys=True))
         if self.orientation is not None:
             arrays["orientation"] = self.orientation
         if self.fingertip is not None:
@@ -311,6 +323,14 @@ class Demonstration:
             if len(at) != len(bpm):
                 raise DatasetError(f.where + "tempo_change_s/tempo_change_bpm: expected one of each per change")
             changes = list(zip(at.tolist(), bpm.tolist(), strict=True))
+        teacher = None
+        if "teacher_json" in f:  # written before the piece was recorded: none
+            played = f.read("teacher_json", json_mapping)
+            if sorted(played) != sorted(TeacherPiece.names()):
+                raise DatasetError(
+                    f.where + f"teacher_json: expected the fields {TeacherPiece.names()}, got {sorted(played)}"
+                )
+            teacher = TeacherPiece(**played)
         names = f.read("key_names", strings)
         on, off = f.read("key_on_s", numbers), f.read("key_off_s", numbers)
         if not len(names) == len(on) == len(off):
@@ -332,6 +352,7 @@ class Demonstration:
                 fingertip_depth=f.read("fingertip_depth", numbers) if "fingertip_depth" in f else None,
                 tempo_bpm=f.read("tempo_bpm", number) if "tempo_bpm" in f else 0.0,  # written before tempi were: none
                 tempo_changes=changes,
+                teacher=teacher,
             )
         except DatasetError as e:
             raise f.error(e) from None

@@ -23,6 +23,7 @@ lookahead (:func:`imitation_lookahead`, paper II-B's playback led by the arm's l
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -35,7 +36,12 @@ from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.controller import RangeSearchImitationController
 from drake_mmimit.imitation.demonstration import Demonstration
-from drake_mmimit.imitation.diffik import DiffIKImitationController
+from drake_mmimit.imitation.diffik import (
+    MAX_PAD_SPEED_M_S,
+    TEMPO_GAIN_PER_S,
+    TEMPO_PRESS_DEPTH_M,
+    DiffIKImitationController,
+)
 from drake_mmimit.imitation.inference import BlindEye, ModalityInference, StateInference
 from drake_mmimit.imitation.servo import TeacherPace, teacher_pace
 from drake_mmimit.imitation.servo_controller import LearnedServoController
@@ -50,7 +56,8 @@ from drake_mmimit.imitation.timing import (
 from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.logs import PortLog
 from drake_mmimit.naming import add_named, check_ports_in_builder, check_prefix, in_builder, prefixed
-from drake_mmimit.scenario import ImitationConfig
+from drake_mmimit.scenario import DemonstrationConfig, ImitationConfig
+from drake_mmimit.teacher import TeacherPiece, teacher_speeds
 
 #: The rows a demonstration can give a reference for (proprioception's comes from the held joints).
 DEMONSTRATED = ("vision", "fingertip", "fingertip_depth", "touch", "orientation")
@@ -389,6 +396,61 @@ def demonstration_pace(demonstration: Demonstration, dataset: SensorimotorDatase
     )
 
 
+def teacher_piece(demonstration: Demonstration) -> TeacherPiece:
+    """How the teacher played ``demonstration``: as it recorded it
+    (:attr:`~drake_mmimit.imitation.demonstration.Demonstration.teacher`), or, for one that
+    records none (a video's, an older file's), the default teacher's playing at its tempo."""
+    if demonstration.teacher is not None:
+        return demonstration.teacher
+    return TeacherPiece.of(DemonstrationConfig(), tempo_bpm=demonstration.tempo_bpm)
+
+
+def _press_s(teacher: TeacherPiece, demonstration: Demonstration) -> float:
+    """The teacher's press time (s): its ``tempo_press_beats`` of a beat at the piece's fastest."""
+    return teacher.tempo_press_beats * 60.0 / demonstration.fastest_tempo_bpm
+
+
+def press_at_tempo(settings: ImitationConfig, demonstration: Demonstration) -> ImitationConfig:
+    """The learned press at a tempo: its approach, descent and lift at the teacher's own
+    pace (its finger's stroke in its press time, :func:`teacher_piece`: 123 mm/s at 60 beats a
+    minute, at most the press's bound of 200), not the slow task's 40, 15 and 25 mm/s, which
+    press too late at a tempo (docs/decisions.md); a copy of ``settings``. What
+    :func:`AddImitation` plays the range search's press at for a demonstration at a tempo."""
+    d = teacher_piece(demonstration)
+    pace_mm_s = 1000.0 * (d.tempo_clearance_m + d.press_depth_m) / _press_s(d, demonstration)
+    out = copy.deepcopy(settings)
+    press = out.search.press
+    press.approach_mm_s = max(press.approach_mm_s, min(pace_mm_s, 200.0))
+    press.descent_mm_s = max(press.descent_mm_s, min(pace_mm_s, 200.0))
+    press.lift_mm_s = max(press.lift_mm_s, min(pace_mm_s, 200.0))
+    return out
+
+
+def baseline_heights(demonstration: Demonstration, period: float) -> dict[str, float]:
+    """The model-based baseline's pad heights, speeds and gain (a model-based user picks the
+    ones the task needs, as the teacher's path does), the keyword arguments of a
+    :class:`~drake_mmimit.imitation.diffik.DiffIKImitationController` ticking every ``period``
+    s: none for the slow task (its defaults: 25 mm above the keys, 3 cm/s down, 8 cm/s at
+    most, the error closed in a period); at a tempo (the demonstration's ``tempo_bpm``) the
+    teacher's own (:func:`teacher_piece`): its finger ``tempo_clearance_m`` above the keys,
+    coming down in its press time (a ``tempo_press_beats`` of a beat), as fast as the teacher's
+    finger moves at its fastest, the servo at
+    :data:`~drake_mmimit.imitation.diffik.TEMPO_GAIN_PER_S` (at most one a period), the pad
+    aimed :data:`~drake_mmimit.imitation.diffik.TEMPO_PRESS_DEPTH_M` into the key, its visual
+    lead bounded by the teacher's move between keys (``tempo_move_beats`` of a beat)."""
+    if demonstration.tempo_bpm <= 0:
+        return {}
+    d = teacher_piece(demonstration)
+    return {
+        "clearance_m": d.tempo_clearance_m,
+        "max_descent_m_s": (d.tempo_clearance_m + d.press_depth_m) / _press_s(d, demonstration),
+        "max_speed_m_s": min(2.0, max(MAX_PAD_SPEED_M_S, *teacher_speeds(d).values())),
+        "gain_per_s": min(TEMPO_GAIN_PER_S, 1.0 / period),
+        "press_depth_m": TEMPO_PRESS_DEPTH_M,
+        "move_s": d.tempo_move_beats * 60.0 / demonstration.fastest_tempo_bpm,
+    }
+
+
 def _range_search(dataset, rows, held, settings, validity_ports, extra_inputs, velocity_range, seed, demonstration):
     """The range search over ``dataset`` (paper II-B) in the controller's slot: with the solver
     "servo", the baseline's law on it, paced by the ``demonstration`` it plays."""
@@ -492,6 +554,8 @@ def AddImitation(
     own = dict(references or {})
     if controller is None and dataset is None:
         raise DatasetError("dataset: the range-search controller needs one (babble first)")
+    if controller is None and settings.search.press.mode == "phase" and demonstration.tempo_bpm > 0:
+        settings = press_at_tempo(settings, demonstration)  # the range search's press at the teacher's pace
     names = list(joint_names if joint_names is not None else dataset.joint_names if dataset is not None else [])
     settings.validate("settings.", joint_names=names)
     rows, held = imitated_rows(settings, names)

@@ -36,7 +36,7 @@ from drake_mmimit.scripted import pad_position
 from drake_mmimit.seeding import rng_for
 from drake_mmimit.senses import ModalityNormalisation, Senses
 from drake_mmimit.station import X_WTeacherBase
-from drake_mmimit.teacher import teacher_pad_path, tempo_schedule
+from drake_mmimit.teacher import TeacherPiece, teacher_pad_path, tempo_schedule
 from drake_mmimit.viz import EyeFrameRecorder
 
 
@@ -111,6 +111,7 @@ def _recorded(scenario: Scenario, logged: dict, events) -> Demonstration:
         key_events=spans_from_events(events, t_end=float(times[-1]), t0=float(times[0])),
         tempo_bpm=demo.tempo_bpm,
         tempo_changes=_tempo_changes_s(demo, float(times[0])),
+        teacher=TeacherPiece.of(demo),
         provenance={
             "source": "simulation",
             "seed": scenario.random_seed,

@@ -30,14 +30,9 @@ from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, arm_start_deg, intrinsics
 from drake_mmimit.imitation.demonstration import Demonstration
-from drake_mmimit.imitation.diffik import (
-    MAX_PAD_SPEED_M_S,
-    TEMPO_GAIN_PER_S,
-    TEMPO_PRESS_DEPTH_M,
-    DiffIKImitationController,
-)
+from drake_mmimit.imitation.diffik import DiffIKImitationController
 from drake_mmimit.imitation.timing import Lookahead
-from drake_mmimit.imitation.wiring import AddImitation, Imitation
+from drake_mmimit.imitation.wiring import AddImitation, Imitation, baseline_heights
 from drake_mmimit.io import ensure_output_dir, write_bytes_atomic, write_json_atomic, write_video_atomic
 from drake_mmimit.keyboard import notes_played, press_attribution
 from drake_mmimit.kinematics import palm_pose
@@ -67,7 +62,7 @@ from drake_mmimit.seeding import derive_seed
 from drake_mmimit.senses import Senses
 from drake_mmimit.settings import variant_name
 from drake_mmimit.station import StationScenario
-from drake_mmimit.teacher import teacher_speeds
+from drake_mmimit.teacher import TeacherPiece
 from drake_mmimit.viz import EyeFrameRecorder, OfflineMeshcat
 
 
@@ -273,11 +268,15 @@ class ImitationResult:
 
 def imitation_scenario(scenario: Scenario, demonstration: Demonstration | None = None) -> Scenario:
     """The scenario imitation runs in: the held joints also braked when asked
-    (``imitation.lock_constrained_joints``), and with a ``demonstration`` recorded at a tempo
-    its eye and control at the rate it was recorded at (:func:`at_rate`, unless
-    ``demonstration.rate_from_piece`` is off). Build the station and the senses from it
-    (``MakeStation(imitation_scenario(scenario, demonstration))``); :func:`AddPianoImitation`
-    checks they were."""
+    (``imitation.lock_constrained_joints``), and with a ``demonstration`` its piece as the
+    teacher played it (its ``teacher``, when recorded, in place of the scenario's
+    ``demonstration`` section) and, recorded at a tempo, its eye and control at the rate it was
+    recorded at (:func:`at_rate`, unless ``demonstration.rate_from_piece`` is off). Build the
+    station and the senses from it (``MakeStation(imitation_scenario(scenario, demonstration))``);
+    :func:`AddPianoImitation` checks they were."""
+    if demonstration is not None and demonstration.teacher not in (None, TeacherPiece.of(scenario.demonstration)):
+        scenario = copy.deepcopy(scenario)
+        demonstration.teacher.onto(scenario.demonstration)  # the piece the teacher played
     if demonstration is not None and demonstration.tempo_bpm > 0 and scenario.demonstration.rate_from_piece:
         scenario = at_rate(scenario, demonstration.rate_hz)
     im = scenario.imitation
@@ -314,57 +313,13 @@ def check_imitation_inputs(dataset: SensorimotorDataset | None, demonstration: D
             raise DatasetError(f"{name}: the demonstration has none recorded (imitate without it)")
 
 
-def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[str, float]:
-    """The model-based baseline's pad heights, speeds and gain (a model-based user picks the
-    ones the task needs, as the teacher's path does): the slow task's (25 mm above the keys,
-    3 cm/s down, 8 cm/s at most, the error closed in a period); at a tempo (the
-    demonstration's ``tempo_bpm``) the teacher's own: its finger ``tempo_clearance_m``
-    above the keys, coming down in its press time (a ``tempo_press_beats`` of a beat), as fast
-    as the teacher's finger moves at its fastest, the servo at
-    :data:`~drake_mmimit.imitation.diffik.TEMPO_GAIN_PER_S` (at most one a period), the pad
-    aimed :data:`~drake_mmimit.imitation.diffik.TEMPO_PRESS_DEPTH_M` into the key, its visual
-    lead bounded by the teacher's move between keys (``tempo_move_beats`` of a beat)."""
-    if demonstration.tempo_bpm <= 0:
-        return {}
-    d = copy.deepcopy(scenario.demonstration)
-    d.tempo_bpm = demonstration.tempo_bpm
-    press_s = d.tempo_press_beats * 60.0 / demonstration.fastest_tempo_bpm
-    return {
-        "clearance_m": d.tempo_clearance_m,
-        "max_descent_m_s": (d.tempo_clearance_m + d.press_depth_m) / press_s,
-        "max_speed_m_s": min(2.0, max(MAX_PAD_SPEED_M_S, *teacher_speeds(d).values())),
-        "gain_per_s": min(TEMPO_GAIN_PER_S, 1.0 / scenario.imitation.period),
-        "press_depth_m": TEMPO_PRESS_DEPTH_M,
-        "move_s": d.tempo_move_beats * 60.0 / demonstration.fastest_tempo_bpm,
-    }
-
-
-def press_at_tempo(settings: ImitationConfig, scenario: Scenario, demonstration: Demonstration) -> ImitationConfig:
-    """The learned press at a tempo: its approach, descent and lift at the teacher's own
-    pace (its finger's stroke in its press time: 123 mm/s at 60 beats a minute, at most the
-    press's bound of 200), not the slow task's 40, 15 and 25 mm/s, which press too late at a
-    tempo (docs/decisions.md); a copy of ``settings``."""
-    d = scenario.demonstration
-    pace_mm_s = (
-        1000.0
-        * (d.tempo_clearance_m + d.press_depth_m)
-        / (d.tempo_press_beats * 60.0 / demonstration.fastest_tempo_bpm)
-    )
-    out = copy.deepcopy(settings)
-    press = out.search.press
-    press.approach_mm_s = max(press.approach_mm_s, min(pace_mm_s, 200.0))
-    press.descent_mm_s = max(press.descent_mm_s, min(pace_mm_s, 200.0))
-    press.lift_mm_s = max(press.lift_mm_s, min(pace_mm_s, 200.0))
-    return out
-
-
 def _baseline(
     scenario: Scenario, senses, demonstration: Demonstration
 ) -> tuple[ImitationConfig, DiffIKImitationController, dict]:
     """The model-based baseline in the range search's slots: its settings (it reads the
     touch reference, press or not, never the skin), the controller (its heights
-    :func:`baseline_heights`) and its extra input (the joint angles as the encoders sense
-    them)."""
+    :func:`~drake_mmimit.imitation.wiring.baseline_heights`, the teacher's at a tempo) and its
+    extra input (the joint angles as the encoders sense them)."""
     im = copy.deepcopy(scenario.imitation)
     im.modalities = list(dict.fromkeys([*im.modalities, "touch"]))
     im.dead_skin = im.infer_touch = False
@@ -377,7 +332,7 @@ def _baseline(
         start=im.start_s,
         constrained=held,
         visual=visual,
-        **baseline_heights(scenario, demonstration),
+        **baseline_heights(demonstration, im.period),
     )
     return im, controller, {"joint_positions": senses.proprioception.GetOutputPort("position_sensed")}
 
@@ -510,6 +465,9 @@ def AddPianoImitation(
     check_prefix(prefix)
     _check_locks(station, scenario)
     scenario = imitation_scenario(scenario, demonstration)
+    if demonstration.teacher is None:  # one that records no piece (a video's, an older file's): the scenario's
+        teacher = TeacherPiece.of(scenario.demonstration, tempo_bpm=demonstration.tempo_bpm)
+        demonstration = dataclasses.replace(demonstration, teacher=teacher)
     check_imitation_inputs(dataset, demonstration, scenario)
     _check_station_scenario(station, scenario)
     _check_eye_rate(senses, scenario)
@@ -522,8 +480,6 @@ def AddPianoImitation(
         extra["hearing"] = station.GetOutputPort("keyboard.notes_sounding")
     if controller is None and scenario.imitation.controller == "diffik":
         settings, controller, extra = _baseline(scenario, senses, demonstration)
-    elif controller is None and settings.search.press.mode == "phase" and demonstration.tempo_bpm > 0:
-        settings = press_at_tempo(settings, scenario, demonstration)
     elif controller is not None:  # one's own: fed the iCub inputs it declares
         inputs = {controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())}
         heard = {"hearing": station.GetOutputPort("keyboard.notes_sounding"), "joint_positions": joints}
