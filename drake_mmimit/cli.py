@@ -34,12 +34,14 @@ from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.io import check_output_dir, removed_if_refused
 from drake_mmimit.melody import MELODIES, parse_melody
 from drake_mmimit.music import LINES, read_midi_piece
-from drake_mmimit.pipelines.demonstrate import record_demonstration, run_demonstration, write_demonstration
-from drake_mmimit.pipelines.explore import babbling_segments, run_exploration, write_exploration
-from drake_mmimit.pipelines.imitate import imitate, write_imitation
+from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstration
+from drake_mmimit.pipelines.explore import run_exploration, write_exploration
+from drake_mmimit.pipelines.imitate import imitate
+from drake_mmimit.pipelines.imitation_files import write_imitation
+from drake_mmimit.pipelines.piano import needs_babbling, piano
 from drake_mmimit.pipelines.scene import run_scene
 from drake_mmimit.plumbing import package_version
-from drake_mmimit.scenario import DumpScenario, LoadScenario, Scenario, ValidateScenario
+from drake_mmimit.scenario import LoadScenario, Scenario, ValidateScenario
 from drake_mmimit.settings import VARIANT_NAMES, Variant
 
 
@@ -267,16 +269,11 @@ def _cmd_demonstrate(args) -> int:
     return 0
 
 
-def _needs_babbling(scenario: Scenario) -> bool:
-    """The range search plays from what babbling learned; the model-based baseline needs none."""
-    return scenario.imitation.controller != "diffik"
-
-
 def _cmd_imitate(args) -> int:
     scenario = _scenario(args.scenario)
     _apply_imitation_options(scenario, args)
     ValidateScenario(scenario)
-    if args.dataset is None and _needs_babbling(scenario):
+    if args.dataset is None and needs_babbling(scenario):
         raise ConfigError("--dataset: expected a dataset.npz for the range-search controller (or --controller diffik)")
     dataset = SensorimotorDataset.load(args.dataset) if args.dataset else None
     demonstration = Demonstration.load(args.demonstration)
@@ -293,53 +290,21 @@ def _cmd_piano(args) -> int:
     _apply_melody(scenario, args)
     ValidateScenario(scenario)
     started = time.perf_counter()
-    out = Path(args.out)
     # Files given on the command line are read before any simulation runs.
-    dataset = SensorimotorDataset.load(args.dataset) if args.dataset else None
-    demonstration = Demonstration.load(args.demonstration) if args.demonstration else None
-    meshcat = _live_meshcat(args)
-    if meshcat is not None or args.workers == 1:  # one process: Meshcat shows every phase
-        dataset, demonstration = _explore_and_demonstrate(scenario, args, out, dataset, demonstration, None, meshcat)
-    else:
-        with MakeExecutor(args.workers) as pool:
-            dataset, demonstration = _explore_and_demonstrate(scenario, args, out, dataset, demonstration, pool, None)
-    if _needs_babbling(scenario):
-        print(f"3/3 imitation ({args.variant or 'default'} variant)")
-    else:
-        print("3/3 imitation by the model-based baseline (DiffIK with the plant's model; it needs no babbling)")
-    result = imitate(dataset, demonstration, scenario, meshcat=meshcat)
-    _print_imitation(write_imitation(result, out))
+    summary = piano(
+        scenario,
+        args.out,
+        primitives=args.primitives,
+        dataset=SensorimotorDataset.load(args.dataset) if args.dataset else None,
+        demonstration=Demonstration.load(args.demonstration) if args.demonstration else None,
+        workers=args.workers,
+        make_executor=MakeExecutor,
+        meshcat=_live_meshcat(args),
+        variant=args.variant,
+    )
+    _print_imitation(summary)
     print(f"piano took {time.perf_counter() - started:.0f} s wall in all")
     return 0
-
-
-def _explore_and_demonstrate(scenario, args, out: Path, dataset, demonstration, pool, meshcat):
-    """The piano's first two phases: with ``pool`` the demonstration runs beside the
-    babbling (they are independent) and the babbling's segments side by side."""
-    keys = " then ".join(scenario.demonstration.keys)
-    pending = None
-    if demonstration is None and pool is not None:
-        print(f"2/3 demonstration: the teacher plays {keys} (in a worker, beside the babbling)")
-        pending = pool.submit(
-            record_demonstration, scenario_yaml=DumpScenario(scenario), out=str(out / "demonstration")
-        )
-    if dataset is None and not _needs_babbling(scenario):
-        print("1/3 exploration: none (the model-based baseline knows its arm from the plant's model)")
-    elif dataset is None:
-        segments = len(babbling_segments(scenario, args.primitives))
-        where = f", {segments} segments on {args.workers} workers" if pool is not None and segments > 1 else ""
-        print(f"1/3 exploration: babbling {args.primitives} primitives (seed {scenario.random_seed}{where})")
-        run = run_exploration(scenario, args.primitives, meshcat=meshcat, executor=pool)
-        write_exploration(run, out / "exploration")
-        dataset = run.dataset
-    if pending is not None:
-        demonstration = pending.result()
-    elif demonstration is None:
-        print(f"2/3 demonstration: the teacher plays {keys}")
-        demo_run = run_demonstration(scenario, meshcat=meshcat)
-        write_demonstration(demo_run, out / "demonstration")
-        demonstration = demo_run.demonstration
-    return dataset, demonstration
 
 
 def _experiment_scenario(args) -> Scenario:

@@ -13,7 +13,8 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.exploration.wiring import LIMIT_OVERSHOOT_DEG
 from drake_mmimit.pipelines.demonstrate import run_demonstration
 from drake_mmimit.pipelines.explore import run_exploration
-from drake_mmimit.pipelines.imitate import imitate, write_imitation
+from drake_mmimit.pipelines.imitate import imitate
+from drake_mmimit.pipelines.imitation_files import write_imitation
 from drake_mmimit.scenario import Scenario
 from drake_mmimit.settings import Variant
 

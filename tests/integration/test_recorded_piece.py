@@ -9,6 +9,7 @@ from drake_mmimit.cli import main
 from drake_mmimit.imitation.demonstration import Demonstration
 from drake_mmimit.imitation.wiring import baseline_heights, press_at_tempo
 from drake_mmimit.pipelines import imitate as imitate_module
+from drake_mmimit.pipelines.piano_imitation import imitation_scenario
 from drake_mmimit.scenario import DumpScenario, Scenario, ValidateScenario
 
 pytestmark = pytest.mark.slow
@@ -49,9 +50,9 @@ def test_the_demonstration_records_the_piece_the_teacher_played_and_the_imitatio
     # The piano's scenario (the piece given on its command line) and the default one: one imitation.
     piano = Scenario()
     piano.demonstration.keys, piano.demonstration.tempo_bpm, piano.demonstration.points = ["C4", "G4"], 120.0, 0
-    dut = imitate_module.imitation_scenario(Scenario(), demonstration)
+    dut = imitation_scenario(Scenario(), demonstration)
     ValidateScenario(dut)
-    assert DumpScenario(dut) == DumpScenario(imitate_module.imitation_scenario(piano, demonstration))
+    assert DumpScenario(dut) == DumpScenario(imitation_scenario(piano, demonstration))
     assert dut.imitation.period == 1.0 / demonstration.rate_hz  # at the piece's rate
     # The tuning at the tempo is the recording's own (the teacher's 1 cm above the keys, a press of 0.15 beat).
     heights = baseline_heights(demonstration, dut.imitation.period)

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from drake_mmimit.imitation.demonstration import Demonstration
-from drake_mmimit.pipelines.imitate import imitate, write_imitation
+from drake_mmimit.pipelines.imitate import imitate
+from drake_mmimit.pipelines.imitation_files import write_imitation
 from drake_mmimit.scenario import Scenario
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -93,7 +93,7 @@ def test_the_imitation_runs_at_the_rate_its_demonstration_was_recorded_at():
     import dataclasses
 
     from drake_mmimit.imitation.demonstration import Demonstration
-    from drake_mmimit.pipelines.imitate import imitation_scenario
+    from drake_mmimit.pipelines.piano_imitation import imitation_scenario
 
     scenario = Scenario()
     demo = Demonstration(times=[0.0, 0.05], vision=np.zeros((2, 2)), touch=[0.0, 0.0], notes=[], rate_hz=20.0)
@@ -163,7 +163,7 @@ def test_senses_built_at_another_rate_than_the_imitation_are_refused_in_one_line
 
     from drake_mmimit.errors import ConfigError
     from drake_mmimit.imitation.demonstration import Demonstration
-    from drake_mmimit.pipelines.imitate import _check_eye_rate, imitation_scenario
+    from drake_mmimit.pipelines.piano_imitation import _check_eye_rate, imitation_scenario
 
     demo = Demonstration(times=[0.0, 0.05], vision=np.zeros((2, 2)), touch=[0.0, 0.0], notes=[], rate_hz=20.0)
     at60 = imitation_scenario(Scenario(), dataclasses.replace(demo, tempo_bpm=60.0))
