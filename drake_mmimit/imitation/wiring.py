@@ -26,6 +26,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.systems.framework import Context, DiagramBuilder, InputPort, LeafSystem, OutputPort
@@ -307,7 +308,9 @@ def check_start_proprioception(start_proprioception, joint_names: Sequence[str])
     """The start posture as :func:`AddImitation` takes it: one value per joint of the robot,
     normalised to [0, 1] ((q - lower) / (upper - lower), paper II-A;
     :func:`~drake_mmimit.perception.proprioception.normalise_joints`), refused in one line
-    otherwise (a posture in degrees or radians is not in [0, 1])."""
+    otherwise (none given, or a posture in degrees or radians, not in [0, 1])."""
+    if start_proprioception is None:
+        raise ConfigError("start_proprioception: expected the start posture (normalised) to hold joints at")
     q = np.asarray(start_proprioception, float).ravel()
     if len(q) != len(joint_names):
         raise ConfigError(
@@ -322,19 +325,34 @@ def check_start_proprioception(start_proprioception, joint_names: Sequence[str])
     return q
 
 
-def _check_ports(
-    builder_has,
-    dataset,
-    rows,
-    modality_ports,
-    validity_ports,
-    references,
-    extra_inputs,
-    keys,
-    velocity_input,
-    velocity_range=None,
-) -> None:
+class _Ports(NamedTuple):
+    """The ports a caller of :func:`AddImitation` names: the sensed modalities, their validity,
+    the extra inputs, its own references, what to log beside the rest, and the robot's velocity
+    and timestamp inputs."""
+
+    modality: dict[str, OutputPort]
+    validity: dict[str, OutputPort]
+    extra: dict[str, OutputPort]
+    own: dict[str, OutputPort]
+    log: dict[str, OutputPort]
+    velocity: InputPort
+    timestamp: InputPort | None
+
+    def named(self) -> dict[str, dict[str, OutputPort]]:
+        """Each mapping of ports by the argument that gave it."""
+        return {
+            "modality_ports": self.modality,
+            "validity_ports": self.validity,
+            "references": self.own,
+            "extra_inputs": self.extra,
+            "log_ports": self.log,
+        }
+
+
+def _check_ports(builder_has, dataset, rows, ports: _Ports, keys, velocity_range=None) -> None:
     """Every port the caller names is known and of its size (one line naming it)."""
+    modality_ports, validity_ports, references, extra_inputs = ports.modality, ports.validity, ports.own, ports.extra
+    velocity_input = ports.velocity
     owner = velocity_input.get_system()
     if not builder_has(owner):
         raise ConfigError(
@@ -504,6 +522,49 @@ def _log(builder, controller, modality_ports, validity_ports, teacher, inference
     return PortLog(builder, prefixed(prefix, "imitation_log"), ports, settings.period)
 
 
+def _check_in_builder(builder, settings, rows, ports: _Ports) -> None:
+    """A port for each imitated modality (a dead skin needs no touch port: the controller reads
+    zero or the inferred touch), and every port named and the timestamp input on a system of
+    this builder, checked before anything is added to it."""
+    missing = [m for m in rows if m not in ports.modality and not (m == "touch" and settings.dead_skin)]
+    if missing:
+        raise ConfigError(
+            f"modality_ports: expected a port for each imitated modality, missing {missing} "
+            f"(given {list(ports.modality)})"
+        )
+    for field, named in ports.named().items():
+        check_ports_in_builder(builder, field, named)
+    timestamp = ports.timestamp
+    if timestamp is not None and not in_builder(builder, timestamp.get_system()):
+        raise ConfigError(
+            f"timestamp_input: {timestamp.get_name()!r} is on {timestamp.get_system().get_name()!r}, "
+            "a system not in this builder"
+        )
+
+
+def _check_extra_inputs(controller: LeafSystem, extra_inputs: Mapping[str, OutputPort]) -> None:
+    """Every extra input is an input of the controller (refused before anything is added)."""
+    inputs = [controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())]
+    unused = [name for name in extra_inputs if name not in inputs]
+    if unused:
+        raise ConfigError(f"extra_inputs: {unused} are not inputs of the controller; its inputs are {inputs}")
+
+
+def _eye_log(blind: BlindEye | None, eye_ports, eye_valid) -> dict[str, OutputPort]:
+    """With a blind eye, what to log beside the rest: when it was blind, and what the eye
+    rendered beside what was inferred."""
+    if blind is None:
+        return {}
+    logged = {"blind": blind.GetOutputPort("blind")}
+    for m in IMAGE_FROM_POSTURE.targets:
+        if m in eye_ports:
+            logged[f"{m}_eye"] = eye_ports[m]
+            logged[f"{m}_inferred"] = blind.GetOutputPort(f"{m}_inferred")
+            if m in eye_valid:
+                logged[f"{m}_eye_valid"] = eye_valid[m]
+    return logged
+
+
 def AddImitation(
     *,
     builder: DiagramBuilder,
@@ -549,9 +610,8 @@ def AddImitation(
     (``"<prefix>.imitation_controller"``, ...), so that two rigs build in one diagram.
     """
     check_prefix(prefix)
-    validity_ports = dict(validity_ports or {})
-    extra_inputs = dict(extra_inputs or {})
-    own = dict(references or {})
+    given = (modality_ports, validity_ports, extra_inputs, references, log_ports)
+    ports = _Ports(*(dict(p or {}) for p in given), velocity_input, timestamp_input)
     if controller is None and dataset is None:
         raise DatasetError("dataset: the range-search controller needs one (babble first)")
     if controller is None and settings.search.press.mode == "phase" and demonstration.tempo_bpm > 0:
@@ -559,95 +619,65 @@ def AddImitation(
     names = list(joint_names if joint_names is not None else dataset.joint_names if dataset is not None else [])
     settings.validate("settings.", joint_names=names)
     rows, held = imitated_rows(settings, names)
-    # A dead skin needs no touch port (the controller reads zero or the inferred touch).
-    missing = [m for m in rows if m not in modality_ports and not (m == "touch" and settings.dead_skin)]
-    if missing:
-        raise ConfigError(
-            f"modality_ports: expected a port for each imitated modality, missing {missing} "
-            f"(given {list(modality_ports)})"
-        )
-    # Every port on a system of this builder, checked before anything is added to it.
-    for field, ports in (
-        ("modality_ports", modality_ports),
-        ("validity_ports", validity_ports),
-        ("references", own),
-        ("extra_inputs", extra_inputs),
-        ("log_ports", dict(log_ports or {})),
-    ):
-        check_ports_in_builder(builder, field, ports)
-    if timestamp_input is not None and not in_builder(builder, timestamp_input.get_system()):
-        raise ConfigError(
-            f"timestamp_input: {timestamp_input.get_name()!r} is on {timestamp_input.get_system().get_name()!r}, "
-            "a system not in this builder"
-        )
-    _check_ports(
-        lambda system: in_builder(builder, system),
-        dataset,
-        rows,
-        modality_ports,
-        validity_ports,
-        own,
-        extra_inputs,
-        list(keys),
-        velocity_input,
-        velocity_range,
-    )
-    if "proprioception" in rows and "proprioception" not in own:
-        if start_proprioception is None:
-            raise ConfigError("start_proprioception: expected the start posture (normalised) to hold joints at")
+    _check_in_builder(builder, settings, rows, ports)
+    _check_ports(lambda system: in_builder(builder, system), dataset, rows, ports, list(keys), velocity_range)
+    if "proprioception" in rows and "proprioception" not in ports.own:
         start_proprioception = check_start_proprioception(start_proprioception, names)
-    start, period = settings.start_s, settings.period
     if controller is None:
         controller = _range_search(
-            dataset, rows, held, settings, validity_ports, extra_inputs, velocity_range, seed, demonstration
+            dataset, rows, held, settings, ports.validity, ports.extra, velocity_range, seed, demonstration
         )
-    inputs = [controller.get_input_port(k).get_name() for k in range(controller.num_input_ports())]
-    unused = [name for name in extra_inputs if name not in inputs]
-    if unused:  # refused before anything is added to the builder
-        raise ConfigError(f"extra_inputs: {unused} are not inputs of the controller; its inputs are {inputs}")
+    _check_extra_inputs(controller, ports.extra)
     if lookahead is None:
         lookahead = imitation_lookahead(settings, dataset, controller)
+    return _add_imitation(
+        builder,
+        dataset,
+        demonstration,
+        settings,
+        rows,
+        held,
+        start_proprioception,
+        controller,
+        lookahead,
+        ports,
+        prefix,
+    )
+
+
+def _add_imitation(
+    builder, dataset, demonstration, settings, rows, held, start_proprioception, controller, lookahead, ports, prefix
+) -> Imitation:
+    """What :func:`AddImitation` adds once every input is checked: the faults, the references,
+    the touch source, the controller in its slots and the log."""
+    start, own, extra_inputs = settings.start_s, ports.own, ports.extra
     # Faults: a blind eye (the fingertip inferred from proprioception around each
     # press) and deafness (nothing heard).
-    eye_ports, eye_valid = dict(modality_ports), dict(validity_ports)
     modality_ports, validity_ports, blind = _blind_eye(
-        builder, dataset, settings, demonstration, modality_ports, validity_ports, start, prefix
+        builder, dataset, settings, demonstration, ports.modality, ports.validity, start, prefix
     )
     if settings.deaf and "hearing" in extra_inputs:
         silence = ConstantVectorSource(np.zeros(extra_inputs["hearing"].size()))
         extra_inputs["hearing"] = add_named(builder, prefixed(prefix, "deaf"), silence).get_output_port()
     demonstrated = {m: r for m, r in rows.items() if m not in own}
-    sources = _references(
-        builder, demonstration, demonstrated, held, start, start_proprioception, lookahead, prefix=prefix
-    )
-    references = {m: s.get_output_port() for m, s in sources.items()} | own
+    references = (demonstration, demonstrated, held, start, start_proprioception)
+    sources = _references(builder, *references, lookahead, prefix=prefix)
+    read = {m: s.get_output_port() for m, s in sources.items()} | own
     touch, inference = (
         _touch_source(builder, dataset, settings, modality_ports, start, prefix) if "touch" in rows else (None, None)
     )
     add_named(builder, prefixed(prefix, "imitation_controller"), controller)
-    _connect_slots(builder, controller, modality_ports, validity_ports, references, extra_inputs, touch)
-    builder.Connect(controller.GetOutputPort("velocity"), velocity_input)
-    if timestamp_input is not None:
-        builder.Connect(controller.GetOutputPort("command_timestamp"), timestamp_input)
-
+    _connect_slots(builder, controller, modality_ports, validity_ports, read, extra_inputs, touch)
+    builder.Connect(controller.GetOutputPort("velocity"), ports.velocity)
+    if ports.timestamp is not None:
+        builder.Connect(controller.GetOutputPort("command_timestamp"), ports.timestamp)
     # The log keeps the teacher's references at their own time (what the errors and figures
     # compare with); a controller reading ahead reads its own, shifted sources.
-    teacher = references
+    teacher = read
     if lookahead != Lookahead():
-        at_own_time = _references(
-            builder, demonstration, demonstrated, held, start, start_proprioception, Lookahead(), "teacher", prefix
-        )
+        at_own_time = _references(builder, *references, Lookahead(), "teacher", prefix)
         teacher = {m: s.get_output_port() for m, s in at_own_time.items()} | own
-    logged = {}
-    if blind is not None:  # what the eye rendered beside what was inferred
-        logged["blind"] = blind.GetOutputPort("blind")
-        for m in IMAGE_FROM_POSTURE.targets:
-            if m in eye_ports:
-                logged[f"{m}_eye"] = eye_ports[m]
-                logged[f"{m}_inferred"] = blind.GetOutputPort(f"{m}_inferred")
-                if m in eye_valid:
-                    logged[f"{m}_eye_valid"] = eye_valid[m]
-    logged |= dict(log_ports or {})
+    logged = _eye_log(blind, ports.modality, ports.validity) | ports.log
     log = _log(builder, controller, modality_ports, validity_ports, teacher, inference, settings, logged, prefix)
     return Imitation(
         controller=controller,
@@ -655,7 +685,7 @@ def AddImitation(
         rows=rows,
         held=held,
         start=start,
-        period=period,
+        period=settings.period,
         duration=demonstration.duration,
         log=log,
         inference=inference,
