@@ -174,6 +174,40 @@ def _skyline(starts: list[float], ends: list[float], pitches: list[int], top: bo
     return line
 
 
+def _refuse_chords(where: str, track: int, notes, starts: list[float], pitches: list[int]) -> None:
+    """A one-line refusal of the first chord (notes struck within :data:`CHORD_BEATS`)."""
+    for i in range(len(notes) - 1):
+        if starts[i + 1] - starts[i] < CHORD_BEATS:
+            struck = [
+                pretty_midi.note_number_to_name(p)
+                for p, s in zip(pitches, starts, strict=True)
+                if 0 <= s - starts[i] < CHORD_BEATS
+            ]
+            raise InputFileError(
+                f"{where}: track {track} has a chord at {notes[i].start:.2f} s ({struck[0]} with "
+                f"{' and '.join(struck[1:])}): expected one note at a time (a monophonic line), or --line top to play "
+                "its highest notes (a melody over its accompaniment)"
+            )
+
+
+def _melody_tokens(starts: list[float], ends: list[float], names: list[str]) -> list[str]:
+    """The line as melody tokens (:mod:`drake_mmimit.melody`): each note lasts until the next
+    one's onset, or, when a gap of :data:`REST_BEATS` or more follows it, its own length and then
+    a rest for the gap."""
+    tokens: list[str] = []
+    for i, (s, e, name) in enumerate(zip(starts, ends, names, strict=True)):
+        if i + 1 < len(names):
+            following = starts[i + 1]
+            gap = following - min(e, following)
+            if gap >= REST_BEATS:
+                tokens += [f"{name}:{e - s:g}", f"R:{gap:g}"]
+            else:
+                tokens.append(f"{name}:{following - s:g}")
+        else:
+            tokens.append(f"{name}:{e - s:g}")
+    return tokens
+
+
 def read_midi_piece(
     path: str | Path, track: int | None = None, transpose_octaves: int = 0, line: str = "strict"
 ) -> MidiPiece:
@@ -220,18 +254,7 @@ def read_midi_piece(
     pitches = [n.pitch + shift for n in notes]
     # A chord first: a piano part's accompaniment is often outside the octave, and the reading
     # that plays its melody is then what the user needs to hear of, not a transposition.
-    for i in range(len(notes) - 1):
-        if starts[i + 1] - starts[i] < CHORD_BEATS:
-            struck = [
-                pretty_midi.note_number_to_name(p)
-                for p, s in zip(pitches, starts, strict=True)
-                if 0 <= s - starts[i] < CHORD_BEATS
-            ]
-            raise InputFileError(
-                f"{where}: track {track} has a chord at {notes[i].start:.2f} s ({struck[0]} with "
-                f"{' and '.join(struck[1:])}): expected one note at a time (a monophonic line), or --line top to play "
-                "its highest notes (a melody over its accompaniment)"
-            )
+    _refuse_chords(where, track, notes, starts, pitches)
     for n, p in zip(notes, pitches, strict=True):
         if not low <= p <= high:
             lo, hi = min(pitches) - shift, max(pitches) - shift
@@ -241,18 +264,7 @@ def read_midi_piece(
                 f"{where}: track {track}'s note {pretty_midi.note_number_to_name(p)} at {n.start:.2f} s is outside "
                 f"the keyboard's octave C4-C5 after transposing by {transpose_octaves} octaves{hint}"
             )
-    tokens: list[str] = []
-    for i, (s, e, p) in enumerate(zip(starts, ends, pitches, strict=True)):
-        name = NOTE_NAMES[p - low]
-        if i + 1 < len(notes):
-            following = starts[i + 1]
-            gap = following - min(e, following)
-            if gap >= REST_BEATS:
-                tokens += [f"{name}:{e - s:g}", f"R:{gap:g}"]
-            else:
-                tokens.append(f"{name}:{following - s:g}")
-        else:
-            tokens.append(f"{name}:{e - s:g}")
+    tokens = _melody_tokens(starts, ends, [NOTE_NAMES[p - low] for p in pitches])
     tempo, changes = _tempo_map(midi, beats, starts[0], ends[-1])
     return MidiPiece(tokens, tempo, track, str(path), changes, line, everything - len(notes))
 

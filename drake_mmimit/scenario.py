@@ -616,6 +616,10 @@ class DemonstrationConfig:
                 f"enough samples at {self.rate_hz} Hz to cover the teacher's {self.path_seconds():g} s path",
                 self.points,
             )
+        self._validate_look(prefix)
+
+    def _validate_look(self, prefix: str) -> None:
+        """Where the robot's arm waits and how the teacher's hand looks to the eye."""
         _check_vector(prefix, "arm_away_deg", self.arm_away_deg, len(K.ARM_JOINT_NAMES))
         lim = K.ARM_LIMITS_DEG
         for j, joint in enumerate(K.ARM_JOINT_NAMES):
@@ -781,6 +785,17 @@ class ImitationConfig:
             _fail(prefix, "beat_tolerance_s", ">= 0 s", self.beat_tolerance_s)
         if self.lookahead not in LOOKAHEADS:
             _fail(prefix, "lookahead", f"one of {list(LOOKAHEADS)}", self.lookahead)
+        self._validate_together(prefix)
+        if self.inference_method not in ("state", "change"):
+            _fail(prefix, "inference_method", "'state' or 'change' (the paper's)", self.inference_method)
+        if not (np.isfinite(self.blind_s) and 0.0 <= self.blind_s <= 10.0):
+            _fail(prefix, "blind_s", "a number of seconds in [0, 10]", self.blind_s)
+        if self.infer_touch and not self.dead_skin:
+            _fail(prefix, "infer_touch", "only with dead_skin (inference stands in for a missing sense)", True)
+
+    def _validate_together(self, prefix: str) -> None:
+        """The settings that only work together: the search's neighbours, learning, the press
+        and the modalities they need."""
         if self.learning.enabled and self.controller == "range_search" and self.search.neighbours.near == "posture":
             _fail(
                 prefix,
@@ -815,12 +830,6 @@ class ImitationConfig:
                 "fingertip, fingertip_depth and touch with search.press.mode 'phase'",
                 self.modalities,
             )
-        if self.inference_method not in ("state", "change"):
-            _fail(prefix, "inference_method", "'state' or 'change' (the paper's)", self.inference_method)
-        if not (np.isfinite(self.blind_s) and 0.0 <= self.blind_s <= 10.0):
-            _fail(prefix, "blind_s", "a number of seconds in [0, 10]", self.blind_s)
-        if self.infer_touch and not self.dead_skin:
-            _fail(prefix, "infer_touch", "only with dead_skin (inference stands in for a missing sense)", True)
 
 
 @dataclass

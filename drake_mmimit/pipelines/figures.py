@@ -104,6 +104,74 @@ def figure_2(run: ExplorationRun) -> bytes:
     return png(fig)
 
 
+def _draw_trajectories(target, run: ExplorationRun, xy_all, marker_size, cmap, demonstrated=None) -> None:
+    """Each primitive's trajectory of ``xy_all`` (px) on ``target``, coloured by primitive, with
+    its start (o) and end (x); the demonstrated trajectory in black when given."""
+    N = run.primitives.N
+    for i in range(N):
+        xy = xy_all[run.primitive_index == i]
+        xy = xy[np.all(np.isfinite(xy), axis=1)]
+        if len(xy) < 2:
+            continue
+        colour = cmap(i / max(1, N - 1))
+        target.plot(xy[:, 0], xy[:, 1], color=colour, lw=1.3, alpha=0.85)
+        target.plot(*xy[0], "o", color=colour, ms=marker_size, mfc="none")
+        target.plot(*xy[-1], "x", color=colour, ms=marker_size)
+    if demonstrated is not None:
+        target.plot(demonstrated[:, 0], demonstrated[:, 1], "k-", lw=2.0, label="demonstrated")
+
+
+def _zoom_on_explored(ax, run: ExplorationRun, vision, demonstrated_px, cmap) -> None:
+    """An inset on the region the hand's centre explored (and the demonstration covers)."""
+    width, height = run.image_size
+    finite = vision[np.all(np.isfinite(vision), axis=1)]
+    if demonstrated_px is not None:
+        finite = np.vstack([finite, demonstrated_px[np.all(np.isfinite(demonstrated_px), axis=1)]])
+    if not len(finite):
+        return
+    lo, hi = finite.min(axis=0), finite.max(axis=0)
+    centre, half = (lo + hi) / 2, max(8.0, 0.6 * float(np.max(hi - lo)))
+    zoom = inset_axes(ax, width="42%", height="42%", loc="lower right", borderpad=1.0)
+    if run.final_image is not None:
+        zoom.imshow(run.final_image, alpha=0.5, extent=(0, width, height, 0))
+    _draw_trajectories(zoom, run, vision, 5, cmap, demonstrated_px)
+    zoom.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] + half, centre[1] - half))
+    zoom.set_aspect("equal")
+    zoom.tick_params(labelsize=7)
+    zoom.set_title(f"zoom: {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} px explored (hand centre)", fontsize=8)
+    mark_inset(ax, zoom, loc1=2, loc2=4, fc="none", ec="0.3", lw=0.8)
+
+
+def _fingertip_panel(ax, run: ExplorationRun, fingertip, keys_px, cmap) -> None:
+    """The fingertip marker's trajectories, the region they cover (their convex hull) and the
+    keys' pressing points (``keys_px``, when given)."""
+    width, height = run.image_size
+    if run.final_image is not None:
+        ax.imshow(run.final_image, alpha=0.35, extent=(0, width, height, 0))
+    _draw_trajectories(ax, run, fingertip, 4, cmap)
+    points = fingertip[np.all(np.isfinite(fingertip), axis=1)]
+    title = "the playing fingertip's marker"
+    if len(points) >= 3:
+        hull = ConvexHull(points)
+        ring = points[np.r_[hull.vertices, hull.vertices[:1]]]
+        ax.fill(ring[:, 0], ring[:, 1], color="tab:orange", alpha=0.15, label="babbled region")
+        ax.plot(ring[:, 0], ring[:, 1], color="tab:orange", lw=1.5)
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        title += f": {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} px explored"
+    if keys_px:
+        xs = [float(p[0]) for p in keys_px.values()]
+        title += f"; the octave's keys span x {min(xs):.0f}-{max(xs):.0f} px"
+        for name, (x, y) in keys_px.items():
+            black = "#" in name
+            ax.plot(x, y, "s" if black else "o", color="k" if black else "w", mec="k", ms=5, zorder=6)
+            offset = (0, -9 if black else 7)
+            ax.annotate(name, (x, y), xytext=offset, textcoords="offset points", ha="center", fontsize=7, zorder=6)
+    ax.set(xlim=(0, width), ylim=(height, 0), xlabel="image x (px)", ylabel="image y (px)")
+    ax.set_title(title, fontsize=10)
+    ax.set_aspect("equal")
+    ax.legend(loc="upper left", fontsize=8)
+
+
 def figure_4(
     run: ExplorationRun, demonstrated_px: np.ndarray | None = None, keys_px: dict[str, np.ndarray] | None = None
 ) -> bytes:
@@ -124,77 +192,18 @@ def figure_4(
     panels = 2 if fingertip is not None else 1
     fig, axes = _subplots(1, panels, figsize=(8.4 * panels, 5.6))
     axes = np.atleast_1d(axes)
-
-    def draw(target, xy_all, marker_size, demonstrated=demonstrated_px):
-        for i in range(N):
-            xy = xy_all[run.primitive_index == i]
-            xy = xy[np.all(np.isfinite(xy), axis=1)]
-            if len(xy) < 2:
-                continue
-            colour = cmap(i / max(1, N - 1))
-            target.plot(xy[:, 0], xy[:, 1], color=colour, lw=1.3, alpha=0.85)
-            target.plot(*xy[0], "o", color=colour, ms=marker_size, mfc="none")
-            target.plot(*xy[-1], "x", color=colour, ms=marker_size)
-        if demonstrated is not None:
-            target.plot(demonstrated[:, 0], demonstrated[:, 1], "k-", lw=2.0, label="demonstrated")
-
     ax = axes[0]
     if run.final_image is not None:
         ax.imshow(run.final_image, alpha=0.5, extent=(0, width, height, 0))
-    draw(ax, vision, 4)
+    _draw_trajectories(ax, run, vision, 4, cmap, demonstrated_px)
     if demonstrated_px is not None:
         ax.legend(loc="upper left", fontsize=8)
     ax.set(xlim=(0, width), ylim=(height, 0), xlabel="image x (px)", ylabel="image y (px)")
     ax.set_title(f"Explored visual trajectories (like the paper's Fig. 4), N = {N}: o start, x end", fontsize=10)
     ax.set_aspect("equal")
-    finite = vision[np.all(np.isfinite(vision), axis=1)]
-    if demonstrated_px is not None:
-        finite = np.vstack([finite, demonstrated_px[np.all(np.isfinite(demonstrated_px), axis=1)]])
-    if len(finite):
-        lo, hi = finite.min(axis=0), finite.max(axis=0)
-        centre, half = (lo + hi) / 2, max(8.0, 0.6 * float(np.max(hi - lo)))
-        zoom = inset_axes(ax, width="42%", height="42%", loc="lower right", borderpad=1.0)
-        if run.final_image is not None:
-            zoom.imshow(run.final_image, alpha=0.5, extent=(0, width, height, 0))
-        draw(zoom, vision, 5)
-        zoom.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] + half, centre[1] - half))
-        zoom.set_aspect("equal")
-        zoom.tick_params(labelsize=7)
-        zoom.set_title(f"zoom: {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} px explored (hand centre)", fontsize=8)
-        mark_inset(ax, zoom, loc1=2, loc2=4, fc="none", ec="0.3", lw=0.8)
+    _zoom_on_explored(ax, run, vision, demonstrated_px, cmap)
     if fingertip is not None:
-        ax = axes[1]
-        if run.final_image is not None:
-            ax.imshow(run.final_image, alpha=0.35, extent=(0, width, height, 0))
-        draw(ax, fingertip, 4, demonstrated=None)
-        points = fingertip[np.all(np.isfinite(fingertip), axis=1)]
-        title = "the playing fingertip's marker"
-        if len(points) >= 3:
-            hull = ConvexHull(points)
-            ring = points[np.r_[hull.vertices, hull.vertices[:1]]]
-            ax.fill(ring[:, 0], ring[:, 1], color="tab:orange", alpha=0.15, label="babbled region")
-            ax.plot(ring[:, 0], ring[:, 1], color="tab:orange", lw=1.5)
-            lo, hi = points.min(axis=0), points.max(axis=0)
-            title += f": {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} px explored"
-        if keys_px:
-            xs = [float(p[0]) for p in keys_px.values()]
-            title += f"; the octave's keys span x {min(xs):.0f}-{max(xs):.0f} px"
-            for name, (x, y) in keys_px.items():
-                black = "#" in name
-                ax.plot(x, y, "s" if black else "o", color="k" if black else "w", mec="k", ms=5, zorder=6)
-                ax.annotate(
-                    name,
-                    (x, y),
-                    xytext=(0, -9 if black else 7),
-                    textcoords="offset points",
-                    ha="center",
-                    fontsize=7,
-                    zorder=6,
-                )
-        ax.set(xlim=(0, width), ylim=(height, 0), xlabel="image x (px)", ylabel="image y (px)")
-        ax.set_title(title, fontsize=10)
-        ax.set_aspect("equal")
-        ax.legend(loc="upper left", fontsize=8)
+        _fingertip_panel(axes[1], run, fingertip, keys_px, cmap)
     scalar = ScalarMappable(cmap=cmap, norm=Normalize(0, max(1, N - 1)))
     fig.colorbar(scalar, ax=list(axes), fraction=0.02, pad=0.02, label="primitive i")
     return png(fig)
