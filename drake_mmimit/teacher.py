@@ -4,8 +4,10 @@ Pure numpy (no pydrake), below the scenario: :class:`~drake_mmimit.scenario.Demo
 validates a piece with these functions (how long the path takes, how fast the finger must
 move, the rate a piece is played at), and the simulated demonstration
 (:func:`drake_mmimit.pipelines.demonstrate.demonstrate`) slides the teacher's hand along
-:func:`teacher_pad_path`. Each function takes a :class:`TeacherScript`: the piece and the
-few durations and distances of how the hand plays it, which a ``DemonstrationConfig`` is.
+:func:`teacher_pad_path`. Each function takes a script of the teacher's playing, the piece and
+the few durations and distances of how the hand plays it: a :class:`TeacherPiece` (what a
+demonstration records of it), or the scenario's ``DemonstrationConfig``, which has every field of
+one (the functions read only those).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
@@ -22,39 +24,15 @@ from drake_mmimit.layout import key_top_point
 from drake_mmimit.melody import MelodyNote, TimedNote, articulation_s, fastest_tempo, parse_melody, timed_notes
 
 
-class TeacherScript(Protocol):
-    """What the teacher plays and how (the fields of
-    :class:`~drake_mmimit.scenario.DemonstrationConfig` that its path reads; there they are
-    documented): the piece (:meth:`melody`, at ``tempo_bpm`` under ``tempo_changes``, 0: the
-    paper's slow task), the durations of the slow task's legs (s), the heights (m), the
-    press and move of a beat at a tempo (beats), and how much a varying teacher varies."""
-
-    lead_in_s: float
-    move_s: float
-    press_s: float
-    hold_s: float
-    clearance_m: float
-    press_depth_m: float
-    timing_jitter: float
-    target_jitter_m: float
-    tempo_bpm: float
-    tempo_changes: list[list[float]]
-    tempo_press_beats: float
-    tempo_move_beats: float
-    tempo_clearance_m: float
-
-    def melody(self) -> list[MelodyNote]: ...
-
-
 @dataclass
 class TeacherPiece:
-    """What the teacher played, as a demonstration records it (a :class:`TeacherScript`): the
-    piece (``keys``, their values in beats at ``tempo_bpm`` under ``tempo_changes``, (beat, bpm)
-    pairs; in seconds for the paper's slow task, ``tempo_bpm`` 0), how the hand played it (the
-    durations, heights and beats of its legs, and how much a varying teacher varied) and how it
-    was recorded (``points``, 0: as many as the path needed, from ``record_start_s``; the rate
-    from the piece when ``rate_from_piece``). The fields are those of
-    :class:`~drake_mmimit.scenario.DemonstrationConfig` of the same names, documented there:
+    """What the teacher played, as a demonstration records it, and what the functions here read
+    of a script of its playing: the piece (``keys``, their values in beats at ``tempo_bpm`` under
+    ``tempo_changes``, (beat, bpm) pairs; in seconds for the paper's slow task, ``tempo_bpm`` 0),
+    how the hand played it (the durations, heights and beats of its legs, and how much a varying
+    teacher varied) and how it was recorded (``points``, 0: as many as the path needed, from
+    ``record_start_s``; the rate from the piece when ``rate_from_piece``). The fields are those
+    of :class:`~drake_mmimit.scenario.DemonstrationConfig` of the same names, documented there:
     :meth:`of` reads them off one, :meth:`onto` writes them back."""
 
     keys: list[str]
@@ -112,7 +90,7 @@ TEACHER_MAX_SPEED_M_S = 2.0
 
 
 def teacher_pad_path(
-    script: TeacherScript, pad_home: np.ndarray, X_WKeyboard: np.ndarray, rng: np.random.Generator | None = None
+    script: TeacherPiece, pad_home: np.ndarray, X_WKeyboard: np.ndarray, rng: np.random.Generator | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """The teacher's playing pad along its scripted path: (times (K,), positions (K, 3)),
     to be joined by straight lines (``script``: the piece and how the hand plays it, a
@@ -152,7 +130,7 @@ def teacher_pad_path(
     return np.array(times), np.array(points)
 
 
-def _jittered(top: np.ndarray, script: TeacherScript, rng: np.random.Generator | None) -> np.ndarray:
+def _jittered(top: np.ndarray, script: TeacherPiece, rng: np.random.Generator | None) -> np.ndarray:
     if rng is None:
         return top
     return top + np.r_[rng.uniform(-script.target_jitter_m, script.target_jitter_m, 2), 0.0]
@@ -180,7 +158,7 @@ class TempoSchedule:
         return last.beat_s + last.value_s - self.press_s - self.move_s
 
 
-def tempo_schedule(script: TeacherScript, rng: np.random.Generator | None = None) -> TempoSchedule:
+def tempo_schedule(script: TeacherPiece, rng: np.random.Generator | None = None) -> TempoSchedule:
     """The teacher's timing at ``script.tempo_bpm``, and under its tempo map
     (``script.tempo_changes``: (beat, bpm) pairs) when it has one.
 
@@ -226,7 +204,7 @@ def _change_times(notes: list, timed: list[TimedNote], changes: list[tuple[float
 
 
 def _path_at_tempo(
-    script: TeacherScript, pad_home: np.ndarray, X_WKeyboard: np.ndarray, rng: np.random.Generator | None
+    script: TeacherPiece, pad_home: np.ndarray, X_WKeyboard: np.ndarray, rng: np.random.Generator | None
 ) -> tuple[np.ndarray, np.ndarray]:
     """The pad's path at a tempo (:func:`tempo_schedule`'s timing): between notes the finger
     stays ``tempo_clearance_m`` above its key's top, as a pianist's does at tempo (a white key
@@ -260,7 +238,7 @@ def _path_at_tempo(
     return times[keep], points[keep]
 
 
-def teacher_speeds(script: TeacherScript) -> dict[str, float]:
+def teacher_speeds(script: TeacherPiece) -> dict[str, float]:
     """The teacher pad's fastest speeds along its path at a tempo (m/s, in the keyboard's
     frame: the keys' relative positions do not depend on where the keyboard stands), by leg
     kind ("press", "move"), for the bound :data:`TEACHER_MAX_SPEED_M_S`."""
