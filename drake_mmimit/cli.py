@@ -106,6 +106,12 @@ def _live_meshcat(args) -> Meshcat | None:
     return meshcat
 
 
+def _print_files(summary: dict) -> None:
+    """Each file a command wrote (its summary's ``files``), a line each."""
+    for path in summary["files"].values():
+        print(f"wrote {path}")
+
+
 def _cmd_scene(args) -> int:
     scenario = _scenario(args.scenario)
     summary = run_scene(scenario, args.seconds, args.out, meshcat=_live_meshcat(args))
@@ -118,8 +124,7 @@ def _cmd_scene(args) -> int:
         f"hand tracked in {100 * summary['tracked_hand_valid_fraction']:.0f}% of camera ticks, "
         f"touch on {100 * summary['touch_fraction']:.0f}% of the time"
     )
-    for path in summary["files"].values():
-        print(f"wrote {path}")
+    _print_files(summary)
     return 0
 
 
@@ -145,8 +150,7 @@ def _cmd_explore(args) -> int:
         f"hand tracked {100 * summary['tracker_valid_fraction']:.1f}% of ticks; "
         f"within joint limits: {summary['within_joint_limits']}"
     )
-    for path in summary["files"].values():
-        print(f"wrote {path}")
+    _print_files(summary)
     return 0
 
 
@@ -228,8 +232,7 @@ def _print_imitation(summary: dict) -> None:
             + ", ".join(f"{k} {v:.1f}%" for k, v in summary["touch_error_percent"].items())
             + (" (paper III-C, one note with the skin dead: executed 14.8%, inferred 4%)" if inferred else "")
         )
-    for path in summary["files"].values():
-        print(f"wrote {path}")
+    _print_files(summary)
 
 
 def _apply_melody(scenario: Scenario, args) -> None:
@@ -264,8 +267,7 @@ def _cmd_demonstrate(args) -> int:
         f"the teacher played {' '.join(summary['notes'])}: {summary['points']} points at {summary['rate_hz']:g} Hz, "
         f"touch on in {summary['touch_samples_on']}, hand travel {summary['image_travel_px']} px in the image"
     )
-    for path in summary["files"].values():
-        print(f"wrote {path}")
+    _print_files(summary)
     return 0
 
 
@@ -333,8 +335,7 @@ def _run_experiment(args, run, scenario: Scenario, describe, **kwargs) -> int:
             **kwargs,
         )
     print(describe(summary))
-    for path in summary["files"].values():
-        print(f"wrote {path}")
+    _print_files(summary)
     print(f"experiment took {time.perf_counter() - started:.0f} s wall")
     return 0
 
@@ -367,8 +368,7 @@ def _cmd_experiment_primitives(args) -> int:
 def _cmd_experiment_report(args) -> int:
     report = write_report(args.out)
     print(report["text"])
-    for path in report["files"].values():
-        print(f"wrote {path}")
+    _print_files(report)
     return 0
 
 
