@@ -17,8 +17,11 @@ The slots, by port name: a controller's input ``<m>`` takes the sensed modality 
 
 What the iCub's ``imitate`` did beyond wiring happens here, for any caller: the settings are
 validated, every port's size and name checked (a one-line :class:`ConfigError` naming it), the
-start posture checked to be normalised, and the references read ahead by the variant's
-lookahead (:func:`imitation_lookahead`, paper II-B's playback led by the arm's learned lag).
+start posture checked to be normalised, the references read ahead by the variant's
+lookahead (:func:`imitation_lookahead`, paper II-B's playback led by the arm's learned lag), and,
+for a demonstration at a tempo, the range search's press made at the teacher's pace as the
+demonstration recorded it (:func:`press_at_tempo`; the model-based baseline's heights are
+:func:`baseline_heights`).
 """
 
 from __future__ import annotations
