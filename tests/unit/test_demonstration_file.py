@@ -134,6 +134,30 @@ def test_a_demonstration_file_of_schema_1_is_refused_in_one_line(tmp_path):
         Demonstration.load(path)
 
 
+def test_what_the_teacher_played_saves_and_loads_and_a_file_without_it_loads_as_before(tmp_path):
+    import dataclasses
+    import json
+
+    from drake_mmimit.teacher import TeacherPiece
+
+    config = DemonstrationConfig(keys=["C4:0.5", "R:0.5", "G4"], tempo_bpm=120.0, tempo_changes=[[1.0, 90.0]])
+    d = dataclasses.replace(_demo(), tempo_bpm=120.0, teacher=TeacherPiece.of(config))
+    loaded = Demonstration.load(d.save(tmp_path / "d.npz"))
+    assert loaded.teacher == d.teacher and loaded.teacher.keys == ["C4:0.5", "R:0.5", "G4"]
+    assert loaded.teacher.tempo_changes == [[1.0, 90.0]] and loaded.teacher.fastest_tempo_bpm == 120.0
+    # A file written before the piece was recorded (a video's, an older one's) records none.
+    assert Demonstration.load(_demo().save(tmp_path / "old.npz")).teacher is None
+    with np.load(tmp_path / "d.npz") as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    arrays["teacher_json"] = np.array(json.dumps({"keys": ["C4"]}))
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(DatasetError, match="teacher_json: expected the fields") as info:
+        Demonstration.load(tmp_path / "bad.npz")
+    assert len(str(info.value).splitlines()) == 1
+    with pytest.raises(DatasetError, match="teacher.tempo_bpm: expected the demonstration's tempo 0"):
+        dataclasses.replace(d, tempo_bpm=0.0)
+
+
 def test_bad_key_events_are_refused_naming_the_field():
     d = _demo()
     kwargs = dict(times=d.times, vision=d.vision, touch=d.touch, notes=d.notes, rate_hz=5.0)
