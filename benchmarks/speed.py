@@ -151,7 +151,7 @@ class BruteForce(RangeSearchImitation):
     def __init__(self, dataset, rows, settings, scale):
         super().__init__(dataset, rows, settings, scale)
         if self.by_posture:  # the start postures the tree was built on, as a plain array
-            self._starts = self._tree.data.reshape(self.N, -1)
+            self._starts = self._nearest.points
 
     def neighbours(self, e, posture=None):
         near = self.settings.neighbours
@@ -201,20 +201,55 @@ def _servo(n: int) -> LearnedServoController:
     )  # fmt: skip
 
 
-def update_samples(controller, context, update, repeats: int) -> np.ndarray:
-    """Seconds of each of ``repeats`` calls of one discrete update callback of ``controller``."""
+#: How far the posture moves between two control ticks in the update benchmarks (normalised
+#: proprioception, all joints, Euclidean): the median step between the learned press's ticks
+#: in a run (Mary at the paper's tempo, seed 0, N = 50: 0.0115). The kd-tree's neighbours are
+#: kept while the posture stays near where they were found (imitation/neighbours.py) and the
+#: local map while they stay the same, so a benchmark with the posture fixed would time only
+#: the cheap ticks.
+POSTURE_STEP = 0.0115
+
+
+class PosturePath:
+    """The ``proprioception`` input of ``controller`` in ``context`` moved by
+    :data:`POSTURE_STEP` a call, in a direction that turns a little each call (a reach, not a
+    jitter), kept within the babbled postures [0.2, 0.8] by reflection."""
+
+    def __init__(self, controller, context, seed: int = 0):
+        self._port = controller.GetInputPort("proprioception")
+        self._context = context
+        self._rng = np.random.default_rng(seed)
+        self.q = np.array(self._port.Eval(context), dtype=float)
+        self._u = self._rng.normal(size=self.q.size)
+        self._u /= np.linalg.norm(self._u)
+
+    def __call__(self) -> None:
+        self._u += 0.3 * self._rng.normal(size=self.q.size)
+        self._u /= np.linalg.norm(self._u)
+        self.q += POSTURE_STEP * self._u
+        low, high = self.q < 0.2, self.q > 0.8
+        self.q[low], self.q[high] = 0.4 - self.q[low], 1.6 - self.q[high]
+        self._u[low | high] *= -1.0
+        self._port.FixValue(self._context, self.q)
+
+
+def update_samples(controller, context, update, repeats: int, move=None) -> np.ndarray:
+    """Seconds of each of ``repeats`` calls of one discrete update callback of ``controller``
+    (``move``, untimed, called before each: e.g. a :class:`PosturePath`)."""
     state = context.get_discrete_state().Clone()
     samples = np.empty(repeats)
     for i in range(repeats):
+        if move is not None:
+            move()
         t = time.perf_counter()
         update(context, state)
         samples[i] = time.perf_counter() - t
     return samples
 
 
-def time_update(controller, context, update, repeats: int) -> float:
+def time_update(controller, context, update, repeats: int, move=None) -> float:
     """Median seconds of one discrete update callback of ``controller``."""
-    return float(np.median(update_samples(controller, context, update, repeats)))
+    return float(np.median(update_samples(controller, context, update, repeats, move)))
 
 
 def _spin(stop) -> None:
@@ -264,11 +299,11 @@ def bench_controller(Ns=(50, 1_000, 100_000, 1_000_000)) -> list[dict]:
             tracemalloc.stop()
             context = _controller_with_inputs(controller, np.random.default_rng(1))
             repeats = 200 if (settings.neighbours.k_nearest > 0 or n <= 1000) else 5
-            step = time_update(controller, context, controller.update, repeats)
+            step = time_update(controller, context, controller.update, repeats, PosturePath(controller, context))
             searched = {m: r for m, r in active.items() if m != "touch" or settings.press.mode != "phase"}
             brute_core = BruteForce(dataset, searched, settings, scale=controller.core._scale / settings.solve.gain)
             controller.core, kd_core = brute_core, controller.core
-            brute = time_update(controller, context, controller.update, repeats)
+            brute = time_update(controller, context, controller.update, repeats, PosturePath(controller, context))
             controller.core = kd_core
             posture = controller.GetInputPort("proprioception").Eval(context)
             neighbours = len(kd_core.neighbours(controller.wanted_displacement(context), posture))
@@ -305,12 +340,12 @@ def _diffik(visual: str):
 
 
 def _side_by_side(a, b, rounds: int = 7, repeats: int = 60) -> tuple[np.ndarray, np.ndarray]:
-    """Seconds of each update of ``a`` and of ``b`` ((system, context, update) triples),
+    """Seconds of each update of ``a`` and of ``b`` ((system, context, update, move)),
     measured in alternating rounds so that both see the same machine."""
     times_a, times_b = [], []
     for _ in range(rounds):
-        times_a.append(update_samples(*a, repeats))
-        times_b.append(update_samples(*b, repeats))
+        times_a.append(update_samples(*a[:3], repeats, *a[3:]))
+        times_b.append(update_samples(*b[:3], repeats, *b[3:]))
     return np.concatenate(times_a), np.concatenate(times_b)
 
 
@@ -336,7 +371,10 @@ def bench_diffik(Ns=(50, 200, 1_000, 10_000), busy: bool = True) -> list[dict]:
         for n in Ns:
             controller = _servo(n) if variant == "learned_servo" else _controller(variant, n)
             context = _controller_with_inputs(controller, np.random.default_rng(2))
-            pair = ((controller, context, controller.update), (diffik, dctx, diffik._tick))
+            # Ours with its posture moving (what it keeps between ticks is then tested), DiffIK's
+            # with its inputs fixed (it keeps nothing).
+            path = PosturePath(controller, context)
+            pair = ((controller, context, controller.update, path), (diffik, dctx, diffik._tick, None))
             ours, theirs = _side_by_side(*pair)
             row = {
                 "variant": variant,

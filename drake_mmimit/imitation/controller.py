@@ -207,10 +207,16 @@ class RangeSearchImitationController(LeafSystem):
         return out
 
     def wanted_displacement(self, context) -> np.ndarray:
-        """e = reference - state on the active rows, at ``context``."""
+        """e = reference - state on the active rows, at ``context`` (the references, in order,
+        kept in ``_r`` with the press a phase)."""
         k = 0
         for (sensed, rows, n), reference in zip(self._sensed, self._references, strict=True):
-            np.subtract(reference.Eval(context), sensed.Eval(context)[rows], out=self._e[k : k + n])
+            if self._phased:
+                r = self._r[k : k + n]
+                r[:] = reference.Eval(context)
+                np.subtract(r, sensed.Eval(context)[rows], out=self._e[k : k + n])
+            else:
+                np.subtract(reference.Eval(context), sensed.Eval(context)[rows], out=self._e[k : k + n])
             k += n
         return self._e
 
@@ -218,26 +224,22 @@ class RangeSearchImitationController(LeafSystem):
         """One control tick (the periodic update it declares)."""
         x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         J = self._J
-        if not all(port.Eval(context)[0] > 0.5 for port in self._valid):
-            if self._learning is not None:  # a probe whose sense is lost stops unrecorded
-                self._learning.stop(discrete_state.get_mutable_vector(self._learned).get_mutable_value())
-            x[:J] = 0.0
-            x[J + 1] = 0.0
-            x[J + 3] += 1.0
-            return
+        for port in self._valid:
+            if not port.Eval(context)[0] > 0.5:
+                self._lost(discrete_state, x)
+                return
         if self._hold:
             sensed, reference = self._touch
             if sensed.Eval(context)[0] > 0.5 and reference.Eval(context)[0] > 0.5:
                 x[:J] = 0.0  # the key is down where it should be: hold it
                 return
+        s = self._proprioception.Eval(context) if self._proprioception is not None else None
         posture_error = None
         if self._posture:
-            s = self._proprioception.Eval(context)
             if x[2 * J + 4] < 0.5:
                 x[J + 4 : 2 * J + 4] = s
                 x[2 * J + 4] = 1.0
             posture_error = x[J + 4 : 2 * J + 4] - s
-        posture = self._proprioception.Eval(context) if self.core.by_posture else None
         e = self.wanted_displacement(context)
         if self._phased:
             e = self._press(context, x, discrete_state.get_mutable_vector(self._press_state).get_mutable_value(), e)
@@ -253,21 +255,27 @@ class RangeSearchImitationController(LeafSystem):
             result = self.core.command(e, posture_error, extra=self._learning.columns(learned))
             self._learning.after_search(context, learned, e, result.void, self._sensed_rows(context))
         else:
-            result = self.core.command(e, posture_error, posture=posture)
+            result = self.core.command(e, posture_error, posture=s if self.core.by_posture else None)
         x[:J] = result.command
         x[J + 1] = result.neighbours
         if result.void:
             x[J + 2] += 1.0
 
+    def _lost(self, discrete_state, x) -> None:
+        """A tick whose sense is lost: no command, counted as skipped."""
+        if self._learning is not None:  # a probe whose sense is lost stops unrecorded
+            self._learning.stop(discrete_state.get_mutable_vector(self._learned).get_mutable_value())
+        J = self._J
+        x[:J] = 0.0
+        x[J + 1] = 0.0
+        x[J + 3] += 1.0
+
     def _press(self, context, x, y, e: np.ndarray) -> np.ndarray | None:
         """The press phase's next phase (kept in ``x``; the press's own state in ``y``) and the
-        displacement it wants (None: hold still)."""
+        displacement it wants (None: hold still). The references are ``_r`` (read by
+        :meth:`wanted_displacement`)."""
         M, L = self.core.M, self._lookback
         history = y[: L * M].reshape(L, M)
-        k = 0
-        for reference, (_, _, n) in zip(self._references, self._sensed, strict=True):
-            self._r[k : k + n] = reference.Eval(context)
-            k += n
         if y[-1] < 0.5:  # the first tick: a history of this reference, babbling's direction
             history[:] = self._r
             y[L * M : L * M + M] = self.press_direction.vector
@@ -279,20 +287,18 @@ class RangeSearchImitationController(LeafSystem):
         settings = self.core.settings.press
         direction = press.PressDirection(y[L * M : L * M + M], float(y[-2]), 0, 0)
         sensed, reference = self._touch
-        heard = bool(np.any(self._hearing.Eval(context) > 0.5))
+        heard = self._hearing.Eval(context).max() > 0.5
         touching = sensed.Eval(context)[0] > 0.5
         geometry = self._geometry
-        along = float(e @ direction.vector)
-        np.multiply(direction.vector, along, out=self._wanted)
-        np.subtract(e, self._wanted, out=self._wanted)
+        split = press.split_displacement(e, direction.vector, geometry, self._wanted)
         before = int(x[2 * self._J + 5])
         phase = press.next_phase(
             before,
             touch_reference=reference.Eval(context)[0] > 0.5,
             touching=touching,
             heard=heard,
-            lateral_px=geometry.lateral_px(self._wanted),
-            overshoot_mm=-along / direction.per_mm,
+            lateral_px=split[1],
+            overshoot_mm=-split[0] / direction.per_mm,
             settings=settings,
             deaf=self._deaf,
         )
@@ -301,6 +307,7 @@ class RangeSearchImitationController(LeafSystem):
             direction = press.teacher_direction(history, geometry, self.press_direction)
             y[L * M : L * M + M] = direction.vector
             y[-2] = direction.per_mm
+            split = None  # along the new direction
         x[2 * self._J + 5] = phase
         moves = press.wanted_displacement(
             phase,
@@ -311,6 +318,7 @@ class RangeSearchImitationController(LeafSystem):
             settings=settings,
             period=self._period,
             out=self._wanted,
+            split=split,
         )
         return self._wanted if moves else None
 

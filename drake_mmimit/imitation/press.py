@@ -204,6 +204,16 @@ def next_phase(
     return LIFT
 
 
+def split_displacement(e: np.ndarray, vector: np.ndarray, geometry: PressGeometry, out: np.ndarray) -> tuple[float, float]:
+    """e = reference - state split along the press direction ``vector`` and across it: how
+    much deeper the reference is along it (its units), the size of the image part across it
+    (px); the across part written into ``out`` (with the held joints' rows)."""
+    along = float(e @ vector)
+    np.multiply(vector, along, out=out)
+    np.subtract(e, out, out=out)
+    return along, geometry.lateral_px(out)
+
+
 def wanted_displacement(
     phase: int,
     e: np.ndarray,
@@ -214,19 +224,23 @@ def wanted_displacement(
     settings: PressSettings,
     period: float,
     out: np.ndarray,
+    split: tuple[float, float] | None = None,
 ) -> bool:
     """The displacement the solve should make this tick in ``phase`` (written into ``out``,
     on the solve's rows), from e = reference - state; False when the arm should hold still
-    (nothing to solve). A touch counts as :func:`next_phase` counts it."""
+    (nothing to solve). A touch counts as :func:`next_phase` counts it. ``split``: what
+    :func:`split_displacement` of ``e`` returned, with its across part in ``out`` (not made
+    again)."""
     if phase == HOLD:
         out[:] = 0.0
         return False
     p = direction.vector
-    along = float(e @ p)  # how much deeper the reference is, along the press direction
+    if split is None:
+        along, lateral_px = split_displacement(e, p, geometry, out)
+    else:  # ``out`` holds e across the press direction already
+        along, lateral_px = split
     touching = touching and along / direction.per_mm < settings.contact_band_mm
-    np.multiply(p, along, out=out)
-    np.subtract(e, out, out=out)  # e across the press direction (and the held joints' rows)
-    off = geometry.lateral_px(out) > settings.lateral_tolerance_px
+    off = lateral_px > settings.lateral_tolerance_px
     per_tick = direction.per_mm * period
     if phase == LIFT:
         out[list(geometry.image_rows)] = 0.0

@@ -31,14 +31,14 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from pykdtree.kdtree import KDTree
-from scipy.linalg.lapack import dgesdd
+from scipy.linalg.lapack import dgesdd, dgesv
 from scipy.optimize import nnls
 from scipy.spatial import cKDTree
 from threadpoolctl import ThreadpoolController
 
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
+from drake_mmimit.imitation.neighbours import NearestColumns
 from drake_mmimit.settings import SearchSettings
 
 
@@ -53,6 +53,16 @@ def _pinv(a: np.ndarray, rcond: float) -> np.ndarray:
     s = np.divide(1, s, where=large, out=s)
     s[~large] = 0
     return np.matmul(vt.T, np.multiply(s[:, np.newaxis], u.T))
+
+
+def _inv(a: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """``np.linalg.inv(a)`` for a real square matrix: LAPACK's dgesv with the identity
+    ``eye`` on the right (numpy's algorithm; scipy's call skips numpy's generic wrapping, 2 us
+    against 7 on our 7 x 7; the same bits, a test checks it)."""
+    _, _, x, info = dgesv(a, eye)
+    if info != 0:  # singular: numpy's own inverse raises LinAlgError the same way
+        return np.linalg.inv(a)
+    return x
 
 
 #: The OpenMP threads of one k-nearest query by default: one. A query of one point is a
@@ -168,8 +178,9 @@ class RangeSearchImitation:
         np.compress(valid, dataset.A, axis=1, out=self.A[:, :n1])
         if returns is not None:
             np.compress(returns, dataset.A_return, axis=1, out=self.A[:, n1:])
-        # The k nearest by pykdtree (its query costs half of cKDTree's in the controller's
-        # update, docs/decisions.md), the radius by cKDTree (pykdtree has no ball query).
+        # The k nearest by pykdtree, kept between ticks (imitation/neighbours.py: asked again
+        # only when its answer can have changed), the radius by cKDTree (pykdtree has no ball
+        # query).
         k_nearest = near.k_nearest > 0
         if k_nearest:
             limit_query_threads(query_threads)
@@ -179,11 +190,17 @@ class RangeSearchImitation:
             np.compress(valid, dataset.start_blocks["proprioception"], axis=1, out=starts[:n1].T)
             if returns is not None:
                 np.compress(returns, dataset.return_start_blocks["proprioception"], axis=1, out=starts[n1:].T)
-            self._tree = KDTree(starts)
+            self._nearest = NearestColumns(starts, int(near.k_nearest))
             self._query = np.empty((1, P))
         else:
-            self._tree = KDTree(SW_T) if k_nearest else cKDTree(SW_T)
+            self._nearest = NearestColumns(SW_T, int(near.k_nearest)) if k_nearest else None
+            self._ball = None if k_nearest else cKDTree(SW_T)
             self._query = np.empty((1, SW_T.shape[1]))  # the one query point, reused
+        # The local map of the jacobian solver, kept while its neighbours stay the same.
+        self._eye = np.eye(dataset.J)
+        self._ridge = self.settings.solve.ridge * self._eye
+        self._fitted_at = -1  # the neighbour list's changes when the map was fitted
+        self._map = None
         self._SW = SW_T.T  # rows x columns, a view
         self._scale = float(scale) * self.settings.solve.gain
 
@@ -203,6 +220,10 @@ class RangeSearchImitation:
         """Indices of the columns of S near the wanted displacement ``e`` (sorted), or with
         neighbours near the posture, of those babbled nearest ``posture`` (the normalised
         proprioception of every joint, (J,))."""
+        return self._neighbour_indices(e, posture).copy()
+
+    def _neighbour_indices(self, e: np.ndarray, posture: np.ndarray | None) -> np.ndarray:
+        """:meth:`neighbours`, the k nearest in the neighbour list's own buffer."""
         near = self.settings.neighbours
         if self.by_posture:
             if posture is None:
@@ -211,11 +232,8 @@ class RangeSearchImitation:
         else:
             np.multiply(self._w, e, out=self._query[0])
         if near.k_nearest > 0:
-            k = min(int(near.k_nearest), self.N)
-            idx = self._tree.query(self._query, k=k)[1].reshape(-1).astype(np.intp)
-            idx.sort()
-            return idx
-        return np.array(sorted(self._tree.query_ball_point(self._query[0], near.radius)), dtype=int)
+            return self._nearest(self._query[0])
+        return np.array(sorted(self._ball.query_ball_point(self._query[0], near.radius)), dtype=int)
 
     @property
     def weights(self) -> np.ndarray:
@@ -233,7 +251,7 @@ class RangeSearchImitation:
         if near.k_nearest <= 0:
             return self.neighbours(e), np.flatnonzero(d_extra <= near.radius)
         k = min(int(near.k_nearest), self.N + SW_extra.shape[1])
-        d_base, i_base = self._tree.query(q[None, :], k=min(k, self.N))
+        d_base, i_base = self._nearest.query(q, k=min(k, self.N))
         d_all = np.concatenate([np.atleast_1d(d_base).reshape(-1), d_extra])
         keep = np.sort(np.argsort(d_all, kind="stable")[:k])
         n_base = min(k, self.N)
@@ -257,30 +275,49 @@ class RangeSearchImitation:
         e = np.asarray(e, float)
         if e.shape != (self.M,) or not np.isfinite(e).all():
             raise ConfigError(f"e: expected {self.M} finite values ({self.row_names}), got {e!r}")
-        if extra is not None and extra[0].shape[1]:
+        solve = self.settings.solve
+        learned = extra is not None and extra[0].shape[1] > 0
+        if learned:
             base, more = self._neighbours_with(e, extra[0])
             S_n = np.hstack([self._SW[:, base], extra[0][:, more]])
             A_n = np.hstack([self.A[:, base], extra[1][:, more]])
+            idx = None
         else:
-            idx = self.neighbours(e, None if posture is None else np.asarray(posture, float))
-            S_n, A_n = self._SW[:, idx], None
-        if S_n.shape[1] == 0:
+            idx = self._neighbour_indices(e, None if posture is None else np.asarray(posture, float))
+            kept = solve.solver == "jacobian" and self._map is not None and self._fitted_at == self._changes()
+            S_n, A_n = (None, None) if kept else (self._SW[:, idx], self.A[:, idx])
+        n = len(idx) if idx is not None else S_n.shape[1]
+        if n == 0:
             return SearchResult(np.zeros(self.J), 0, True, np.zeros(0))
-        if A_n is None:
-            A_n = self.A[:, idx]
         target = self._w * e
-        solve = self.settings.solve
         if solve.solver == "jacobian":
-            # The local sensorimotor Jacobian of the neighbours: S~ = M A~ (least squares).
-            M = S_n @ A_n.T @ np.linalg.inv(A_n @ A_n.T + solve.ridge * np.eye(self.J))
-            M_pinv = _pinv(M, solve.rcond)
-            v = self._scale * (M_pinv @ target)
+            M, M_pinv, null = self._local_map(S_n, A_n, idx)
+            w = M_pinv @ target
+            v = self._scale * w
             if solve.posture_gain > 0 and posture_error is not None:
                 pull = solve.posture_gain * np.asarray(posture_error, float) * self.joint_span
-                v = v + (np.eye(self.J) - M_pinv @ M) @ pull
-            return SearchResult(v, S_n.shape[1], False, M_pinv @ target)
+                v = v + null @ pull
+            return SearchResult(v, n, False, w)
         if solve.solver == "nnls":
             w, _ = nnls(S_n, target)
         else:
             w = _pinv(S_n, solve.rcond) @ target
-        return SearchResult(self._scale * (A_n @ w), S_n.shape[1], False, w)
+        return SearchResult(self._scale * (A_n @ w), n, False, w)
+
+    def _local_map(self, S_n: np.ndarray | None, A_n: np.ndarray | None, idx: np.ndarray | None):
+        """The local sensorimotor Jacobian of the neighbours S~ = M A~ (least squares), its
+        pseudo-inverse and null-space projector I - M+ M, kept with the neighbours ``idx`` it
+        was fitted on (None: columns learned while playing among them, not kept). ``S_n`` None:
+        the neighbours are the kept map's (:meth:`command` checked), so it is returned."""
+        if S_n is None:  # the neighbours of the map kept
+            return self._map
+        M = S_n @ A_n.T @ _inv(A_n @ A_n.T + self._ridge, self._eye)
+        M_pinv = _pinv(M, self.settings.solve.rcond)
+        fit = (M, M_pinv, self._eye - M_pinv @ M)
+        kept = idx is not None and self._nearest is not None
+        self._map, self._fitted_at = (fit, self._changes()) if kept else (None, -1)
+        return fit
+
+    def _changes(self) -> int:
+        """How many times the k nearest changed (-2 without a neighbour list: never kept)."""
+        return self._nearest.changes if self._nearest is not None else -2

@@ -31,10 +31,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from pykdtree.kdtree import KDTree
 from scipy.linalg import cho_factor, cho_solve
 
 from drake_mmimit.errors import ConfigError, DatasetError
+from drake_mmimit.imitation.neighbours import NearestColumns
 from drake_mmimit.imitation.search import QUERY_THREADS, limit_query_threads
 from drake_mmimit.settings import ServoSettings
 
@@ -180,8 +180,7 @@ class LearnedServo:
         self.max_joint_speed = float(max_joint_speed)
         self._S, self._A = S, A
         limit_query_threads(QUERY_THREADS)  # one query of one point: OpenMP's team costs more than it saves
-        self._tree = KDTree(np.ascontiguousarray(starts.T))
-        self._query = np.empty((1, J))
+        self._nearest = NearestColumns(starts.T, self.k)  # asked again only when the answer can change
         # The senses' units: one normalised unit of each row in px or mm.
         self.units = np.array([float(image_size[0]), float(image_size[1]), float(depth_mm_per_unit)])
         self.per_mm = 1.0 / float(depth_mm_per_unit)
@@ -193,6 +192,7 @@ class LearnedServo:
         self.gain_per_s = min(settings.gain_per_s, 1.0 / self.period)
         # Workspace, made once.
         self._idx = np.full(self.k, -1, dtype=np.intp)
+        self._fitted_at = 0  # the neighbour list's changes the map was fitted at (none yet)
         self._M = np.zeros((3, J))
         self._Mf = np.zeros((3, len(self.free)))
         self._Mf_pinv = np.zeros((len(self.free), 3))
@@ -213,11 +213,10 @@ class LearnedServo:
     def _fit(self, q: np.ndarray) -> None:
         """The local map at posture ``q`` from the k columns babbled nearest it (refitted only
         when they change), its free joints' damped pseudo-inverse and null space."""
-        self._query[0] = q
-        idx = self._tree.query(self._query, k=self.k)[1].reshape(-1).astype(np.intp)
-        idx.sort()
-        if np.array_equal(idx, self._idx):
+        idx = self._nearest(q)
+        if self._nearest.changes == self._fitted_at:
             return
+        self._fitted_at = self._nearest.changes
         self._idx[:] = idx
         self.fits += 1
         S, A = self._S[:, idx], self._A[:, idx]

@@ -132,6 +132,48 @@ def test_the_solve_s_pseudo_inverse_is_numpys_bit_for_bit():
             assert np.array_equal(_pinv(a, 1e-15), np.linalg.pinv(a, rcond=1e-15))
 
 
+def test_the_local_map_s_inverse_is_numpys_bit_for_bit():
+    """search._inv (LAPACK's dgesv with the identity, through scipy) is np.linalg.inv, so
+    the faster fit plays the same runs; a singular matrix raises numpy's LinAlgError."""
+    from drake_mmimit.imitation.search import _inv
+
+    rng = np.random.default_rng(6)
+    eye = np.eye(7)
+    for _ in range(200):
+        a = rng.normal(size=(7, 20)) * rng.uniform(1e-3, 1.0, size=(7, 1))
+        g = a @ a.T + 1e-4 * eye
+        assert np.array_equal(_inv(g, eye), np.linalg.inv(g))
+    with pytest.raises(np.linalg.LinAlgError):
+        _inv(np.zeros((7, 7)), eye)
+
+
+def test_the_kept_neighbours_and_map_command_what_a_fresh_search_commands_along_a_reach():
+    """The neighbour list and the local map kept between ticks (refitted only when the k
+    nearest change) give, tick by tick, the bits of a search built afresh for each tick."""
+    _, dataset = _linear_dataset(n=400, seed=3)
+    starts = {"vision": np.random.default_rng(1).uniform(0, 1, (2, 400))}
+    starts["proprioception"] = np.random.default_rng(2).uniform(0, 1, (1, 400))
+    dataset = SensorimotorDataset(
+        blocks=dataset.blocks, A=dataset.A, joint_names=dataset.joint_names, joint_lower=dataset.joint_lower,
+        joint_upper=dataset.joint_upper, duration=2.0, return_blocks=dataset.return_blocks,
+        A_return=dataset.A_return, start_blocks=starts,
+        return_start_blocks={m: b + 0.01 for m, b in starts.items()},
+    )  # fmt: skip
+    settings = SearchSettings(
+        NeighbourSettings(k_nearest=8, near="posture", include_return=True), SolveSettings(solver="jacobian")
+    )
+    rows = {"vision": None, "proprioception": None}
+    dut = RangeSearchImitation(dataset, rows, settings, scale=3.0)
+    rng = np.random.default_rng(4)
+    posture = np.array([0.4])
+    for _ in range(200):
+        posture = posture + rng.normal(0, 0.004, 1)
+        e = rng.normal(0, 0.02, dut.M)
+        fresh = RangeSearchImitation(dataset, rows, settings, scale=3.0)
+        assert np.array_equal(dut.command(e, posture=posture).command, fresh.command(e, posture=posture).command)
+    assert dut._nearest.queries < 100 and dut._nearest.changes < 200  # it kept them on some ticks
+
+
 @pytest.mark.parametrize(
     "settings",
     [SearchSettings(NeighbourSettings(k_nearest=5)), SearchSettings(NeighbourSettings(radius=0.05))],
