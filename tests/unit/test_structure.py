@@ -105,6 +105,7 @@ LAYERS = {
         "perception.touch",
         "exploration.primitives",
         "exploration.dataset",
+        "imitation.neighbours",
         "imitation.search",
         "imitation.press",
         "imitation.state_inference",
