@@ -462,7 +462,11 @@ class DemonstrationConfig:
     the teacher presses each note on its beat and holds it for its value, the press and the
     lift taking ``tempo_press_beats`` of a beat each and the move to the next key
     ``tempo_move_beats`` (of the shortest note, when shorter than a beat), the finger
-    ``tempo_clearance_m`` above the keys between notes (a pianist's few millimetres); the
+    ``tempo_clearance_m`` above the keys between notes (a pianist's few millimetres), and
+    pressing ``tempo_press_depth_m`` below the key's top (9.5 mm: the key sounds while the finger
+    still comes down at its press's pace, so every note sounds the same few milliseconds before
+    the finger's beat; at the slow task's 8.5 mm the finger's servo lag left it settling onto the
+    sounding point, a note after a move sounding 30-60 ms late and a re-struck one on time); the
     approach to the first key takes ``move_s`` from rest. At 60 beats a minute a crotchet is
     pressed in 0.15 s, held 0.35 s and lifted in 0.15 s, and the finger moves across in
     0.35 s. The pad moves at most ``TEACHER_MAX_SPEED_M_S`` (2 m/s); a tempo that needs more is
@@ -511,6 +515,7 @@ class DemonstrationConfig:
     tempo_press_beats: float = 0.15
     tempo_move_beats: float = 0.35
     tempo_clearance_m: float = 0.01
+    tempo_press_depth_m: float = 0.0095
     rate_from_piece: bool = True
 
     @property
@@ -563,6 +568,14 @@ class DemonstrationConfig:
         for name in ("move_s", "press_s", "hold_s", "clearance_m", "press_depth_m", "tempo_clearance_m"):
             if not getattr(self, name) > 0:
                 _fail(prefix, name, "> 0", getattr(self, name))
+        sounds, stop = K.KEY_SOUND_FRACTION * K.KEY_DIP, K.KEY_DIP
+        if not sounds < self.tempo_press_depth_m < stop:
+            _fail(
+                prefix,
+                "tempo_press_depth_m",
+                f"in ({sounds:g}, {stop:g}) m: deeper than where a key sounds, short of its stop",
+                self.tempo_press_depth_m,
+            )
         if not 0 < self.rate_hz <= MAX_RATE_HZ:
             _fail(prefix, "rate_hz", f"in (0, {MAX_RATE_HZ:g}] Hz", self.rate_hz)
         if not (self.tempo_press_beats > 0 and self.tempo_move_beats > 0):

@@ -40,6 +40,7 @@ class TeacherScript(Protocol):
     tempo_press_beats: float
     tempo_move_beats: float
     tempo_clearance_m: float
+    tempo_press_depth_m: float
 
     def melody(self) -> list[MelodyNote]: ...
 
@@ -169,7 +170,8 @@ def _path_at_tempo(
     """The pad's path at a tempo (:func:`tempo_schedule`'s timing): between notes the finger
     stays ``tempo_clearance_m`` above its key's top, as a pianist's does at tempo (a white key
     is pressed 3 cm behind its front, where no black key is, so moving between white keys
-    passes over none; a black key's point is raised by its rise)."""
+    passes over none; a black key's point is raised by its rise), each press
+    ``tempo_press_depth_m`` below the key's top."""
     plan = tempo_schedule(script, rng)
     home = np.asarray(pad_home, float)
     waypoints = [(0.0, home), (plan.lead_in_s, home)]
@@ -179,7 +181,7 @@ def _path_at_tempo(
             continue
         top = _jittered(key_top_point(n.key, X_WKeyboard), script, rng)
         above = top + [0.0, 0.0, script.tempo_clearance_m]
-        down = top - [0.0, 0.0, script.press_depth_m]
+        down = top - [0.0, 0.0, script.tempo_press_depth_m]
         arrive = n.beat_s - plan.press_s
         if last_above is not None:  # waits lifted through a rest, then moves across
             waypoints.append((arrive - plan.move_s, last_above))

@@ -331,7 +331,7 @@ def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[s
     press_s = d.tempo_press_beats * 60.0 / demonstration.fastest_tempo_bpm
     return {
         "clearance_m": d.tempo_clearance_m,
-        "max_descent_m_s": (d.tempo_clearance_m + d.press_depth_m) / press_s,
+        "max_descent_m_s": (d.tempo_clearance_m + d.tempo_press_depth_m) / press_s,
         "max_speed_m_s": min(2.0, max(MAX_PAD_SPEED_M_S, *teacher_speeds(d).values())),
         "gain_per_s": min(TEMPO_GAIN_PER_S, 1.0 / scenario.imitation.period),
         "press_depth_m": TEMPO_PRESS_DEPTH_M,
@@ -341,13 +341,13 @@ def baseline_heights(scenario: Scenario, demonstration: Demonstration) -> dict[s
 
 def press_at_tempo(settings: ImitationConfig, scenario: Scenario, demonstration: Demonstration) -> ImitationConfig:
     """The learned press at a tempo: its approach, descent and lift at the teacher's own
-    pace (its finger's stroke in its press time: 123 mm/s at 60 beats a minute, at most the
+    pace (its finger's stroke in its press time: 130 mm/s at 60 beats a minute, at most the
     press's bound of 200), not the slow task's 40, 15 and 25 mm/s, which press too late at a
     tempo (docs/decisions.md); a copy of ``settings``."""
     d = scenario.demonstration
     pace_mm_s = (
         1000.0
-        * (d.tempo_clearance_m + d.press_depth_m)
+        * (d.tempo_clearance_m + d.tempo_press_depth_m)
         / (d.tempo_press_beats * 60.0 / demonstration.fastest_tempo_bpm)
     )
     out = copy.deepcopy(settings)

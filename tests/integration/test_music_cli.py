@@ -129,14 +129,14 @@ def test_piano_plays_a_piano_parts_melody_at_the_files_tempo_map_and_writes_it_i
     plan = tempo_schedule(LoadScenario(data=recorded.provenance["scenario_yaml"]).demonstration)
     beats = np.array([n.beat_s for n in plan.notes])
     assert np.abs((beats - beats[0]) - wanted).max() < 0.010
-    # As the keyboard heard them, within 80 ms: in this run the keys the finger moved across to
-    # sounded 60 ms after their beats and the re-struck E4s on theirs (the path above is exact;
-    # at one tempo, mary at 100, every key sounded 20 ms after its beat).
+    # And as the keyboard heard them, within 10 ms too (the finger presses through the key's
+    # sounding point: with the slow task's shallower press, the keys it moved across to
+    # sounded 60 ms after their beats and the re-struck E4s on theirs).
     played = np.array([p[1] for p in result["series"]["teacher_presses"]])
-    assert np.abs((played - played[0]) - wanted).max() < 0.08
+    assert np.abs((played - played[0]) - wanted).max() < 0.010
     # Both MIDI files carry the tempo map they were played at: 60, then 90 from the fifth beat.
     (change_s, bpm), *more = result["tempo_changes"]
-    assert bpm == 90.0 and not more and change_s == pytest.approx(played[4], abs=0.08)
+    assert bpm == 90.0 and not more and change_s == pytest.approx(played[4], abs=0.010)
     for name in ("teacher.mid", "robot.mid"):
         times, tempi = pretty_midi.PrettyMIDI(str(out / name)).get_tempo_changes()
         assert tempi.tolist() == pytest.approx([60.0, 90.0], abs=1e-3)

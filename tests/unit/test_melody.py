@@ -97,7 +97,7 @@ def test_at_a_tempo_the_teacher_presses_each_note_on_its_beat_and_holds_it_for_i
     ValidateScenario(Scenario(demonstration=d))
     beat = 60.0 / tempo
     times, pads = teacher_pad_path(d, np.zeros(3), np.eye(4))
-    bottom = np.abs(pads[:, 2] + d.press_depth_m) < 1e-12
+    bottom = np.abs(pads[:, 2] + d.tempo_press_depth_m) < 1e-12
     downs = [t for t, b, was in zip(times[1:], bottom[1:], bottom[:-1], strict=True) if b and not was]
     first = d.lead_in_s + d.move_s + 0.15 * beat * 0.5  # the shortest note is a quaver
     assert downs == pytest.approx(first + beat * np.array([0, 1, 2, 5, 5.5]))  # the rest takes its beat
@@ -138,6 +138,8 @@ def test_a_varying_teacher_at_a_tempo_plays_each_note_within_its_jitter():
         (dict(hold_s=1e9), "demonstration.hold_s: expected seconds in [0, 1800]"),
         (dict(points=10**9), "demonstration.points: expected at most"),
         (dict(rate_hz=1e6), "demonstration.rate_hz: expected in (0, 100] Hz"),
+        (dict(tempo_press_depth_m=0.006), "demonstration.tempo_press_depth_m: expected in (0.007, 0.01) m"),
+        (dict(tempo_press_depth_m=0.012), "demonstration.tempo_press_depth_m: expected in (0.007, 0.01) m"),
     ],
 )
 def test_a_piece_too_fast_or_too_long_is_one_line_naming_the_field(change, field):
