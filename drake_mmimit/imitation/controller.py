@@ -107,10 +107,20 @@ class RangeSearchImitationController(LeafSystem):
         if unknown:
             raise ConfigError(f"validity: {unknown} are not active modalities {list(self.core.rows)}")
         self._period = float(period)
-        J = self.core.J
-        self._J = J
-        self._sensed = []
-        self._references = []
+        self._J = self.core.J
+        self._declare_senses(dataset, validity)
+        self._declare_press(dataset, rows, hearing_size)
+        self._declare_state()
+        self._learning = None
+        if learning is not None and learning.enabled:
+            self._declare_learning(dataset, learning, velocity_range, held, seed)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, start, self.update)
+        self.DeclarePeriodicDiscreteUpdateEvent(send_period, start, self._send)
+        self._declare_outputs()
+
+    def _declare_senses(self, dataset: SensorimotorDataset, validity: Sequence[str]) -> None:
+        """The sensed and reference inputs of the searched modalities (their rows in order)."""
+        self._sensed, self._references = [], []
         for name, idx in self.core.rows.items():
             size = dataset.blocks[name].shape[0]
             rows_ = slice(None) if list(idx) == list(range(size)) else np.array(idx)  # a slice copies nothing
@@ -124,60 +134,73 @@ class RangeSearchImitationController(LeafSystem):
         if self.core.by_posture and self._proprioception is None:
             raise ConfigError("neighbours.near 'posture': expected proprioception among the active modalities")
         self._posture = self.core.settings.solve.posture_gain > 0
-        if self._posture and ("proprioception" not in self.core.rows or dataset.blocks["proprioception"].shape[0] != J):
+        if self._posture and ("proprioception" not in names or dataset.blocks["proprioception"].shape[0] != self._J):
             raise ConfigError("posture_gain: expected proprioception of every joint among the active modalities")
+
+    def _declare_press(self, dataset: SensorimotorDataset, rows: Mapping, hearing_size: int) -> None:
+        """Touch's part: holding a key in contact, or the press as a phase of its own (its
+        inputs, its direction learned from babbling and its state)."""
+        names = list(self.core.rows)
         self._hold = self.core.settings.press.hold_in_contact
         if self._hold and "touch" not in names:
             raise ConfigError("hold_in_contact: expected touch among the active modalities")
         self._touch = (
             (self._sensed[names.index("touch")][0], self._references[names.index("touch")]) if self._hold else None
         )
-        if self._phased:
-            if "touch" not in rows:
-                raise ConfigError(
-                    "press.mode 'phase': expected touch among the modalities (its reference makes the press)"
-                )
-            self._touch = (self.DeclareVectorInputPort("touch", 1), self.DeclareVectorInputPort("touch_reference", 1))
-            self._hearing = self.DeclareVectorInputPort("hearing", hearing_size)
-            self._geometry = press.press_geometry(self.core.rows, dataset.normalisation)
-            self.press_direction = press.learn_press_direction(
-                dataset, self.core.rows, self._geometry, self.core.settings.neighbours.include_return
-            )
-            # The press's own state: the references of the last ticks (oldest first) and the
-            # direction of the press under way (with its mm scale).
-            M = self.core.M
-            self._lookback = max(2, int(round(self.core.settings.press.lookback_s / self._period)) + 1)
-            self._press_state = self.DeclareDiscreteState(self._lookback * M + M + 2)
-            self._r = np.zeros(M)
-        # [v (J), stamp, neighbours, void searches, skipped ticks, start posture (J), posture kept, phase]
-        self._state = self.DeclareDiscreteState(2 * J + 6)
-        self._learning = None
-        if learning is not None and learning.enabled:
-            learning.validate("learning.")
-            if velocity_range is None:
-                raise ConfigError("velocity_range: expected (vmin, vmax) in rad/s for learning while playing")
-            if self.core.by_posture:
-                raise ConfigError(
-                    "learning.enabled: learning while playing searches by the wanted change, not the posture"
-                )
-            touch = self._references[names.index("touch")] if "touch" in names else None
-            self._learning = _Learner(self.core, learning, velocity_range, held, seed, dataset.duration, period, touch)
-            self._learned = self.DeclareDiscreteState(self._learning.size)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, start, self.update)
-        self.DeclarePeriodicDiscreteUpdateEvent(send_period, start, self._send)
-        ticket = {self.discrete_state_ticket(self._state)}
-        for name, a, b in (
-            ("velocity", 0, J),
-            ("command_timestamp", J, J + 1),
-            ("num_neighbours", J + 1, J + 2),
-            ("void_searches", J + 2, J + 3),
-            ("skipped_ticks", J + 3, J + 4),
-        ):
-            self.DeclareVectorOutputPort(name, b - a, self._slice_output(a, b), prerequisites_of_calc=ticket)
+        if not self._phased:
+            return
+        if "touch" not in rows:
+            raise ConfigError("press.mode 'phase': expected touch among the modalities (its reference makes the press)")
+        self._touch = (self.DeclareVectorInputPort("touch", 1), self.DeclareVectorInputPort("touch_reference", 1))
+        self._hearing = self.DeclareVectorInputPort("hearing", hearing_size)
+        self._geometry = press.press_geometry(self.core.rows, dataset.normalisation)
+        self.press_direction = press.learn_press_direction(
+            dataset, self.core.rows, self._geometry, self.core.settings.neighbours.include_return
+        )
+        # The press's own memory: the references of the last ticks (oldest first), the
+        # direction of the press under way with its units per mm, and whether it has begun.
+        M = self.core.M
+        self._lookback = L = max(2, int(round(self.core.settings.press.lookback_s / self._period)) + 1)
+        self._memory_at = {"history": slice(0, L * M), "direction": slice(L * M, L * M + M), "per_mm": L * M + M}
+        self._memory_at["begun"] = L * M + M + 1
+        self._memory = self.DeclareDiscreteState(L * M + M + 2)  # one group, laid out by _memory_at
+        self._r = np.zeros(M)
+
+    def _declare_state(self) -> None:
+        """The controller's state, in named groups: the command (J) and its stamp; the
+        counts (neighbours, void searches, skipped ticks); the start posture (J) and whether it
+        is kept; the press phase."""
+        J = self._J
+        self._command = self.DeclareDiscreteState(J)
+        self._stamp = self.DeclareDiscreteState(1)
+        self._counts = self.DeclareDiscreteState(3)
+        self._start_posture = self.DeclareDiscreteState(J)
+        self._posture_kept = self.DeclareDiscreteState(1)
+        self._phase = self.DeclareDiscreteState(1)
+
+    def _declare_learning(self, dataset, learning: LearningSettings, velocity_range, held, seed) -> None:
+        learning.validate("learning.")
+        if velocity_range is None:
+            raise ConfigError("velocity_range: expected (vmin, vmax) in rad/s for learning while playing")
+        if self.core.by_posture:
+            raise ConfigError("learning.enabled: learning while playing searches by the wanted change, not the posture")
+        names = list(self.core.rows)
+        touch = self._references[names.index("touch")] if "touch" in names else None
+        self._learning = _Learner(
+            self.core, learning, velocity_range, held, seed, dataset.duration, self._period, touch
+        )
+        self._learned = self.DeclareDiscreteState(self._learning.size)
+
+    def _declare_outputs(self) -> None:
+        self.DeclareStateOutputPort("velocity", self._command)
+        self.DeclareStateOutputPort("command_timestamp", self._stamp)
+        counts = {self.discrete_state_ticket(self._counts)}
+        for name, i in (("num_neighbours", 0), ("void_searches", 1), ("skipped_ticks", 2)):
+            self.DeclareVectorOutputPort(name, 1, self._count(i), prerequisites_of_calc=counts)
+        learned = {self.discrete_state_ticket(self._learned)} if self._learning is not None else {self.nothing_ticket()}
         for name in ("learned_columns", "learning_ticks"):
-            self.DeclareVectorOutputPort(name, 1, self._learning_output(name), prerequisites_of_calc=ticket)
-        phase = self._slice_output(2 * J + 5, 2 * J + 6)
-        self.DeclareVectorOutputPort("press_phase", 1, phase, prerequisites_of_calc=ticket)
+            self.DeclareVectorOutputPort(name, 1, self._learning_output(name), prerequisites_of_calc=learned)
+        self.DeclareStateOutputPort("press_phase", self._phase)
 
     @property
     def period(self) -> float:
@@ -192,9 +215,9 @@ class RangeSearchImitationController(LeafSystem):
 
         return calc
 
-    def _slice_output(self, a: int, b: int):
+    def _count(self, i: int):
         def calc(context, output):
-            output.SetFromVector(context.get_discrete_state(self._state).value()[a:b])
+            output.SetAtIndex(0, context.get_discrete_state(self._counts).GetAtIndex(i))
 
         return calc
 
@@ -222,76 +245,79 @@ class RangeSearchImitationController(LeafSystem):
 
     def update(self, context, discrete_state) -> None:
         """One control tick (the periodic update it declares)."""
-        x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
-        J = self._J
+        command = discrete_state.get_mutable_vector(self._command).get_mutable_value()
+        counts = discrete_state.get_mutable_vector(self._counts).get_mutable_value()
         for port in self._valid:
             if not port.Eval(context)[0] > 0.5:
-                self._lost(discrete_state, x)
+                self._lost(discrete_state, command, counts)
                 return
         if self._hold:
             sensed, reference = self._touch
             if sensed.Eval(context)[0] > 0.5 and reference.Eval(context)[0] > 0.5:
-                x[:J] = 0.0  # the key is down where it should be: hold it
+                command[:] = 0.0  # the key is down where it should be: hold it
                 return
         s = self._proprioception.Eval(context) if self._proprioception is not None else None
         posture_error = None
         if self._posture:
-            if x[2 * J + 4] < 0.5:
-                x[J + 4 : 2 * J + 4] = s
-                x[2 * J + 4] = 1.0
-            posture_error = x[J + 4 : 2 * J + 4] - s
+            start = discrete_state.get_mutable_vector(self._start_posture).get_mutable_value()
+            kept = discrete_state.get_mutable_vector(self._posture_kept).get_mutable_value()
+            if kept[0] < 0.5:
+                start[:] = s
+                kept[0] = 1.0
+            posture_error = start - s
         e = self.wanted_displacement(context)
         if self._phased:
-            e = self._press(context, x, discrete_state.get_mutable_vector(self._press_state).get_mutable_value(), e)
+            e = self._press(context, discrete_state, e)
             if e is None:  # hold still
-                x[:J] = 0.0
+                command[:] = 0.0
                 return
         if self._learning is not None:
             learned = discrete_state.get_mutable_vector(self._learned).get_mutable_value()
             probe = self._learning.probe_command(context, learned, self._sensed_rows(context))
             if probe is not None:  # probing: the probe's stroke, not the search's command
-                x[:J] = probe
+                command[:] = probe
                 return
             result = self.core.command(e, posture_error, extra=self._learning.columns(learned))
             self._learning.after_search(context, learned, e, result.void, self._sensed_rows(context))
         else:
             result = self.core.command(e, posture_error, posture=s if self.core.by_posture else None)
-        x[:J] = result.command
-        x[J + 1] = result.neighbours
+        command[:] = result.command
+        counts[0] = result.neighbours
         if result.void:
-            x[J + 2] += 1.0
+            counts[1] += 1.0
 
-    def _lost(self, discrete_state, x) -> None:
+    def _lost(self, discrete_state, command, counts) -> None:
         """A tick whose sense is lost: no command, counted as skipped."""
         if self._learning is not None:  # a probe whose sense is lost stops unrecorded
             self._learning.stop(discrete_state.get_mutable_vector(self._learned).get_mutable_value())
-        J = self._J
-        x[:J] = 0.0
-        x[J + 1] = 0.0
-        x[J + 3] += 1.0
+        command[:] = 0.0
+        counts[0] = 0.0
+        counts[2] += 1.0
 
-    def _press(self, context, x, y, e: np.ndarray) -> np.ndarray | None:
-        """The press phase's next phase (kept in ``x``; the press's own state in ``y``) and the
-        displacement it wants (None: hold still). The references are ``_r`` (read by
+    def _press(self, context, discrete_state, e: np.ndarray) -> np.ndarray | None:
+        """The press phase's next phase (kept in the state's phase) and the displacement it
+        wants (None: hold still). The references are ``_r`` (read by
         :meth:`wanted_displacement`)."""
-        M, L = self.core.M, self._lookback
-        history = y[: L * M].reshape(L, M)
-        if y[-1] < 0.5:  # the first tick: a history of this reference, babbling's direction
+        M, L, at = self.core.M, self._lookback, self._memory_at
+        memory = discrete_state.get_mutable_vector(self._memory).get_mutable_value()
+        history, vector = memory[at["history"]].reshape(L, M), memory[at["direction"]]
+        if memory[at["begun"]] < 0.5:  # the first tick: a history of this reference, babbling's direction
             history[:] = self._r
-            y[L * M : L * M + M] = self.press_direction.vector
-            y[-2] = self.press_direction.per_mm
-            y[-1] = 1.0
+            vector[:] = self.press_direction.vector
+            memory[at["per_mm"]] = self.press_direction.per_mm
+            memory[at["begun"]] = 1.0
         else:
             history[:-1] = history[1:]
             history[-1] = self._r
         settings = self.core.settings.press
-        direction = press.PressDirection(y[L * M : L * M + M], float(y[-2]), 0, 0)
+        direction = press.PressDirection(vector, float(memory[at["per_mm"]]), 0, 0)
         sensed, reference = self._touch
         heard = self._hearing.Eval(context).max() > 0.5
         touching = sensed.Eval(context)[0] > 0.5
         geometry = self._geometry
         split = press.split_displacement(e, direction.vector, geometry, self._wanted)
-        before = int(x[2 * self._J + 5])
+        phase_state = discrete_state.get_mutable_vector(self._phase).get_mutable_value()
+        before = int(phase_state[0])
         phase = press.next_phase(
             before,
             touch_reference=reference.Eval(context)[0] > 0.5,
@@ -305,10 +331,10 @@ class RangeSearchImitationController(LeafSystem):
         if phase == press.DESCEND and before == press.FOLLOW and settings.direction == "teacher":
             # A press begins: the way the teacher came down onto its key.
             direction = press.teacher_direction(history, geometry, self.press_direction)
-            y[L * M : L * M + M] = direction.vector
-            y[-2] = direction.per_mm
+            vector[:] = direction.vector
+            memory[at["per_mm"]] = direction.per_mm
             split = None  # along the new direction
-        x[2 * self._J + 5] = phase
+        phase_state[0] = phase
         moves = press.wanted_displacement(
             phase,
             e,
@@ -323,8 +349,7 @@ class RangeSearchImitationController(LeafSystem):
         return self._wanted if moves else None
 
     def _send(self, context, discrete_state) -> None:
-        x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
-        x[self._J] = context.get_time()
+        discrete_state.get_mutable_vector(self._stamp).SetAtIndex(0, context.get_time())
 
 
 class _Learner:
