@@ -28,8 +28,8 @@ class NearestColumns:
 
     ``queries`` counts the kd-tree's queries, ``calls`` every answer (their ratio is what
     the skin saves) and ``changes`` the answers that differed from the one before (what is
-    made from the neighbours, such as a local map, need be made again only then). The returned array is the object's own buffer: copy it to keep it past
-    the next call.
+    made from the neighbours, such as a local map, need be made again only then). The
+    returned array is the object's own buffer: copy it to keep it past the next call.
     """
 
     def __init__(self, points: np.ndarray, k: int, candidates: int = CANDIDATES_PER_NEIGHBOUR):

@@ -204,7 +204,9 @@ def next_phase(
     return LIFT
 
 
-def split_displacement(e: np.ndarray, vector: np.ndarray, geometry: PressGeometry, out: np.ndarray) -> tuple[float, float]:
+def split_displacement(
+    e: np.ndarray, vector: np.ndarray, geometry: PressGeometry, out: np.ndarray
+) -> tuple[float, float]:
     """e = reference - state split along the press direction ``vector`` and across it: how
     much deeper the reference is along it (its units), the size of the image part across it
     (px); the across part written into ``out`` (with the held joints' rows)."""

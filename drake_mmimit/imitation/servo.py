@@ -251,7 +251,7 @@ class LearnedServo:
         """The joint velocities (rad/s, into ``out``) for the next period at posture ``q`` (J,
         normalised) with the fingertip at ``s`` and its reference ``r`` (image point and depth,
         normalised, 3 each); the phase, kept in ``state`` (updated)."""
-        cfg, T = self.settings, self.period
+        cfg = self.settings
         if state.started[0] < 0.5:
             state.reference[:] = r
             state.posture[:] = q
@@ -267,10 +267,8 @@ class LearnedServo:
             far_off=lateral_px > cfg.lateral_tolerance_px,
         )
         state.phase[0] = phase
-        target, V = self.target, self.V
-        contact = touching or heard
         if phase == HOLD:  # the key heard where it is wanted: still (the arm's servo holds it down)
-            if before != HOLD and cfg.learn_offset:
+            if before != HOLD and self.settings.learn_offset:
                 # Where its own fingertip sounds a key against where the teacher's did: its
                 # marker is not the teacher's, nor is its finger held alike (a running mean).
                 n = state.offset[1] + 1.0
@@ -279,33 +277,49 @@ class LearnedServo:
             out[:] = 0.0
             state.reference[:] = r
             return phase
+        self._fingertip_velocity(state, s, r, phase, before, lateral_px, touching, heard)
+        self._joint_velocity(state, q, out)
+        return phase
+
+    def _aim(self, state: ServoState, s, r, phase: int, before: int, lateral_px: float, touching, heard) -> None:
+        """Where the fingertip should be (``target``) following or pressing: the teacher's
+        fingertip, at its depth (following) or deeper (pressing: on towards the stop while
+        the key does not sound)."""
+        cfg, target = self.settings, self.target
+        target[:] = r
+        if phase == FOLLOW:
+            target[2] += state.offset[0]
+            if lateral_px > cfg.lateral_tolerance_px:  # moving across: higher, clear of the keys passed
+                target[2] -= cfg.hover_mm * self.per_mm
+            if heard:  # a note sounding early on its own key: no deeper (struck twice when lifted)
+                target[2] = min(target[2], s[2])
+            return
+        aim = r[2] + state.offset[0] + cfg.press_mm * self.per_mm
+        if before != PRESS:
+            state.aim[0] = aim
+        state.aim[0] = max(state.aim[0], aim)
+        if touching or s[2] >= state.aim[0] - 0.5 * self.per_mm:  # on the key or at its aim, unheard
+            deepest = r[2] + state.offset[0] + (cfg.press_mm + cfg.overshoot_mm) * self.per_mm
+            state.aim[0] = min(state.aim[0] + cfg.onward_mm_s * self.per_mm * self.period, deepest)
+        target[2] = state.aim[0]
+        if touching or heard:  # on a key: no sliding across it
+            target[0], target[1] = s[0], s[1]
+        elif lateral_px > cfg.lateral_tolerance_px:  # not over its key yet: no deeper
+            target[2] = min(target[2], s[2])
+
+    def _fingertip_velocity(self, state: ServoState, s, r, phase, before, lateral_px, touching, heard) -> None:
+        """The fingertip's wanted velocity ``V`` (normalised per second): straight up in a
+        lift; else the gain on the error to its aim plus the reference's own motion fed
+        forward; bounded across the image and in depth."""
+        cfg, T, V = self.settings, self.period, self.V
+        contact = touching or heard
         if phase == LIFT:
             # Straight up off the key at the teacher's pace, no sliding across it.
             V[0] = V[1] = 0.0
             V[2] = -self.depth_mm_s * self.per_mm
         else:
-            target[:] = r
-            if phase == FOLLOW:
-                target[2] += state.offset[0]
-                if lateral_px > cfg.lateral_tolerance_px:  # moving across: higher, clear of the keys passed
-                    target[2] -= cfg.hover_mm * self.per_mm
-                if heard:  # a note sounding early on its own key: no deeper (struck twice when lifted)
-                    target[2] = min(target[2], s[2])
-            else:  # PRESS: the teacher's depth, deeper; on towards the stop while it does not sound
-                aim = r[2] + state.offset[0] + cfg.press_mm * self.per_mm
-                if before != PRESS:
-                    state.aim[0] = aim
-                state.aim[0] = max(state.aim[0], aim)
-                if touching or s[2] >= state.aim[0] - 0.5 * self.per_mm:  # on the key or at its aim, unheard
-                    deepest = r[2] + state.offset[0] + (cfg.press_mm + cfg.overshoot_mm) * self.per_mm
-                    state.aim[0] = min(state.aim[0] + cfg.onward_mm_s * self.per_mm * T, deepest)
-                target[2] = state.aim[0]
-                if contact:  # on a key: no sliding across it
-                    target[0], target[1] = s[0], s[1]
-                elif lateral_px > cfg.lateral_tolerance_px:  # not over its key yet: no deeper
-                    target[2] = min(target[2], s[2])
-        if phase in (FOLLOW, PRESS):
-            np.subtract(target, s, out=V)
+            self._aim(state, s, r, phase, before, lateral_px, touching, heard)
+            np.subtract(self.target, s, out=V)
             V *= self.gain_per_s
             if cfg.feedforward:
                 ff = self._ff
@@ -332,8 +346,13 @@ class LearnedServo:
         depth_mm_s = abs(V[2]) * self.units[2]
         if depth_mm_s > self.depth_mm_s:
             V[2] *= self.depth_mm_s / depth_mm_s
-        # The joints: the learned map's damped inverse on the free joints, the posture pulled in
-        # its null space; the held joints still.
+
+    def _joint_velocity(self, state: ServoState, q: np.ndarray, out: np.ndarray) -> None:
+        """The joints (rad/s, into ``out``) that make ``V``: the learned map's damped inverse on
+        the free joints, the posture pulled in its null space, the held joints still; the joint
+        limits kept (the normalised posture within its margin one period from now) and the
+        arm's velocity limit (the whole command scaled: its direction kept)."""
+        T = self.period
         self._fit(q)
         self.neighbours = self.k
         v = self.v
@@ -342,14 +361,12 @@ class LearnedServo:
         np.take(state.posture, self.free, out=self._posture)
         np.take(q, self.free, out=self._q)
         np.subtract(self._posture, self._q, out=pull)
-        np.multiply(cfg.posture_gain, pull, out=pull)
+        np.multiply(self.settings.posture_gain, pull, out=pull)
         np.multiply(pull, self._span, out=pull)
-        np.matmul(self._Mf_pinv, V, out=self._vf)
+        np.matmul(self._Mf_pinv, self.V, out=self._vf)
         np.matmul(self._null, pull, out=self._vn)
         np.add(self._vf, self._vn, out=self._vf)
         v[self.free] = self._vf
-        # The joint limits kept (normalised posture within its margin one period from now) and
-        # the arm's velocity limit (the whole command scaled: its direction kept).
         lo, hi = self._lo, self._hi
         np.subtract(LIMIT_MARGIN, q, out=lo)
         np.multiply(lo, self.span, out=lo)
@@ -364,7 +381,6 @@ class LearnedServo:
         if fastest > self.max_joint_speed:
             v *= self.max_joint_speed / fastest
         out[:] = v
-        return phase
 
     def press_lead_s(self) -> float:
         """How much earlier than the other references the touch reference's rises are read
