@@ -8,6 +8,7 @@ README's own snippet makes them)."""
 
 import contextlib
 import copy
+import functools
 import inspect
 import io
 import json
@@ -58,6 +59,12 @@ def by_hand() -> dict:
     with contextlib.redirect_stdout(io.StringIO()) as printed:
         namespace = _run(code)
     return {**namespace, "printed": printed.getvalue()}
+
+
+def _imitation(builder, station, senses, scenario, learned, **kwargs):
+    """AddPianoImitation of ``learned``'s dataset and demonstration (a fixture's dict)."""
+    wired = {"builder": builder, "station": station, "senses": senses, "scenario": scenario}
+    return dm.AddPianoImitation(**wired, dataset=learned["dataset"], demonstration=learned["demonstration"], **kwargs)
 
 
 def test_the_readme_diagram_wired_by_hand_plays_its_note(by_hand):
@@ -242,14 +249,8 @@ def test_one_s_own_reference_source_stands_in_for_the_demonstration_s(by_hand):
     station = builder.AddNamedSystem("station", dm.MakeStation(scenario))
     senses = dm.AddSenses(builder=builder, station=station, scenario=scenario)
     with pytest.raises(ConfigError, match=wrong):
-        dm.AddPianoImitation(
-            builder=builder,
-            station=station,
-            senses=senses,
-            scenario=scenario,
-            dataset=by_hand["dataset"],
-            demonstration=by_hand["demonstration"],
-            references={"fingertip": senses.modality_ports()["touch"]},
+        _imitation(
+            builder, station, senses, scenario, by_hand, references={"fingertip": senses.modality_ports()["touch"]}
         )
 
 
@@ -396,6 +397,9 @@ def test_senses_or_a_station_of_another_builder_are_refused_in_one_line_before_a
     before = len(builder.GetSystems())
     theirs, their_station = wiring["senses"], wiring["station"]
     segment = dm.babbling_segment(scenario, 6)
+    imitation = functools.partial(
+        dm.AddPianoImitation, builder=builder, scenario=scenario, dataset=dataset, demonstration=demonstration
+    )
     attempts = [
         (
             r"^station: 'station' is not in this builder",
@@ -403,25 +407,11 @@ def test_senses_or_a_station_of_another_builder_are_refused_in_one_line_before_a
         ),
         (
             r"^senses.hand_tracker: 'hand_tracker' is not in this builder",
-            lambda: dm.AddPianoImitation(
-                builder=builder,
-                station=station,
-                senses=theirs,
-                scenario=scenario,
-                dataset=dataset,
-                demonstration=demonstration,
-            ),
+            lambda: imitation(station=station, senses=theirs),
         ),
         (
             r"^station: 'station' is not in this builder \(",
-            lambda: dm.AddPianoImitation(
-                builder=builder,
-                station=their_station,
-                senses=senses,
-                scenario=scenario,
-                dataset=dataset,
-                demonstration=demonstration,
-            ),
+            lambda: imitation(station=their_station, senses=senses),
         ),
         (
             r"^senses.hand_tracker: 'hand_tracker' is not in this builder",
@@ -489,14 +479,7 @@ def test_a_station_of_another_trial_camera_or_keyboard_than_the_imitation_s_is_r
         with pytest.raises(
             ConfigError, match=rf"^station: built from a scenario with {re.escape(message)} \(build"
         ) as e:
-            dm.AddPianoImitation(
-                builder=builder,
-                station=station,
-                senses=senses,
-                scenario=imitating,
-                dataset=wiring["dataset"],
-                demonstration=wiring["demonstration"],
-            )
+            _imitation(builder, station, senses, imitating, wiring)
         _one_line(e)
         assert len(builder.GetSystems()) == before
 

@@ -80,19 +80,7 @@ def test_tracked_hand_follows_the_projected_hand_while_babbling():
 @pytest.mark.slow
 def test_a_fingertip_press_lights_that_fingertip_and_touch_follows_within_200ms():
     scenario = Scenario().noiseless()  # no blinking: which taxels the contact lights
-    builder = DiagramBuilder()
-    station = add_station(builder, scenario)
-    senses = AddSenses(builder=builder, station=station, scenario=scenario)
-    q0, command = press_plan(scenario, "E4")
-    builder.AddSystem(command)
-    builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity"))
-    period = scenario.senses.skin.period
-    taxels = _log(builder, senses.tactile_skin.GetOutputPort("taxels"), 60, period)
-    touch = _log(builder, senses.tactile_binarizer.GetOutputPort("touch"), 1, period)
-    simulator = Simulator(builder.Build())
-    set_arm_start(simulator, station, q0)
-    simulator.AdvanceTo(1.2)
-    context = simulator.get_context()
+    context, taxels, touch = _press_e4(scenario, with_touch=True)
     tx_log = taxels.FindLog(context)
     p = tx_log.data().T
     t = tx_log.sample_times()
@@ -216,18 +204,27 @@ def test_taxels_are_drawn_on_the_hand_in_meshcat():
     assert meshcat.HasPath("/taxels/000/on") and meshcat.HasPath("/taxels/059/off")
 
 
-def _taxels_during_a_press(scenario):
+def _press_e4(scenario, with_touch: bool = False):
+    """1.2 s of the scripted E4 press through the senses: the context after it, the taxels'
+    log and (``with_touch``) the binarised touch's."""
     builder = DiagramBuilder()
     station = add_station(builder, scenario)
     senses = AddSenses(builder=builder, station=station, scenario=scenario)
     q0, command = press_plan(scenario, "E4")
     builder.AddSystem(command)
     builder.Connect(command.get_output_port(), station.GetInputPort("icub.velocity"))
-    taxels = _log(builder, senses.tactile_skin.GetOutputPort("taxels"), 60, scenario.senses.skin.period)
+    period = scenario.senses.skin.period
+    taxels = _log(builder, senses.tactile_skin.GetOutputPort("taxels"), 60, period)
+    touch = _log(builder, senses.tactile_binarizer.GetOutputPort("touch"), 1, period) if with_touch else None
     simulator = Simulator(builder.Build())
     set_arm_start(simulator, station, q0)
     simulator.AdvanceTo(1.2)
-    return taxels.FindLog(simulator.get_context()).data().T
+    return simulator.get_context(), taxels, touch
+
+
+def _taxels_during_a_press(scenario):
+    context, taxels, _ = _press_e4(scenario)
+    return taxels.FindLog(context).data().T
 
 
 @pytest.mark.slow
