@@ -433,12 +433,12 @@ def _press_s(teacher: TeacherPiece, demonstration: Demonstration) -> float:
 
 def press_at_tempo(settings: ImitationConfig, demonstration: Demonstration) -> ImitationConfig:
     """The learned press at a tempo: its approach, descent and lift at the teacher's own
-    pace (its finger's stroke in its press time, :func:`teacher_piece`: 123 mm/s at 60 beats a
+    pace (its finger's stroke in its press time, :func:`teacher_piece`: 130 mm/s at 60 beats a
     minute, at most the press's bound of 200), not the slow task's 40, 15 and 25 mm/s, which
     press too late at a tempo (docs/decisions.md); a copy of ``settings``. What
     :func:`AddImitation` plays the range search's press at for a demonstration at a tempo."""
     d = teacher_piece(demonstration)
-    pace_mm_s = 1000.0 * (d.tempo_clearance_m + d.press_depth_m) / _press_s(d, demonstration)
+    pace_mm_s = 1000.0 * (d.tempo_clearance_m + d.tempo_press_depth_m) / _press_s(d, demonstration)
     out = copy.deepcopy(settings)
     press = out.search.press
     press.approach_mm_s = max(press.approach_mm_s, min(pace_mm_s, 200.0))
@@ -464,7 +464,7 @@ def baseline_heights(demonstration: Demonstration, period: float) -> dict[str, f
     d = teacher_piece(demonstration)
     return {
         "clearance_m": d.tempo_clearance_m,
-        "max_descent_m_s": (d.tempo_clearance_m + d.press_depth_m) / _press_s(d, demonstration),
+        "max_descent_m_s": (d.tempo_clearance_m + d.tempo_press_depth_m) / _press_s(d, demonstration),
         "max_speed_m_s": min(2.0, max(MAX_PAD_SPEED_M_S, *teacher_speeds(d).values())),
         "gain_per_s": min(TEMPO_GAIN_PER_S, 1.0 / period),
         "press_depth_m": TEMPO_PRESS_DEPTH_M,
