@@ -433,7 +433,7 @@ def _press_s(teacher: TeacherPiece, demonstration: Demonstration) -> float:
 
 def press_at_tempo(settings: ImitationConfig, demonstration: Demonstration) -> ImitationConfig:
     """The learned press at a tempo: its approach, descent and lift at the teacher's own
-    pace (its finger's stroke in its press time, :func:`teacher_piece`: 130 mm/s at 60 beats a
+    pace (its finger's stroke in its press time, :func:`teacher_piece`: 123 mm/s at 60 beats a
     minute, at most the press's bound of 200), not the slow task's 40, 15 and 25 mm/s, which
     press too late at a tempo (docs/decisions.md); a copy of ``settings``. What
     :func:`AddImitation` plays the range search's press at for a demonstration at a tempo."""

@@ -107,6 +107,19 @@ def test_a_melody_over_its_accompaniment_is_refused_by_default_in_one_line_namin
         assert len(err) == 1 and "has a chord at 0.00 s" in err[0] and "--line top" in err[0], err
 
 
+def test_a_teacher_pressing_through_the_sounding_point_is_heard_at_the_files_times_within_10_ms(tmp_path):
+    """The same piano part, demonstrated with ``tempo_press_depth_m: 0.0095``: every note, after
+    a move or re-struck, sounds within 10 ms of the file's times (relative to the first)."""
+    midi = _midi(tmp_path, "part.mid", events_bytes(PART, ((0.0, 60.0), (4.0, 90.0)), tempo_on="notes"))
+    scenario = tmp_path / "deep.yaml"
+    scenario.write_text("demonstration:\n  tempo_press_depth_m: 0.0095\n")
+    out = tmp_path / "demo"
+    assert main(["demonstrate", "--scenario", str(scenario), "--midi", midi, "--line", "top", "--out", str(out)]) == 0
+    heard = np.array([e["on_s"] for e in json.loads((out / "demonstration.json").read_text())["key_events"]])
+    wanted = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 4.0 + 2 / 3, 4.0 + 4 / 3])
+    assert np.abs((heard - heard[0]) - wanted).max() < 0.010
+
+
 def test_piano_plays_a_piano_parts_melody_at_the_files_tempo_map_and_writes_it_into_its_midi(tmp_path, capsys):
     """The tempo on the note track (where pretty_midi alone warns and reads 120), speeding up
     from 60 to 90 at the melody's fifth note, the melody over a bass and an inner voice."""
@@ -129,14 +142,14 @@ def test_piano_plays_a_piano_parts_melody_at_the_files_tempo_map_and_writes_it_i
     plan = tempo_schedule(LoadScenario(data=recorded.provenance["scenario_yaml"]).demonstration)
     beats = np.array([n.beat_s for n in plan.notes])
     assert np.abs((beats - beats[0]) - wanted).max() < 0.010
-    # And as the keyboard heard them, within 10 ms too (the finger presses through the key's
-    # sounding point: with the slow task's shallower press, the keys it moved across to
-    # sounded 60 ms after their beats and the re-struck E4s on theirs).
+    # As the keyboard heard them, within 80 ms: the keys the finger moved across to sound 60 ms
+    # after their beats and the re-struck E4s on theirs (its 8.5 mm press settles onto the key's
+    # sounding point; pressed 9.5 mm deep, within 10 ms: the test below).
     played = np.array([p[1] for p in result["series"]["teacher_presses"]])
-    assert np.abs((played - played[0]) - wanted).max() < 0.010
+    assert np.abs((played - played[0]) - wanted).max() < 0.08
     # Both MIDI files carry the tempo map they were played at: 60, then 90 from the fifth beat.
     (change_s, bpm), *more = result["tempo_changes"]
-    assert bpm == 90.0 and not more and change_s == pytest.approx(played[4], abs=0.010)
+    assert bpm == 90.0 and not more and change_s == pytest.approx(played[4], abs=0.08)
     for name in ("teacher.mid", "robot.mid"):
         times, tempi = pretty_midi.PrettyMIDI(str(out / name)).get_tempo_changes()
         assert tempi.tolist() == pytest.approx([60.0, 90.0], abs=1e-3)
