@@ -38,6 +38,7 @@ from drake_mmimit.pipelines.demonstrate import run_demonstration, write_demonstr
 from drake_mmimit.pipelines.explore import run_exploration, write_exploration
 from drake_mmimit.pipelines.imitate import imitate
 from drake_mmimit.pipelines.imitation_files import write_imitation
+from drake_mmimit.pipelines.imitation_result import report_lines
 from drake_mmimit.pipelines.piano import needs_babbling, piano
 from drake_mmimit.pipelines.scene import run_scene
 from drake_mmimit.plumbing import package_version
@@ -174,64 +175,12 @@ def _apply_imitation_options(scenario: Scenario, args) -> None:
         scenario.imitation.learning.enabled = args.learn == "on"
 
 
-def _print_presses(summary: dict) -> None:
-    forces = summary["press_forces"]
-    pressed = ", ".join(
-        f"{n['key']}@{n['on_s']:.1f}s by {(n['presser'] or '?').split('::')[-1]} {n['peak_force_n']:.1f} N"
-        for n in forces["notes"]
-    )
-    other = forces["largest_other_presser"]
-    print(
-        f"who pressed what: {pressed or '(nothing)'}; peak press {forces['peak_press_force_n']:.1f} N; "
-        f"largest force on the keyboard from anything but the playing fingertip: "
-        f"{forces['largest_other_force_n']:.1f} N" + (f" ({other.split('::')[-1]})" if other else "")
-    )
-
-
 def _print_imitation(summary: dict) -> None:
-    # The strict verdict first: the right key at the right moment, nothing else.
-    print(summary["verdict"])
-    _print_presses(summary)
-    print(f"notes demonstrated: {' '.join(summary['notes_demonstrated'])}")
-    print(f"notes played:       {' '.join(summary['notes_played']) or '(none)'}")
-    print(
-        f"lenient, beside it: the paper's success (demonstrated notes in order, others allowed) "
-        f"{summary['success']}; clean success (nothing else, repeats merged) {summary['clean_success']}; "
-        f"wrong notes: {' '.join(summary['wrong_notes']) or '(none)'}"
-    )
-    errors = ", ".join(f"{m} {v:.3f}" for m, v in summary["errors_normalised"].items())
-    px = summary["vision_error_px"]
-    print(
-        f"mean |executed - reference| (normalised): {errors}; "
-        f"{'fingertip' if 'fingertip' in summary['errors_normalised'] else 'hand'} error {px['mean']:.1f} px mean, "
-        f"{px['median']:.1f} px median"
-    )
-    if summary.get("fingertip_seen_percent") is not None:
-        print(
-            f"the robot's fingertip marker was seen on {summary['fingertip_seen_percent']:.0f}% of control ticks "
-            "(carried with the hand's tracked motion on the others)"
-        )
-    held = ", ".join(
-        f"{n} {d:.1f} deg"
-        for n, d in zip(summary["constrained_joints"], summary["constrained_max_deviation_deg"], strict=True)
-    )
-    print(
-        f"held joint(s) max deviation: {held or '(none)'}; void searches {summary['void_searches']} of "
-        f"{summary['control_ticks']} ticks; neighbours per tick median {summary['neighbours_per_tick']['median']:g}"
-    )
-    learning = summary["learning_while_playing"]
-    if learning["mode"] == "on":
-        print(
-            f"learning while playing: {learning['columns_added']} columns added to S and A, "
-            f"{learning['seconds_probing']:.1f} s probing"
-        )
-    if summary["touch_error_percent"]:
-        inferred = "inferred" in summary["touch_error_percent"]
-        print(
-            "ticks with touch error != 0: "
-            + ", ".join(f"{k} {v:.1f}%" for k, v in summary["touch_error_percent"].items())
-            + (" (paper III-C, one note with the skin dead: executed 14.8%, inferred 4%)" if inferred else "")
-        )
+    """The strict verdict first (the right key at the right moment, nothing else), then the
+    rest of the run's figures (:func:`~drake_mmimit.pipelines.imitation_result.report_lines`)
+    and the files it wrote."""
+    for line in report_lines(summary):
+        print(line)
     _print_files(summary)
 
 

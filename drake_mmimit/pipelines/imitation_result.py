@@ -220,3 +220,67 @@ class ImitationResult:
             "wall_seconds": self.wall_seconds,
             "run": self.run,
         }
+
+
+def presses_line(summary: dict) -> str:
+    """Who pressed which key and how hard, and the largest force from anything else."""
+    forces = summary["press_forces"]
+    pressed = ", ".join(
+        f"{n['key']}@{n['on_s']:.1f}s by {(n['presser'] or '?').split('::')[-1]} {n['peak_force_n']:.1f} N"
+        for n in forces["notes"]
+    )
+    other = forces["largest_other_presser"]
+    return (
+        f"who pressed what: {pressed or '(nothing)'}; peak press {forces['peak_press_force_n']:.1f} N; "
+        f"largest force on the keyboard from anything but the playing fingertip: "
+        f"{forces['largest_other_force_n']:.1f} N" + (f" ({other.split('::')[-1]})" if other else "")
+    )
+
+
+def report_lines(summary: dict) -> list[str]:
+    """What a run of the imitation measured, a line each, as the CLI prints it (from
+    :meth:`ImitationResult.summary`): the strict verdict first (the right key at the right
+    moment, nothing else), who pressed what, the notes, the lenient success beside the strict
+    one, the errors, the held joints, learning while playing and touch's errors."""
+    lines = [summary["verdict"], presses_line(summary)]
+    lines.append(f"notes demonstrated: {' '.join(summary['notes_demonstrated'])}")
+    lines.append(f"notes played:       {' '.join(summary['notes_played']) or '(none)'}")
+    lines.append(
+        f"lenient, beside it: the paper's success (demonstrated notes in order, others allowed) "
+        f"{summary['success']}; clean success (nothing else, repeats merged) {summary['clean_success']}; "
+        f"wrong notes: {' '.join(summary['wrong_notes']) or '(none)'}"
+    )
+    errors = ", ".join(f"{m} {v:.3f}" for m, v in summary["errors_normalised"].items())
+    px = summary["vision_error_px"]
+    lines.append(
+        f"mean |executed - reference| (normalised): {errors}; "
+        f"{'fingertip' if 'fingertip' in summary['errors_normalised'] else 'hand'} error {px['mean']:.1f} px mean, "
+        f"{px['median']:.1f} px median"
+    )
+    if summary.get("fingertip_seen_percent") is not None:
+        lines.append(
+            f"the robot's fingertip marker was seen on {summary['fingertip_seen_percent']:.0f}% of control ticks "
+            "(carried with the hand's tracked motion on the others)"
+        )
+    held = ", ".join(
+        f"{n} {d:.1f} deg"
+        for n, d in zip(summary["constrained_joints"], summary["constrained_max_deviation_deg"], strict=True)
+    )
+    lines.append(
+        f"held joint(s) max deviation: {held or '(none)'}; void searches {summary['void_searches']} of "
+        f"{summary['control_ticks']} ticks; neighbours per tick median {summary['neighbours_per_tick']['median']:g}"
+    )
+    learning = summary["learning_while_playing"]
+    if learning["mode"] == "on":
+        lines.append(
+            f"learning while playing: {learning['columns_added']} columns added to S and A, "
+            f"{learning['seconds_probing']:.1f} s probing"
+        )
+    if summary["touch_error_percent"]:
+        inferred = "inferred" in summary["touch_error_percent"]
+        lines.append(
+            "ticks with touch error != 0: "
+            + ", ".join(f"{k} {v:.1f}%" for k, v in summary["touch_error_percent"].items())
+            + (" (paper III-C, one note with the skin dead: executed 14.8%, inferred 4%)" if inferred else "")
+        )
+    return lines
