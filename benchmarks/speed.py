@@ -146,14 +146,19 @@ def synthetic_dataset(n: int, seed: int = 0) -> SensorimotorDataset:
 
 
 class BruteForce(RangeSearchImitation):
-    """The same core with its kd-tree replaced by a scan of every column."""
+    """The same core with its kd-tree (and the neighbour list kept between ticks) replaced by
+    a scan of every column; its local map kept while the scan's answer stays the same."""
 
     def __init__(self, dataset, rows, settings, scale):
         super().__init__(dataset, rows, settings, scale)
         if self.by_posture:  # the start postures the tree was built on, as a plain array
             self._starts = self._nearest.points
+        self._answers, self._last = 0, None
 
-    def neighbours(self, e, posture=None):
+    def _changes(self) -> int:
+        return self._answers
+
+    def _neighbour_indices(self, e, posture=None):
         near = self.settings.neighbours
         if self.by_posture:
             d = np.linalg.norm(self._starts - np.asarray(posture)[None, :], axis=1)
@@ -161,8 +166,12 @@ class BruteForce(RangeSearchImitation):
             d = np.linalg.norm(self._SW - (self._w * e)[:, None], axis=0)
         if near.k_nearest > 0:
             k = min(int(near.k_nearest), self.N)
-            return np.sort(np.argpartition(d, k - 1)[:k])
-        return np.flatnonzero(d <= near.radius)
+            idx = np.sort(np.argpartition(d, k - 1)[:k])
+        else:
+            idx = np.flatnonzero(d <= near.radius)
+        if self._last is None or not np.array_equal(idx, self._last):
+            self._answers, self._last = self._answers + 1, idx
+        return idx
 
 
 def _controller_with_inputs(controller, e_rng):
@@ -229,6 +238,7 @@ class PosturePath:
         self.q += POSTURE_STEP * self._u
         low, high = self.q < 0.2, self.q > 0.8
         self.q[low], self.q[high] = 0.4 - self.q[low], 1.6 - self.q[high]
+        np.clip(self.q, 0.2, 0.8, out=self.q)  # a start far outside: at the range's edge
         self._u[low | high] *= -1.0
         self._port.FixValue(self._context, self.q)
 
@@ -306,7 +316,13 @@ def bench_controller(Ns=(50, 1_000, 100_000, 1_000_000)) -> list[dict]:
             brute = time_update(controller, context, controller.update, repeats, PosturePath(controller, context))
             controller.core = kd_core
             posture = controller.GetInputPort("proprioception").Eval(context)
-            neighbours = len(kd_core.neighbours(controller.wanted_displacement(context), posture))
+            e = controller.wanted_displacement(context)
+            # Timed the same work: the two cores command the same at the path's last posture.
+            near = posture if kd_core.by_posture else None
+            ours, scanned = kd_core.command(e, posture=near).command, brute_core.command(e, posture=near).command
+            if not np.allclose(ours, scanned, rtol=1e-9, atol=1e-12):
+                raise RuntimeError(f"{variant} at N = {n}: the kd-tree's command {ours} is not the scan's {scanned}")
+            neighbours = len(kd_core.neighbours(e, posture))
             rows.append(
                 {
                     "variant": variant,

@@ -28,9 +28,11 @@ The public API, what ``drake-mmimit piano`` is built from and a Drake user compo
   :func:`babbling_segment`, :func:`ReadExplorationRun`, :func:`join_babbling_segments`, :func:`explore`,
   :class:`SensorimotorDataset`;
 - the demonstration (III): :func:`AddDemonstration`, :func:`ReadDemonstrationRun`,
-  :func:`demonstrate`, :class:`Demonstration`, :func:`teacher_scenario`;
+  :func:`demonstrate`, :class:`Demonstration` (with the :class:`TeacherPiece` it records),
+  :func:`teacher_scenario`;
 - imitation (II-B, II-C): :func:`AddImitation` (any robot), :func:`AddPianoImitation`,
-  :func:`ReadImitationResult`, :func:`imitate`, :func:`write_imitation`, :func:`imitation_scenario`,
+  :func:`ReadImitationResult`, :func:`imitate`, :func:`piano` (the whole job), :func:`write_imitation`,
+  :func:`imitation_scenario`,
   :func:`start_proprioception`, :func:`imitation_lookahead`, :class:`ImitationResult`, :class:`Variant`;
 - the score (III-A): :func:`strict_score`, :func:`lenient_success`, :func:`clean_success`;
 - what the Add* functions return: :class:`Senses` (its tracker's ports :data:`TRACKER_OUTPUTS`),
@@ -74,6 +76,7 @@ _EXPORTS = {
     "explore": "drake_mmimit.pipelines.explore",
     "run_exploration": "drake_mmimit.pipelines.explore",
     "Demonstration": "drake_mmimit.imitation.demonstration",
+    "TeacherPiece": "drake_mmimit.teacher",
     "AddDemonstration": "drake_mmimit.pipelines.demonstrate",
     "DemonstrationRecorder": "drake_mmimit.pipelines.demonstrate",
     "ReadDemonstrationRun": "drake_mmimit.pipelines.demonstrate",
@@ -92,6 +95,7 @@ _EXPORTS = {
     "imitation_scenario": "drake_mmimit.pipelines.piano_imitation",
     "start_proprioception": "drake_mmimit.pipelines.piano_imitation",
     "imitate": "drake_mmimit.pipelines.imitate",
+    "piano": "drake_mmimit.pipelines.piano",
     "write_imitation": "drake_mmimit.pipelines.imitation_files",
     "Variant": "drake_mmimit.settings",
     "strict_score": "drake_mmimit.score",

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from drake_mmimit import icub_constants as K
+from drake_mmimit.errors import ConfigError
 from drake_mmimit.layout import key_top_point
 from drake_mmimit.melody import MelodyNote, TimedNote, articulation_s, fastest_tempo, parse_melody, timed_notes
 
@@ -56,8 +57,31 @@ class TeacherPiece:
     rate_from_piece: bool
 
     def __post_init__(self):
+        """Each field as its type (a field that is not: one line naming it), so that a piece
+        read from a file, or given numpy scalars, saves and compares as plain values."""
+        if isinstance(self.keys, str) or not isinstance(self.keys, (list, tuple)):
+            raise ConfigError(f"teacher.keys: expected a list of notes, got {self.keys!r}")
         self.keys = [str(k) for k in self.keys]
-        self.tempo_changes = [[float(b), float(bpm)] for b, bpm in self.tempo_changes]
+        try:
+            self.tempo_changes = [[float(b), float(bpm)] for b, bpm in self.tempo_changes]
+        except (TypeError, ValueError):
+            raise ConfigError(
+                f"teacher.tempo_changes: expected [beat, bpm] pairs, got {self.tempo_changes!r}"
+            ) from None
+        for f in dataclasses.fields(self):
+            if f.name in ("keys", "tempo_changes"):
+                continue
+            kind = {"bool": bool, "int": int}.get(str(f.type), float)
+            value = getattr(self, f.name)
+            if kind is bool and not isinstance(value, (bool, np.bool_)):
+                raise ConfigError(f"teacher.{f.name}: expected true or false, got {value!r}")
+            try:
+                number = kind(value)
+            except (TypeError, ValueError):
+                raise ConfigError(f"teacher.{f.name}: expected a {kind.__name__}, got {value!r}") from None
+            if kind is int and number != value:
+                raise ConfigError(f"teacher.{f.name}: expected a whole number, got {value!r}")
+            setattr(self, f.name, number)
 
     @classmethod
     def names(cls) -> list[str]:

@@ -151,8 +151,10 @@ class RangeSearchImitationController(LeafSystem):
             return
         if "touch" not in rows:
             raise ConfigError("press.mode 'phase': expected touch among the modalities (its reference makes the press)")
+        if int(hearing_size) != hearing_size or hearing_size < 1:
+            raise ConfigError(f"hearing_size: expected a whole number >= 1 (one per key), got {hearing_size!r}")
         self._touch = (self.DeclareVectorInputPort("touch", 1), self.DeclareVectorInputPort("touch_reference", 1))
-        self._hearing = self.DeclareVectorInputPort("hearing", hearing_size)
+        self._hearing = self.DeclareVectorInputPort("hearing", int(hearing_size))
         self._geometry = press.press_geometry(self.core.rows, dataset.normalisation)
         self.press_direction = press.learn_press_direction(
             dataset, self.core.rows, self._geometry, self.core.settings.neighbours.include_return
@@ -256,7 +258,7 @@ class RangeSearchImitationController(LeafSystem):
             if sensed.Eval(context)[0] > 0.5 and reference.Eval(context)[0] > 0.5:
                 command[:] = 0.0  # the key is down where it should be: hold it
                 return
-        s = self._proprioception.Eval(context) if self._proprioception is not None else None
+        s = self._proprioception.Eval(context) if self._posture or self.core.by_posture else None
         posture_error = None
         if self._posture:
             start = discrete_state.get_mutable_vector(self._start_posture).get_mutable_value()

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_mmimit.bounds import MAX_TEMPO_BPM
-from drake_mmimit.errors import DatasetError, InputFileError
+from drake_mmimit.errors import ConfigError, DatasetError, InputFileError
 from drake_mmimit.io import write_atomic
 from drake_mmimit.layout import NOTE_NAMES
 from drake_mmimit.npz import NpzFields, flags, json_mapping, number, numbers, strings, text, whole_number
@@ -330,7 +330,10 @@ class Demonstration:
                 raise DatasetError(
                     f.where + f"teacher_json: expected the fields {TeacherPiece.names()}, got {sorted(played)}"
                 )
-            teacher = TeacherPiece(**played)
+            try:
+                teacher = TeacherPiece(**played)
+            except ConfigError as e:
+                raise DatasetError(f.where + f"teacher_json: {e}") from None
         names = f.read("key_names", strings)
         on, off = f.read("key_on_s", numbers), f.read("key_off_s", numbers)
         if not len(names) == len(on) == len(off):

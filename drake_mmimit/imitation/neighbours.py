@@ -26,7 +26,9 @@ class NearestColumns:
     """The ``k`` nearest of ``points`` ((N, P), one row per column) to a query point, sorted
     by index, answered from the last query's candidates whenever they provably hold it.
 
-    ``queries`` counts the kd-tree's queries, ``calls`` every answer (their ratio is what
+    Where columns lie at exactly the same distance, which of them make the k may depend on
+    the queries before (any of them is a k nearest); the answer is otherwise a function of
+    the query alone. ``queries`` counts the kd-tree's queries, ``calls`` every answer (their ratio is what
     the skin saves) and ``changes`` the answers that differed from the one before (what is
     made from the neighbours, such as a local map, need be made again only then). The
     returned array is the object's own buffer: copy it to keep it past the next call.
@@ -84,9 +86,11 @@ class NearestColumns:
 
     def query(self, q: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The kd-tree's own answer: the distances and indices of the ``k`` nearest of
-        ``q`` ((P,)), nearest first (no candidates kept)."""
+        ``q`` ((P,)), nearest first, at most all N (no candidates kept)."""
+        if int(k) != k or k < 1:
+            raise ConfigError(f"k: expected a whole number >= 1, got {k!r}")
         self._query[0] = q
-        d, i = self._tree.query(self._query, k=int(k))
+        d, i = self._tree.query(self._query, k=min(int(k), self.N))
         return np.atleast_1d(d).reshape(-1), np.atleast_1d(i).reshape(-1).astype(np.intp)
 
     def _from_candidates(self, q: np.ndarray) -> bool:

@@ -27,6 +27,7 @@ nearly every column of the wanted touch change, below it starts to select by vis
 proprioception too (measured in Table I: ``drake-mmimit experiment table1``).
 """
 
+import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -137,7 +138,8 @@ class RangeSearchImitation:
         scale: float = 1.0,
         query_threads: int = QUERY_THREADS,
     ):
-        self.settings = settings or SearchSettings()
+        # Its own copy: what it builds from the settings (the ridge, the tree) is made once.
+        self.settings = copy.deepcopy(settings) if settings is not None else SearchSettings()
         self.settings.validate()
         if not (np.isfinite(scale) and scale > 0):
             raise ConfigError(f"scale: expected a number > 0, got {scale!r}")

@@ -191,7 +191,6 @@ class LearnedServo:
         # At most the whole error closed in one period (a slower loop cannot take a higher gain).
         self.gain_per_s = min(settings.gain_per_s, 1.0 / self.period)
         # Workspace, made once.
-        self._idx = np.full(self.k, -1, dtype=np.intp)
         self._fitted_at = 0  # the neighbour list's changes the map was fitted at (none yet)
         self._M = np.zeros((3, J))
         self._Mf = np.zeros((3, len(self.free)))
@@ -217,7 +216,6 @@ class LearnedServo:
         if self._nearest.changes == self._fitted_at:
             return
         self._fitted_at = self._nearest.changes
-        self._idx[:] = idx
         self.fits += 1
         S, A = self._S[:, idx], self._A[:, idx]
         # S~ = M A~ in least squares with a ridge: M^T = (A~ A~^T + ridge I)^-1 A~ S~^T.

@@ -126,7 +126,9 @@ class LearnedServoController(LeafSystem):
         self._valid = [self.DeclareVectorInputPort(f"{m}_valid", 1) for m in validity]
         self._touch = self.DeclareVectorInputPort("touch", 1)
         self._touch_reference = self.DeclareVectorInputPort("touch_reference", 1)
-        self._hearing = self.DeclareVectorInputPort("hearing", hearing_size)
+        if int(hearing_size) != hearing_size or hearing_size < 1:
+            raise ConfigError(f"hearing_size: expected a whole number >= 1 (one per key), got {hearing_size!r}")
+        self._hearing = self.DeclareVectorInputPort("hearing", int(hearing_size))
         self._command = self.DeclareDiscreteState(J)
         self._stamp = self.DeclareDiscreteState(1)
         self._counts = self.DeclareDiscreteState(3)  # neighbours, void searches, skipped ticks

@@ -88,6 +88,8 @@ class Imitation:
     touch_dead: bool = False
     blind_eye: BlindEye | None = None
     lookahead: Lookahead = Lookahead()
+    #: The settings the controller was built with (at a tempo, the press at the teacher's pace).
+    settings: ImitationConfig | None = None
 
     @property
     def searches(self) -> bool:
@@ -420,10 +422,12 @@ def demonstration_pace(demonstration: Demonstration, dataset: SensorimotorDatase
 def teacher_piece(demonstration: Demonstration) -> TeacherPiece:
     """How the teacher played ``demonstration``: as it recorded it
     (:attr:`~drake_mmimit.imitation.demonstration.Demonstration.teacher`), or, for one that
-    records none (a video's, an older file's), the default teacher's playing at its tempo."""
+    records none (a video's, an older file's), the default teacher's playing of the notes it
+    heard (a beat each, at its tempo: its moves between them set the teacher's speeds)."""
     if demonstration.teacher is not None:
         return demonstration.teacher
-    return TeacherPiece.of(DemonstrationConfig(), tempo_bpm=demonstration.tempo_bpm)
+    keys = list(demonstration.notes) or DemonstrationConfig().keys
+    return TeacherPiece.of(DemonstrationConfig(), keys=keys, tempo_bpm=demonstration.tempo_bpm)
 
 
 def _press_s(teacher: TeacherPiece, demonstration: Demonstration) -> float:
@@ -617,10 +621,10 @@ def AddImitation(
     ports = _Ports(*(dict(p or {}) for p in given), velocity_input, timestamp_input)
     if controller is None and dataset is None:
         raise DatasetError("dataset: the range-search controller needs one (babble first)")
+    names = list(joint_names if joint_names is not None else dataset.joint_names if dataset is not None else [])
+    settings.validate("settings.", joint_names=names)  # as given, before the tuning raises any pace
     if controller is None and settings.search.press.mode == "phase" and demonstration.tempo_bpm > 0:
         settings = press_at_tempo(settings, demonstration)  # the range search's press at the teacher's pace
-    names = list(joint_names if joint_names is not None else dataset.joint_names if dataset is not None else [])
-    settings.validate("settings.", joint_names=names)
     rows, held = imitated_rows(settings, names)
     _check_in_builder(builder, settings, rows, ports)
     _check_ports(lambda system: in_builder(builder, system), dataset, rows, ports, list(keys), velocity_range)
@@ -695,4 +699,5 @@ def _add_imitation(
         touch_dead=settings.dead_skin and "touch" in rows,
         blind_eye=blind,
         lookahead=lookahead,
+        settings=settings,
     )

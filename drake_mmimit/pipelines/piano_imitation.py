@@ -44,6 +44,10 @@ def imitation_scenario(scenario: Scenario, demonstration: Demonstration | None =
     if demonstration is not None and demonstration.teacher not in (None, TeacherPiece.of(scenario.demonstration)):
         scenario = copy.deepcopy(scenario)
         demonstration.teacher.onto(scenario.demonstration)  # the piece the teacher played
+        try:
+            scenario.demonstration.validate()
+        except ConfigError as e:
+            raise DatasetError(f"demonstration.teacher (the piece recorded with it): {e}") from None
     if demonstration is not None and demonstration.tempo_bpm > 0 and scenario.demonstration.rate_from_piece:
         scenario = at_rate(scenario, demonstration.rate_hz)
     im = scenario.imitation
@@ -268,7 +272,8 @@ def AddPianoImitation(
     )
     visual = "fingertip" if "fingertip" in settings.modalities else "vision"
     frames = _add_frame_recorder(builder, station, senses, scenario, visual, prefix) if record_frames else None
-    return PianoImitation(imitation, press_log, station, scenario, dataset, demonstration, settings, frames)
+    ran = imitation.settings if imitation.settings is not None else settings  # as the controller was built
+    return PianoImitation(imitation, press_log, station, scenario, dataset, demonstration, ran, frames)
 
 
 def _add_frame_recorder(

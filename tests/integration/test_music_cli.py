@@ -144,7 +144,7 @@ def test_piano_plays_a_piano_parts_melody_at_the_files_tempo_map_and_writes_it_i
     assert np.abs((beats - beats[0]) - wanted).max() < 0.010
     # As the keyboard heard them, within 80 ms: the keys the finger moved across to sound 60 ms
     # after their beats and the re-struck E4s on theirs (its 8.5 mm press settles onto the key's
-    # sounding point; pressed 9.5 mm deep, within 10 ms: the test below).
+    # sounding point; pressed 9.5 mm deep, within 10 ms: the test above).
     played = np.array([p[1] for p in result["series"]["teacher_presses"]])
     assert np.abs((played - played[0]) - wanted).max() < 0.08
     # Both MIDI files carry the tempo map they were played at: 60, then 90 from the fifth beat.

@@ -76,3 +76,15 @@ def test_imitating_a_recording_with_no_scenario_plays_the_piano_run_bit_for_bit(
     assert dut.run["scenario_yaml"] == piano.run["scenario_yaml"]
     played = Demonstration.load(tmp_path / "p" / "demonstration" / "demonstration.npz")
     assert np.array_equal(played.fingertip, Demonstration.load(recorded["demonstration"]).fingertip)
+
+
+def test_a_recorded_piece_the_scenario_would_refuse_is_refused_in_one_line_before_imitating(recorded):
+    import dataclasses
+
+    from drake_mmimit.errors import DatasetError
+
+    demonstration = Demonstration.load(recorded["demonstration"])
+    bad = dataclasses.replace(demonstration.teacher, keys=["C4", "H9"])
+    with pytest.raises(DatasetError, match=r"^demonstration.teacher \(the piece recorded with it\): .*'H9'") as e:
+        imitation_scenario(Scenario(), dataclasses.replace(demonstration, teacher=bad))
+    assert len(str(e.value).splitlines()) == 1

@@ -186,3 +186,29 @@ def test_a_varying_teacher_stays_within_its_stated_bounds_and_repeats_with_its_s
     offset = p1 - p0
     assert np.abs(offset[:, :2]).max() <= d.target_jitter_m + 1e-12 and np.all(offset[:, 2] == 0)
     assert t1[-1] <= t0[-1] * (1 + d.timing_jitter)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"keys": 5}, "teacher_json: teacher.keys: expected a list of notes, got 5"),
+        ({"tempo_changes": [[1.0]]}, r"teacher_json: teacher.tempo_changes: expected \[beat, bpm\] pairs"),
+        ({"tempo_bpm": "fast"}, "teacher_json: teacher.tempo_bpm: expected a float, got 'fast'"),
+        ({"points": 1.5}, "teacher_json: teacher.points: expected a whole number, got 1.5"),
+    ],
+)
+def test_a_recorded_piece_of_the_wrong_types_is_refused_in_one_line_naming_its_field(tmp_path, change, message):
+    import dataclasses
+    import json
+
+    from drake_mmimit.teacher import TeacherPiece
+
+    d = dataclasses.replace(_demo(), teacher=TeacherPiece.of(DemonstrationConfig(points=np.int64(135))))
+    path = d.save(tmp_path / "d.npz")  # numpy scalars save as plain values
+    with np.load(path) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    arrays["teacher_json"] = np.array(json.dumps({**d.teacher.to_dict(), **change}))
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(DatasetError, match=message) as info:
+        Demonstration.load(tmp_path / "bad.npz")
+    assert len(str(info.value).splitlines()) == 1
