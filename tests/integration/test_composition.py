@@ -347,6 +347,19 @@ def test_the_settings_are_validated_where_the_wiring_happens(wiring):
     _one_line(e)
 
 
+def test_a_bad_press_pace_is_refused_at_a_tempo_before_the_tuning_could_hide_it(wiring):
+    """At a tempo AddImitation raises the press's pace to the teacher's; the settings as given
+    are validated first (a negative descent once came out tuned to the teacher's 123 mm/s)."""
+    import dataclasses
+
+    settings = copy.deepcopy(wiring["scenario"].imitation)
+    settings.search.press.descent_mm_s = -5.0
+    at_tempo = dataclasses.replace(wiring["demonstration"], tempo_bpm=60.0, teacher=None)
+    with pytest.raises(ConfigError, match=r"^settings.search.press.descent_mm_s: expected") as e:
+        _add_imitation(wiring, settings=settings, demonstration=at_tempo)
+    _one_line(e)
+
+
 def test_a_port_of_the_wrong_size_or_a_name_nothing_reads_is_refused_in_one_line(wiring):
     senses, station = wiring["senses"], wiring["station"]
     ports = senses.modality_ports()

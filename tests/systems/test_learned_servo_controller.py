@@ -2,6 +2,7 @@
 and depth are a fixed matrix of the joint angles, babbled, then servoed to a reference."""
 
 import numpy as np
+import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, Integrator, MatrixGain
@@ -113,3 +114,28 @@ def test_dut_servos_the_fingertip_to_its_reference_with_the_held_joint_still():
 def test_two_runs_of_the_same_loop_are_the_same_bit_for_bit():
     reference = OFFSET + np.array([0.01, 0.01, -0.01])
     assert np.array_equal(_loop(reference, 1.0)[3], _loop(reference, 1.0)[3])
+
+
+@pytest.mark.parametrize("size", [0, 2.5])
+def test_hearing_of_no_key_or_part_of_one_is_refused_in_one_line_by_both_learned_controllers(size):
+    from drake_mmimit.errors import ConfigError
+    from drake_mmimit.imitation.controller import RangeSearchImitationController
+
+    rows = {"proprioception": [2], "fingertip": None, "fingertip_depth": None, "touch": None}
+    makers = [
+        lambda: LearnedServoController(
+            _dataset(),
+            Variant("learned_servo").search,
+            PACE,
+            period=0.05,
+            send_period=0.05,
+            start=0.0,
+            held=[2],
+            hearing_size=size,
+        ),  # fmt: skip
+        lambda: RangeSearchImitationController(_dataset(), rows, Variant("learned_press").search, hearing_size=size),
+    ]
+    for make in makers:
+        with pytest.raises(ConfigError, match=r"^hearing_size: expected a whole number >= 1 \(one per key\)") as e:
+            make()
+        assert len(str(e.value).splitlines()) == 1
