@@ -357,12 +357,13 @@ class DiffIKImitationController(LeafSystem):
         self._touch = self.DeclareVectorInputPort("touch_reference", 1)
         self._command = self.DeclareDiscreteState(n)
         self._stamp = self.DeclareDiscreteState(1)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, start, self._tick)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, start, self.update)
         self.DeclarePeriodicDiscreteUpdateEvent(send_period, start, self._send)
         self.DeclareStateOutputPort("velocity", self._command)
         self.DeclareStateOutputPort("command_timestamp", self._stamp)
 
-    def _tick(self, context, discrete_state):
+    def update(self, context, discrete_state) -> None:
+        """One control tick (the periodic update it declares): one DiffIK solve."""
         if self._valid.Eval(context)[0] < 0.5:
             v = self.planner.v_zero  # no hand in sight: hold still
         else:

@@ -238,6 +238,12 @@ class RangeSearchImitation:
         return np.array(sorted(self._ball.query_ball_point(self._query[0], near.radius)), dtype=int)
 
     @property
+    def neighbour_list(self) -> NearestColumns | None:
+        """The k nearest kept between ticks (None with a radius): its ``calls``, ``queries``
+        and ``changes`` say how often the tree was asked and the neighbours changed."""
+        return self._nearest
+
+    @property
     def weights(self) -> np.ndarray:
         """The active rows' weights (M,): the search's space is ``weights * S``."""
         return self._w

@@ -208,6 +208,11 @@ class LearnedServo:
         self.neighbours = 0
         self.fits = 0  # how often the local map was fitted (once per change of neighbours)
 
+    @property
+    def neighbour_list(self) -> NearestColumns:
+        """The k nearest postures kept between ticks (its ``calls``, ``queries``, ``changes``)."""
+        return self._nearest
+
     # -- the learned Jacobian ------------------------------------------------------------
     def _fit(self, q: np.ndarray) -> None:
         """The local map at posture ``q`` from the k columns babbled nearest it (refitted only

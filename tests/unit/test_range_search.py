@@ -171,7 +171,7 @@ def test_the_kept_neighbours_and_map_command_what_a_fresh_search_commands_along_
         e = rng.normal(0, 0.02, dut.M)
         fresh = RangeSearchImitation(dataset, rows, settings, scale=3.0)
         assert np.array_equal(dut.command(e, posture=posture).command, fresh.command(e, posture=posture).command)
-    assert dut._nearest.queries < 100 and dut._nearest.changes < 200  # it kept them on some ticks
+    assert dut.neighbour_list.queries < 100 and dut.neighbour_list.changes < 200  # it kept them on some ticks
 
 
 @pytest.mark.parametrize(
