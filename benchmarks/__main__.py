@@ -80,6 +80,23 @@ def _markdown(results: dict) -> str:
             "range-search update's p90 at most 2x its quiet median (#21).",
             "",
         ]
+        kinds = [r for r in results["diffik"] if "ticks" in r]
+        if kinds:
+            lines += [
+                "The learned controllers' ticks along the moving posture, by what they did: their k nearest kept, "
+                "changed (the local map fitted again), or the kd-tree asked again; share of ticks, median (us).",
+                "",
+                "| variant | N | kept | refit | tree asked |",
+                "|---|---|---|---|---|",
+            ]
+            for r in kinds:
+                cells = []
+                for kind in ("kept", "refit", "requery"):
+                    k = r["ticks"][kind]
+                    cost = f"{k['median_us']:.0f} us" if k["median_us"] is not None else "-"
+                    cells.append(f"{100 * k['fraction']:.0f}%, {cost}")
+                lines.append(f"| {r['variant']} | {r['N']:,} | " + " | ".join(cells) + " |")
+            lines.append("")
     if "piano" in results:
         r = results["piano"]
         phases = ", ".join(f"{k} {v:.2f}" for k, v in r["sim_s_per_wall_s"].items())

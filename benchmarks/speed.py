@@ -152,7 +152,7 @@ class BruteForce(RangeSearchImitation):
     def __init__(self, dataset, rows, settings, scale):
         super().__init__(dataset, rows, settings, scale)
         if self.by_posture:  # the start postures the tree was built on, as a plain array
-            self._starts = self._nearest.points
+            self._starts = self.neighbour_list.points
         self._answers, self._last = 0, None
 
     def _changes(self) -> int:
@@ -257,6 +257,27 @@ def update_samples(controller, context, update, repeats: int, move=None) -> np.n
     return samples
 
 
+def tick_kinds(controller, context, repeats: int) -> dict:
+    """The learned controller's ticks along a :class:`PosturePath`, by what they did: "kept" (its
+    k nearest the same), "refit" (they changed: the local map fitted again), "requery" (the
+    kd-tree asked again); each kind's share of the ticks and median cost (us)."""
+    kept = controller.core.neighbour_list if hasattr(controller, "core") else controller.servo.neighbour_list
+    path, state = PosturePath(controller, context, seed=3), context.get_discrete_state().Clone()
+    kinds: dict[str, list[float]] = {"kept": [], "refit": [], "requery": []}
+    for _ in range(repeats):
+        path()
+        queries, changes = kept.queries, kept.changes
+        t = time.perf_counter()
+        controller.update(context, state)
+        seconds = time.perf_counter() - t
+        kind = "requery" if kept.queries > queries else "refit" if kept.changes > changes else "kept"
+        kinds[kind].append(seconds)
+    return {
+        k: {"fraction": len(v) / repeats, "median_us": 1e6 * float(np.median(v)) if v else None}
+        for k, v in kinds.items()
+    }
+
+
 def time_update(controller, context, update, repeats: int, move=None) -> float:
     """Median seconds of one discrete update callback of ``controller``."""
     return float(np.median(update_samples(controller, context, update, repeats, move)))
@@ -311,7 +332,7 @@ def bench_controller(Ns=(50, 1_000, 100_000, 1_000_000)) -> list[dict]:
             repeats = 200 if (settings.neighbours.k_nearest > 0 or n <= 1000) else 5
             step = time_update(controller, context, controller.update, repeats, PosturePath(controller, context))
             searched = {m: r for m, r in active.items() if m != "touch" or settings.press.mode != "phase"}
-            brute_core = BruteForce(dataset, searched, settings, scale=controller.core._scale / settings.solve.gain)
+            brute_core = BruteForce(dataset, searched, settings, scale=(dataset.duration / 2) / controller.period)
             controller.core, kd_core = brute_core, controller.core
             brute = time_update(controller, context, controller.update, repeats, PosturePath(controller, context))
             controller.core = kd_core
@@ -390,7 +411,7 @@ def bench_diffik(Ns=(50, 200, 1_000, 10_000), busy: bool = True) -> list[dict]:
             # Ours with its posture moving (what it keeps between ticks is then tested), DiffIK's
             # with its inputs fixed (it keeps nothing).
             path = PosturePath(controller, context)
-            pair = ((controller, context, controller.update, path), (diffik, dctx, diffik._tick, None))
+            pair = ((controller, context, controller.update, path), (diffik, dctx, diffik.update, None))
             ours, theirs = _side_by_side(*pair)
             row = {
                 "variant": variant,
@@ -403,6 +424,8 @@ def bench_diffik(Ns=(50, 200, 1_000, 10_000), busy: bool = True) -> list[dict]:
                 "target_ratio": 0.5,
                 "quiet": {"range_search": _spread(ours), "diffik": _spread(theirs)},
             }
+            if variant in ("learned_press", "learned_servo"):
+                row["ticks"] = tick_kinds(controller, context, 600)
             if busy:
                 with BusyProcess():
                     ours_busy, theirs_busy = _side_by_side(*pair)
