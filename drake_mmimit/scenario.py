@@ -463,12 +463,12 @@ class DemonstrationConfig:
     lift taking ``tempo_press_beats`` of a beat each and the move to the next key
     ``tempo_move_beats`` (of the shortest note, when shorter than a beat), the finger
     ``tempo_clearance_m`` above the keys between notes (a pianist's few millimetres), and
-    pressing ``tempo_press_depth_m`` below the key's top (8.5 mm, as the slow task: the finger's
-    servoed slides, 2 mm behind at the bottom of the press, settle onto the key's sounding point
-    at 7 mm, so a note after a move sounds 30-60 ms after its beat and a re-struck one on it;
-    at 9.5 mm the key sounds while the finger still comes down, every note about 10 ms before
-    its beat, but the controllers, tuned against the later teacher, lose: docs/results.md); the
-    approach to the first key takes ``move_s`` from rest. At 60 beats a minute a crotchet is
+    pressing ``tempo_press_depth_m`` below the key's top (9.5 mm: through the key's sounding
+    point at 7 mm while still coming down, so that every note sounds on its beat, 3-10 ms
+    early, after a move or re-struck alike; at 8.5 mm, the slow task's depth, the finger's
+    servoed slides, 2 mm behind at the bottom of the press, settle onto the sounding point, and
+    a note after a move sounds 30-60 ms after its beat: docs/results.md); the approach to the
+    first key takes ``move_s`` from rest. At 60 beats a minute a crotchet is
     pressed in 0.15 s, held 0.35 s and lifted in 0.15 s, and the finger moves across in
     0.35 s. The pad moves at most ``TEACHER_MAX_SPEED_M_S`` (2 m/s); a tempo that needs more is
     refused. At a tempo, with ``rate_from_piece`` (the default), the eye, the
@@ -516,7 +516,7 @@ class DemonstrationConfig:
     tempo_press_beats: float = 0.15
     tempo_move_beats: float = 0.35
     tempo_clearance_m: float = 0.01
-    tempo_press_depth_m: float = 0.0085
+    tempo_press_depth_m: float = 0.0095
     rate_from_piece: bool = True
 
     @property

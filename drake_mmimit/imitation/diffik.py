@@ -47,6 +47,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_mmimit import icub_constants as K
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.geometry import X_WEye, X_WKeyboard, intrinsics
+from drake_mmimit.imitation.timing import lateral_lead_s
 from drake_mmimit.layout import fingertip_marker_point, hand_centre, key_layout
 from drake_mmimit.plumbing import ARM_URL, ConfigureParser
 from drake_mmimit.scenario import Scenario
@@ -79,11 +80,6 @@ TEMPO_GAIN_PER_S = 10.0
 #: teacher's press time to get there, at 8.5 mm it stalled short of sounding on some keys
 #: (docs/decisions.md).
 TEMPO_PRESS_DEPTH_M = 0.0095
-#: At a tempo its visual references are read ahead by its press lead, but by no more than this
-#: fraction of the teacher's move between keys: read further ahead, the pad leaves the key it
-#: holds while the teacher's finger is still lifting from it (at 120 beats a minute, where the
-#: move is 0.175 s, the full 0.1 s lead left the C4 of "Mary" silent on every seed).
-LATERAL_LEAD_OF_MOVE = 0.25
 POSTURE_GAIN = 0.5
 
 
@@ -211,14 +207,13 @@ class DiffIKPlanner:
         the teacher's finger is (moved across in step with the other references, the pad came
         down while still moving, landed a few mm beside the key's point after a leap and stalled
         short of sounding, held by the key: C4 to G4 in "Twinkle" at 60 beats a minute, in four
-        runs of five), but by no more than :data:`LATERAL_LEAD_OF_MOVE` of the teacher's move
-        between keys (``move_s``, when given). None in the slow task, whose pad comes down long
-        after it has arrived."""
+        runs of five), but by no more than
+        :data:`~drake_mmimit.imitation.timing.LATERAL_LEAD_OF_MOVE` of the teacher's move between
+        keys (``move_s``, when given). None in the slow task, whose pad comes down long after it
+        has arrived."""
         if self.gain_per_s is None:
             return 0.0
-        if self.move_s is None:
-            return self.press_lead_s()
-        return min(self.press_lead_s(), LATERAL_LEAD_OF_MOVE * self.move_s)
+        return lateral_lead_s(self.press_lead_s(), self.move_s)
 
     def tracking_lag_s(self) -> float:
         """How late its servo follows a moving target (s): 1/gain for a proportional loop on

@@ -11,6 +11,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_mmimit.errors import ConfigError, DatasetError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.servo import LearnedServo, ServoState, TeacherPace
+from drake_mmimit.imitation.timing import lateral_lead_s
 from drake_mmimit.settings import SearchSettings
 
 #: The fingertip's rows the servo moves, in order.
@@ -47,7 +48,10 @@ class LearnedServoController(LeafSystem):
     hearing, and the command is the map's damped inverse of the wanted fingertip velocity with
     the start posture pulled in its null space, the ``held`` joints still, the joint limits
     kept. A tick where ``fingertip_valid`` reads 0 commands zero and is counted as skipped.
-    The command is re-stamped every ``send_period`` s for the arm's 100 ms timeout.
+    The command is re-stamped every ``send_period`` s for the arm's 100 ms timeout. At a tempo
+    (``move_s``: the teacher's move between keys) its visual references are read ahead between
+    presses by its depth loop's lag (:meth:`lateral_lead_s`), so that its fingertip is over the
+    key when the touch reference turns.
 
     .. pydrake_system::
 
@@ -89,6 +93,7 @@ class LearnedServoController(LeafSystem):
         held: Sequence[int],
         hearing_size: int = 1,
         validity: Sequence[str] = ("fingertip",),
+        move_s: float | None = None,
     ):
         super().__init__()
         if not (np.isfinite(period) and period > 0):
@@ -98,6 +103,9 @@ class LearnedServoController(LeafSystem):
         if not start >= 0:
             raise ConfigError(f"start: expected >= 0 s, got {start!r}")
         settings.validate()
+        if move_s is not None and not (np.isfinite(move_s) and move_s > 0):
+            raise ConfigError(f"move_s: expected the teacher's move between keys in s (> 0), got {move_s!r}")
+        self._move_s = move_s
         starts, S, A = servo_columns(dataset, settings.neighbours.include_return)
         image, depth = dataset.normalisation["fingertip"], dataset.normalisation["fingertip_depth"]
         self.servo = LearnedServo(
@@ -154,6 +162,16 @@ class LearnedServoController(LeafSystem):
     def press_lead_s(self) -> float:
         """How much earlier its touch reference's rises are read (s): its own descent."""
         return self.servo.press_lead_s()
+
+    def lateral_lead_s(self) -> float:
+        """How much further ahead its visual references are read between presses (s, the
+        lookahead's ``visual_s``): at a tempo its loop's lag (1/gain, 0.1 s at 10/s), at most
+        :data:`~drake_mmimit.imitation.timing.LATERAL_LEAD_OF_MOVE` of the teacher's move
+        (:func:`~drake_mmimit.imitation.timing.lateral_lead_s`): read at their time, against the
+        teacher heard on its beats, its fingertip was still moving across when the touch
+        reference turned, and it played 9/25 at 60 beats a minute (15/25 with the lead:
+        docs/results.md). None in the slow task."""
+        return 0.0 if self._move_s is None else lateral_lead_s(1.0 / self.servo.gain_per_s, self._move_s)
 
     def _count(self, i: int):
         def calc(context, output):

@@ -24,6 +24,17 @@ import numpy as np
 from drake_mmimit.errors import ConfigError
 from drake_mmimit.exploration.dataset import SensorimotorDataset
 
+#: At a tempo a controller's visual references are read ahead by its lead (DiffIK's press
+#: lead, the learned servo's lag), but by no more than this fraction of the teacher's move
+#: between keys: read further ahead, the pad leaves the key it holds while the teacher's finger
+#: is still lifting from it (DiffIK at 120 beats a minute, against the teacher heard late and a
+#: press aimed at its own time: the full 0.1 s lead left the C4 of "Mary" silent on every
+#: seed). A quarter was enough against a teacher heard 30-60 ms after its beats; against one
+#: heard on them (pressing through the sounding point) DiffIK's descent began with the pad
+#: still moving across and the black melody's keys stalled short of sounding (0/5 at 60 beats
+#: a minute); at a half, 5/5 (docs/decisions.md).
+LATERAL_LEAD_OF_MOVE = 0.5
+
 #: the least commanded velocity a stroke must have on a joint to time that joint's answer
 #: (rad/s): 2 deg/s, twice the encoders' noise over a half-stroke
 MIN_TIMED_VELOCITY = np.deg2rad(2.0)
@@ -51,6 +62,14 @@ class Lookahead:
         if self.visual_s:  # said only when there is one: the results without it read as before
             out["visual_s"] = round(self.visual_s, 4)
         return out
+
+
+def lateral_lead_s(lead_s: float, move_s: float | None) -> float:
+    """How much further ahead a controller's visual references are read between presses at a
+    tempo (s, the lookahead's ``visual_s``): its ``lead_s``, but no more than
+    :data:`LATERAL_LEAD_OF_MOVE` of the teacher's move between keys (``move_s``; None: not
+    bounded)."""
+    return lead_s if move_s is None else min(lead_s, LATERAL_LEAD_OF_MOVE * move_s)
 
 
 def response_lag_s(dataset: SensorimotorDataset) -> float:
@@ -126,19 +145,31 @@ def read_ahead(breaks: np.ndarray, values: np.ndarray, lead_s: float, touch: np.
 
 
 def aim_where_pressed(values: np.ndarray, touch: np.ndarray, touch_led: np.ndarray) -> np.ndarray:
-    """A visual reference ((rows, K+1) values on the touch reference's breaks) that, on the
-    samples where :func:`lead_touch_rises` turned the touch reference to 1 early (``touch_led``
-    1, ``touch`` still 0), reads the value it has at that press's rise: the point where the
-    teacher's fingertip pressed its key. Read at its own time there, it is the teacher's
-    fingertip still above the key, and an aim that back-projects it to the press's height
-    along the eye's ray lands behind the key, towards the black keys (measured on B4 C5 and
-    D4 A4: the pad stalled short of sounding or struck twice). Elsewhere, the same values."""
+    """A visual reference ((rows, K+1) values on the touch reference's breaks) that, through
+    each press (``touch`` 1) and on the samples where :func:`lead_touch_rises` turned the touch
+    reference to 1 early before it (``touch_led`` 1, ``touch`` still 0), reads the value it has
+    at that press's middle sample: the point where the teacher's fingertip pressed its key, once
+    settled. Read at its own time before the press, it is the teacher's fingertip still above
+    the key, and an aim that back-projects it to the press's height along the eye's ray lands
+    behind the key, towards the black keys (measured on B4 C5 and D4 A4: the pad stalled short
+    of sounding or struck twice). Read at the press's first sample, it is the fingertip still
+    coming down when the key sounds before the press's bottom (a teacher pressing through the
+    sounding point, heard on its beat): 0.7 px above where it settles, and aimed there DiffIK's
+    pad stalled short of sounding on the black keys (the black melody at 60 beats a minute, seed
+    0: 1/6 windows; aimed at the middle, 5/5 runs). Elsewhere, and with no press led early, the
+    same values."""
     early = (touch_led[0] > 0.5) & (touch[0] <= 0.5)
     if not early.any():
         return values
     out = values.copy()
     on = touch[0] > 0.5
+    rises = np.flatnonzero(on & ~np.r_[False, on[:-1]])
+    falls = np.flatnonzero(on & ~np.r_[on[1:], False]) + 1
+    for rise, fall in zip(rises, falls, strict=True):
+        out[:, rise:fall] = values[:, [rise + (fall - rise) // 2]]
     for k in np.flatnonzero(early):
-        rise = k + int(np.argmax(on[k:])) if on[k:].any() else k
-        out[:, k] = values[:, rise]
+        later = np.flatnonzero(rises > k)
+        if later.size:
+            rise = rises[later[0]]
+            out[:, k] = out[:, rise]
     return out

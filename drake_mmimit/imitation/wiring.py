@@ -289,9 +289,11 @@ def _connect_slots(builder, controller, modality_ports, validity_ports, referenc
 def imitation_lookahead(settings: ImitationConfig, dataset, controller: LeafSystem | None) -> Lookahead:
     """How far ahead the controller reads its references: none with ``lookahead`` "off";
     with "learned", one control period plus the arm's response lag learned from ``dataset``'s
-    babbling for the range search, and one period, its touch rises its descent time further, for
-    the model-based baseline (``controller`` a DiffIKImitationController, calibrated from its own
-    model). What :func:`AddImitation` reads ahead by when it is given no ``lookahead``."""
+    babbling for the range search (the learned servo's touch rises further by its descent, if it
+    leads them, and at a tempo its visual references by its loop's lag between presses), and one
+    period, its touch rises its descent time further and its visual references its lateral lead,
+    for the model-based baseline (``controller`` a DiffIKImitationController, calibrated from its
+    own model). What :func:`AddImitation` reads ahead by when it is given no ``lookahead``."""
     im = settings
     if im.lookahead == "off":
         return Lookahead()
@@ -305,7 +307,11 @@ def imitation_lookahead(settings: ImitationConfig, dataset, controller: LeafSyst
     if dataset is None:
         return Lookahead(references_s=im.period)
     if isinstance(controller, LearnedServoController):  # its touch rises by its own descent
-        return Lookahead(references_s=im.period + response_lag_s(dataset), press_s=controller.press_lead_s())
+        return Lookahead(
+            references_s=im.period + response_lag_s(dataset),
+            press_s=controller.press_lead_s(),
+            visual_s=controller.lateral_lead_s(),
+        )
     return Lookahead(references_s=im.period + response_lag_s(dataset))
 
 
@@ -472,8 +478,16 @@ def baseline_heights(demonstration: Demonstration, period: float) -> dict[str, f
         "max_speed_m_s": min(2.0, max(MAX_PAD_SPEED_M_S, *teacher_speeds(d).values())),
         "gain_per_s": min(TEMPO_GAIN_PER_S, 1.0 / period),
         "press_depth_m": TEMPO_PRESS_DEPTH_M,
-        "move_s": d.tempo_move_beats * 60.0 / demonstration.fastest_tempo_bpm,
+        "move_s": teacher_move_s(demonstration),
     }
+
+
+def teacher_move_s(demonstration: Demonstration) -> float | None:
+    """The teacher's move between keys at the demonstration's tempo (s: ``tempo_move_beats`` of
+    a beat at its fastest tempo, :func:`teacher_piece`); None in the slow task."""
+    if demonstration.tempo_bpm <= 0:
+        return None
+    return teacher_piece(demonstration).tempo_move_beats * 60.0 / demonstration.fastest_tempo_bpm
 
 
 def _range_search(dataset, rows, held, settings, validity_ports, extra_inputs, velocity_range, seed, demonstration):
@@ -494,6 +508,7 @@ def _range_search(dataset, rows, held, settings, validity_ports, extra_inputs, v
             held=held,
             hearing_size=extra_inputs["hearing"].size(),
             validity=[m for m in validity_ports if m in rows and m in ("fingertip", "fingertip_depth")],
+            move_s=teacher_move_s(demonstration),
         )
     return RangeSearchImitationController(
         dataset,

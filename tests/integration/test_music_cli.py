@@ -108,16 +108,23 @@ def test_a_melody_over_its_accompaniment_is_refused_by_default_in_one_line_namin
 
 
 def test_a_teacher_pressing_through_the_sounding_point_is_heard_at_the_files_times_within_10_ms(tmp_path):
-    """The same piano part, demonstrated with ``tempo_press_depth_m: 0.0095``: every note, after
-    a move or re-struck, sounds within 10 ms of the file's times (relative to the first)."""
+    """The piano part, demonstrated as the scenario says by default (the teacher pressing 9.5 mm,
+    through the key's sounding point): every note, after a move or re-struck, sounds within 10
+    ms of the file's times (relative to the first); pressed 8.5 mm deep, onto the sounding point,
+    the notes after a move sound 30-60 ms late."""
     midi = _midi(tmp_path, "part.mid", events_bytes(PART, ((0.0, 60.0), (4.0, 90.0)), tempo_on="notes"))
-    scenario = tmp_path / "deep.yaml"
-    scenario.write_text("demonstration:\n  tempo_press_depth_m: 0.0095\n")
-    out = tmp_path / "demo"
-    assert main(["demonstrate", "--scenario", str(scenario), "--midi", midi, "--line", "top", "--out", str(out)]) == 0
-    heard = np.array([e["on_s"] for e in json.loads((out / "demonstration.json").read_text())["key_events"]])
     wanted = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 4.0 + 2 / 3, 4.0 + 4 / 3])
-    assert np.abs((heard - heard[0]) - wanted).max() < 0.010
+    shallow = tmp_path / "shallow.yaml"
+    shallow.write_text("demonstration:\n  tempo_press_depth_m: 0.0085\n")
+    errors = {}
+    for name, scenario in (("default", []), ("8.5 mm", ["--scenario", str(shallow)])):
+        out = tmp_path / name
+        assert main(["demonstrate", *scenario, "--midi", midi, "--line", "top", "--out", str(out)]) == 0
+        events = json.loads((out / "demonstration.json").read_text())["key_events"]
+        heard = np.array([e["on_s"] for e in events])
+        errors[name] = (heard - heard[0]) - wanted
+    assert np.abs(errors["default"]).max() < 0.010
+    assert 0.03 < np.ptp(errors["8.5 mm"]) < 0.08  # the notes after a move 30-60 ms later than the re-struck
 
 
 def test_piano_plays_a_piano_parts_melody_at_the_files_tempo_map_and_writes_it_into_its_midi(tmp_path, capsys):
@@ -142,14 +149,12 @@ def test_piano_plays_a_piano_parts_melody_at_the_files_tempo_map_and_writes_it_i
     plan = tempo_schedule(LoadScenario(data=recorded.provenance["scenario_yaml"]).demonstration)
     beats = np.array([n.beat_s for n in plan.notes])
     assert np.abs((beats - beats[0]) - wanted).max() < 0.010
-    # As the keyboard heard them, within 80 ms: the keys the finger moved across to sound 60 ms
-    # after their beats and the re-struck E4s on theirs (its 8.5 mm press settles onto the key's
-    # sounding point; pressed 9.5 mm deep, within 10 ms: the test above).
+    # As the keyboard heard them, within 10 ms (the teacher presses through the sounding point).
     played = np.array([p[1] for p in result["series"]["teacher_presses"]])
-    assert np.abs((played - played[0]) - wanted).max() < 0.08
+    assert np.abs((played - played[0]) - wanted).max() < 0.010
     # Both MIDI files carry the tempo map they were played at: 60, then 90 from the fifth beat.
     (change_s, bpm), *more = result["tempo_changes"]
-    assert bpm == 90.0 and not more and change_s == pytest.approx(played[4], abs=0.08)
+    assert bpm == 90.0 and not more and change_s == pytest.approx(played[4], abs=0.02)
     for name in ("teacher.mid", "robot.mid"):
         times, tempi = pretty_midi.PrettyMIDI(str(out / name)).get_tempo_changes()
         assert tempi.tolist() == pytest.approx([60.0, 90.0], abs=1e-3)

@@ -54,10 +54,10 @@ def test_the_demonstration_records_the_piece_the_teacher_played_and_the_imitatio
     ValidateScenario(dut)
     assert DumpScenario(dut) == DumpScenario(imitation_scenario(piano, demonstration))
     assert dut.imitation.period == 1.0 / demonstration.rate_hz  # at the piece's rate
-    # The tuning at the tempo is the recording's own (the teacher's 1 cm above the keys and 8.5 mm
+    # The tuning at the tempo is the recording's own (the teacher's 1 cm above the keys and 9.5 mm
     # into them, a press of 0.15 beat).
     heights = baseline_heights(demonstration, dut.imitation.period)
-    assert heights["max_descent_m_s"] == pytest.approx((0.01 + 0.0085) / (0.15 * 60.0 / 120.0))
+    assert heights["max_descent_m_s"] == pytest.approx((0.01 + 0.0095) / (0.15 * 60.0 / 120.0))
     assert press_at_tempo(dut.imitation, demonstration).search.press.descent_mm_s == 200.0  # 247: at its bound
 
 

@@ -22,7 +22,7 @@ def test_the_baseline_at_a_tempo_takes_the_teachers_heights_and_press_time_and_t
     assert baseline_heights(demo, scenario.imitation.period) == {}  # the slow task: 25 mm above the keys, 3 cm/s down
     at60 = baseline_heights(dataclasses.replace(demo, tempo_bpm=60.0), scenario.imitation.period)
     assert at60["clearance_m"] == pytest.approx(0.01)
-    assert at60["max_descent_m_s"] == pytest.approx((0.01 + 0.0085) / 0.15)  # the teacher's 18.5 mm in 0.15 s
+    assert at60["max_descent_m_s"] == pytest.approx((0.01 + 0.0095) / 0.15)  # the teacher's 19.5 mm in 0.15 s
     at120 = baseline_heights(dataclasses.replace(demo, tempo_bpm=120.0), scenario.imitation.period)
     assert at120["max_descent_m_s"] == pytest.approx(2 * at60["max_descent_m_s"])
 
@@ -36,7 +36,7 @@ def test_the_learned_press_at_a_tempo_goes_at_the_teachers_pace_and_at_its_own_w
     scenario = Scenario()
     demo = Demonstration(times=[0.0, 0.2], vision=np.zeros((2, 2)), touch=[0.0, 0.0], notes=[], rate_hz=5.0)
     at60 = press_at_tempo(scenario.imitation, dataclasses.replace(demo, tempo_bpm=60.0)).search.press
-    pace = 1000 * (0.01 + 0.0085) / 0.15
+    pace = 1000 * (0.01 + 0.0095) / 0.15
     assert at60.approach_mm_s == at60.descent_mm_s == at60.lift_mm_s == pytest.approx(pace)
     assert scenario.imitation.search.press.descent_mm_s == 15.0  # a copy: the scenario's own unchanged
     fast = press_at_tempo(scenario.imitation, dataclasses.replace(demo, tempo_bpm=300.0)).search.press
@@ -126,13 +126,13 @@ def test_the_baselines_gain_is_per_second_and_its_leads_come_from_its_own_loop()
     assert fast.descent_seconds() == pytest.approx(0.2)
     assert fast.press_lead_s() == pytest.approx(0.1)
     assert fast.lateral_lead_s() == fast.press_lead_s()  # over the key when its led descent begins
-    # ... but never more than a quarter of the teacher's move between keys (at 120 beats a minute,
+    # ... but never more than half the teacher's move between keys (at 120 beats a minute,
     # 0.175 s: it would leave the key it holds while the teacher is still lifting from it)
     kwargs = dict(aim="fingertip", clearance_m=0.01, max_descent_m_s=0.123, gain_per_s=10.0, press_depth_m=0.0095)
     at60 = DiffIKPlanner(scenario, 0.05, [2], move_s=0.35, **kwargs)
     at120 = DiffIKPlanner(scenario, 0.04, [2], move_s=0.175, **kwargs)
-    assert at60.lateral_lead_s() == pytest.approx(min(at60.press_lead_s(), 0.0875))
-    assert at120.lateral_lead_s() == pytest.approx(0.04375) and at120.lateral_lead_s() < at120.press_lead_s()
+    assert at60.lateral_lead_s() == pytest.approx(min(at60.press_lead_s(), 0.175))
+    assert at120.lateral_lead_s() == pytest.approx(0.0875) and at120.lateral_lead_s() < at120.press_lead_s()
     with pytest.raises(ConfigError, match="move_s: expected the teacher's move between keys"):
         DiffIKPlanner(scenario, 0.05, [2], move_s=0.0, **kwargs)
     same_at_20hz = DiffIKPlanner(scenario, 0.025, [2], aim="fingertip", gain_per_s=10.0)

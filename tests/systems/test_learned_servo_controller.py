@@ -139,3 +139,20 @@ def test_hearing_of_no_key_or_part_of_one_is_refused_in_one_line_by_both_learned
         with pytest.raises(ConfigError, match=r"^hearing_size: expected a whole number >= 1 \(one per key\)") as e:
             make()
         assert len(str(e.value).splitlines()) == 1
+
+
+def test_at_a_tempo_the_servo_reads_its_visual_references_ahead_by_its_lag_within_half_the_teachers_move():
+    from drake_mmimit.errors import ConfigError
+
+    def make(move_s, period=0.05):
+        search = Variant("learned_servo").search
+        return LearnedServoController(
+            _dataset(), search, PACE, period=period, send_period=period, start=0.0, held=[2], move_s=move_s
+        )
+
+    assert make(None).lateral_lead_s() == 0.0  # the slow task: at their own time
+    assert make(0.35).lateral_lead_s() == pytest.approx(0.1)  # 60 beats a minute: its 10/s loop's lag
+    assert make(0.175, 0.04).lateral_lead_s() == pytest.approx(0.0875)  # 120: half the teacher's 0.175 s move
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ConfigError, match=r"^move_s: expected the teacher's move between keys in s \(> 0\)"):
+            make(bad)

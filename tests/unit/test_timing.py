@@ -9,6 +9,7 @@ from drake_mmimit.exploration.dataset import SensorimotorDataset
 from drake_mmimit.imitation.timing import (
     Lookahead,
     aim_where_pressed,
+    lateral_lead_s,
     lead_touch_rises,
     read_ahead,
     response_lag_s,
@@ -74,7 +75,7 @@ def test_the_touch_references_rises_are_read_ahead_and_its_falls_stay():
     assert none is values  # no lead: the very same arrays
 
 
-def test_a_press_begun_early_aims_where_the_teacher_pressed_and_elsewhere_reads_its_own_time():
+def test_a_press_and_its_early_start_aim_where_the_teacher_pressed_once_settled_elsewhere_their_own_time():
     breaks = np.arange(0.0, 4.2, 0.2)
     touch = np.zeros((1, 21))
     touch[0, 5:8] = 1.0
@@ -82,11 +83,24 @@ def test_a_press_begun_early_aims_where_the_teacher_pressed_and_elsewhere_reads_
     _, led = lead_touch_rises(breaks, touch, 0.45)
     point = np.vstack([np.arange(21.0), 100 + np.arange(21.0)])  # the teacher's fingertip, moving
     dut = aim_where_pressed(point, touch, led)
-    assert dut[:, 3].tolist() == dut[:, 4].tolist() == point[:, 5].tolist()  # where it pressed (sample 5)
-    assert dut[:, 10].tolist() == dut[:, 11].tolist() == point[:, 12].tolist()
-    untouched = [k for k in range(21) if k not in (3, 4, 10, 11)]
+    for k in range(3, 8):  # led from sample 3, pressed 5-7: where it pressed, its middle sample (6)
+        assert dut[:, k].tolist() == point[:, 6].tolist()
+    for k in range(10, 16):  # led from 10, pressed 12-15: its middle (14)
+        assert dut[:, k].tolist() == point[:, 14].tolist()
+    untouched = [k for k in range(21) if not (3 <= k < 8 or 10 <= k < 16)]
     assert np.array_equal(dut[:, untouched], point[:, untouched])
     assert aim_where_pressed(point, touch, touch) is point  # no lead: the very same array
+
+
+def test_a_press_still_running_at_the_end_aims_at_its_middle_as_do_the_samples_led_into_it():
+    touch = np.zeros((1, 8))
+    touch[0, 5:] = 1.0  # pressed to the end
+    led = touch.copy()
+    led[0, 3:5] = 1.0
+    led[0, 0] = 1.0  # a sample led early aims at the press after it (at 5)
+    point = np.arange(8.0)[None, :]
+    dut = aim_where_pressed(point, touch, led)
+    assert dut[0].tolist() == [6.0, 1.0, 2.0, 6.0, 6.0, 6.0, 6.0, 6.0]
 
 
 @pytest.mark.parametrize(
@@ -109,3 +123,9 @@ def test_a_reference_read_ahead_gives_at_each_break_its_value_that_much_later_th
     assert read_ahead(breaks, values, 0.1, touch)[0].tolist() == [2, 3, 4, 5, 4, 5, 6, 9, 10, 10, 10]
     assert Lookahead(references_s=0.1).to_dict() == {"references_s": 0.1, "press_s": 0.0}  # said as before
     assert Lookahead(visual_s=0.1).to_dict()["visual_s"] == 0.1
+
+
+def test_a_lateral_lead_is_bounded_by_half_the_teachers_move_and_unbounded_without_one():
+    assert lateral_lead_s(0.1, None) == 0.1
+    assert lateral_lead_s(0.1, 0.35) == 0.1  # 60 beats a minute: half the move is 0.175 s
+    assert lateral_lead_s(0.1, 0.175) == pytest.approx(0.0875)  # 120: half the move
