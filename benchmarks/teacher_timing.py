@@ -6,7 +6,9 @@ past its sounding point (7 mm of a 10 mm dip), so when it is heard depends on ho
 path the finger is and how deep the press goes (``demonstration.tempo_press_depth_m``). For a
 piece at a tempo (optionally changing tempo) and each press depth asked for, one demonstration
 is simulated with the slides, their commands and the keys' travel logged: per note its beat, when
-it was heard, the slide's lag at the beat and the key's deepest travel just after it.
+it was heard, the slide's lag at the beat and the key's deepest travel just after it, and per
+press of the recording how far the teacher's tracked fingertip at the press's first sample is
+from where it is at the press's middle one (px: where it settled, what the controllers aim at).
 
     python benchmarks/teacher_timing.py --melody "E4 D4 C4 D4 E4 E4 E4" --tempo 60 \\
         --tempo-change 4 90 --depths-mm 8.5 9.5 --out out/teacher_timing
@@ -34,6 +36,17 @@ from drake_mmimit.teacher import tempo_schedule
 AFTER_BEAT_S = 0.1
 
 
+def first_sample_off_settled_px(demonstration) -> list[float]:
+    """Per press of ``demonstration`` (a run of its touch reference at 1), how far its tracked
+    fingertip at the press's first sample is from where it is at the press's middle sample (px)."""
+    on = np.asarray(demonstration.touch) > 0.5
+    rises = np.flatnonzero(on & ~np.r_[False, on[:-1]])
+    falls = np.flatnonzero(on & ~np.r_[on[1:], False]) + 1
+    image = demonstration.fingertip * np.asarray(demonstration.image_size, float)
+    middle = [r + (f - r) // 2 for r, f in zip(rises, falls, strict=True)]
+    return [round(float(np.linalg.norm(image[r] - image[m])), 2) for r, m in zip(rises, middle, strict=True)]
+
+
 def teacher_timing(keys: list[str], tempo_bpm: float, changes: list[list[float]], depth_m: float) -> dict:
     """One demonstration of ``keys`` at ``tempo_bpm`` (and ``changes``) with the teacher pressing
     ``depth_m`` below the keys' tops: per note its beat, heard onset, the slide's lag at the beat
@@ -50,7 +63,8 @@ def teacher_timing(keys: list[str], tempo_bpm: float, changes: list[list[float]]
     travel = LogVectorOutput(rig.station.GetOutputPort("keyboard.key_travel"), rig.builder, 0.002)
     run = BuildRun(rig, scenario)
     run.advance(recording.end_time, step=0.05, desc=f"demonstration, {1000 * depth_m:g} mm", unit="s")
-    events = [e for e in ReadDemonstrationRun(recording, run.context).note_events if e.on]
+    played = ReadDemonstrationRun(recording, run.context)
+    events = [e for e in played.note_events if e.on]
     context = run.simulator.get_context()
     t = slides.FindLog(context).sample_times()
     lag = slides.FindLog(context).data()[2] - commands.FindLog(context).data()[2]  # the press's slide
@@ -75,6 +89,7 @@ def teacher_timing(keys: list[str], tempo_bpm: float, changes: list[list[float]]
     relative = (heard - heard[0]) - (planned - planned[0]) if len(heard) else np.zeros(0)
     return {
         "press_depth_mm": 1000 * depth_m,
+        "first_sample_off_settled_px": first_sample_off_settled_px(played.demonstration),
         "notes_planned": len(beats),
         "notes_heard": len(events),
         "heard_against_beats_max_ms": round(1000 * float(np.abs(relative).max(initial=0.0)), 1),
@@ -104,7 +119,9 @@ def main(argv: list[str] | None = None) -> int:
     for r in results:
         print(
             f"press {r['press_depth_mm']:g} mm: {r['notes_heard']}/{r['notes_planned']} notes heard, "
-            f"heard against the beats (from the first) at most {r['heard_against_beats_max_ms']:g} ms"
+            f"heard against the beats (from the first) at most {r['heard_against_beats_max_ms']:g} ms; "
+            f"the fingertip at a press's first sample off where it settled: "
+            f"{', '.join(f'{px:g}' for px in r['first_sample_off_settled_px'])} px"
         )
         for n in r["notes"]:
             print(

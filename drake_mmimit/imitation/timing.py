@@ -154,7 +154,8 @@ def aim_where_pressed(values: np.ndarray, touch: np.ndarray, touch_led: np.ndarr
     behind the key, towards the black keys (measured on B4 C5 and D4 A4: the pad stalled short
     of sounding or struck twice). Read at the press's first sample, it is the fingertip still
     coming down when the key sounds before the press's bottom (a teacher pressing through the
-    sounding point, heard on its beat): 0.7 px above where it settles, and aimed there DiffIK's
+    sounding point, heard on its beat): 0.1-0.9 px off where it settles (Mary at 60 beats a minute,
+    ``benchmarks/teacher_timing.py``; 0 for most presses at 8.5 mm), and aimed there DiffIK's
     pad stalled short of sounding on the black keys (the black melody at 60 beats a minute, seed
     0: 1/6 windows; aimed at the middle, 5/5 runs). Elsewhere, and with no press led early, the
     same values."""
