@@ -26,6 +26,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from tqdm import tqdm
 
 from drake_mmimit.errors import InputError
+from drake_mmimit.imitation.timing import press_spans
 from drake_mmimit.io import ensure_output_dir, write_json_atomic
 from drake_mmimit.pipelines.demonstrate import AddDemonstration, ReadDemonstrationRun, teacher_scenario
 from drake_mmimit.pipelines.harness import BuildRun, StartRig
@@ -39,12 +40,9 @@ AFTER_BEAT_S = 0.1
 def first_sample_off_settled_px(demonstration) -> list[float]:
     """Per press of ``demonstration`` (a run of its touch reference at 1), how far its tracked
     fingertip at the press's first sample is from where it is at the press's middle sample (px)."""
-    on = np.asarray(demonstration.touch) > 0.5
-    rises = np.flatnonzero(on & ~np.r_[False, on[:-1]])
-    falls = np.flatnonzero(on & ~np.r_[on[1:], False]) + 1
+    rises, _, settled = press_spans(demonstration.touch)
     image = demonstration.fingertip * np.asarray(demonstration.image_size, float)
-    middle = [r + (f - r) // 2 for r, f in zip(rises, falls, strict=True)]
-    return [round(float(np.linalg.norm(image[r] - image[m])), 2) for r, m in zip(rises, middle, strict=True)]
+    return [round(float(np.linalg.norm(image[r] - image[m])), 2) for r, m in zip(rises, settled, strict=True)]
 
 
 def teacher_timing(keys: list[str], tempo_bpm: float, changes: list[list[float]], depth_m: float) -> dict:

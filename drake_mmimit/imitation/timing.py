@@ -163,14 +163,21 @@ def aim_where_pressed(values: np.ndarray, touch: np.ndarray, touch_led: np.ndarr
     if not early.any():
         return values
     out = values.copy()
-    on = touch[0] > 0.5
+    rises, falls, settled = press_spans(touch[0])
+    for rise, fall, middle in zip(rises, falls, settled, strict=True):
+        out[:, rise:fall] = values[:, [middle]]
+    for k in np.flatnonzero(early):
+        after = int(np.searchsorted(rises, k, side="right"))  # the press this sample was led into
+        if after < len(rises):
+            out[:, k] = values[:, settled[after]]
+    return out
+
+
+def press_spans(touch: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The presses of a touch reference's samples ((K+1,), 1 while pressed, a press at the first
+    or last sample included): each press's first sample, the sample after its last, and its
+    middle sample (where :func:`aim_where_pressed` takes the teacher's fingertip as settled)."""
+    on = np.asarray(touch) > 0.5
     rises = np.flatnonzero(on & ~np.r_[False, on[:-1]])
     falls = np.flatnonzero(on & ~np.r_[on[1:], False]) + 1
-    for rise, fall in zip(rises, falls, strict=True):
-        out[:, rise:fall] = values[:, [rise + (fall - rise) // 2]]
-    for k in np.flatnonzero(early):
-        later = np.flatnonzero(rises > k)
-        if later.size:
-            rise = rises[later[0]]
-            out[:, k] = out[:, rise]
-    return out
+    return rises, falls, rises + (falls - rises) // 2

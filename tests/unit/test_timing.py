@@ -11,6 +11,7 @@ from drake_mmimit.imitation.timing import (
     aim_where_pressed,
     lateral_lead_s,
     lead_touch_rises,
+    press_spans,
     read_ahead,
     response_lag_s,
 )
@@ -129,3 +130,9 @@ def test_a_lateral_lead_is_bounded_by_half_the_teachers_move_and_unbounded_witho
     assert lateral_lead_s(0.1, None) == 0.1
     assert lateral_lead_s(0.1, 0.35) == 0.1  # 60 beats a minute: half the move is 0.175 s
     assert lateral_lead_s(0.1, 0.175) == pytest.approx(0.0875)  # 120: half the move
+
+
+def test_the_presses_of_a_touch_reference_are_found_with_their_middle_samples_at_either_end_too():
+    rises, falls, settled = press_spans(np.array([1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0]))
+    assert rises.tolist() == [0, 4, 8] and falls.tolist() == [2, 7, 9] and settled.tolist() == [1, 5, 8]
+    assert [a.size for a in press_spans(np.zeros(4))] == [0, 0, 0]
