@@ -197,6 +197,7 @@ class PressSettings:
 
 
 TOUCH_LEADS = ("none", "lag", "descent")
+VISUAL_LEADS = ("none", "lag")
 
 
 @dataclass
@@ -209,7 +210,10 @@ class ServoSettings:
     downwards: onto a key the fingertip comes at its own gain), its touch reference's rises
     read earlier (``touch_lead``: "lag", by its depth loop's lag behind a descent it follows,
     1/``gain_per_s``; "descent", by its own loop's whole descent from the teacher's hover;
-    "none"), at most ``speed_margin`` times as fast as the teacher's fingertip
+    "none"), at a tempo its image references read further ahead between presses
+    (``visual_lead``: "lag", by 1/``gain_per_s``, at most half the teacher's move between keys:
+    ``LearnedServoController.lateral_lead_s``; "none"), at most ``speed_margin`` times as fast
+    as the teacher's fingertip
     moved at its fastest (never slower than ``min_lateral_px_s`` across the image and
     ``min_depth_mm_s`` in depth).
 
@@ -228,6 +232,7 @@ class ServoSettings:
     gain_per_s: float = 10.0
     feedforward: bool = True
     touch_lead: str = "none"
+    visual_lead: str = "lag"
     hover_mm: float = 0.0
     press_mm: float = 1.5
     learn_offset: bool = True
@@ -258,6 +263,8 @@ class ServoSettings:
         )
         if self.touch_lead not in TOUCH_LEADS:
             raise ConfigError(f"{prefix}touch_lead: expected one of {list(TOUCH_LEADS)}, got {self.touch_lead!r}")
+        if self.visual_lead not in VISUAL_LEADS:
+            raise ConfigError(f"{prefix}visual_lead: expected one of {list(VISUAL_LEADS)}, got {self.visual_lead!r}")
         for name, low, top, zero in limits:
             value = getattr(self, name)
             ok = np.isfinite(value) and (low <= value if zero else low < value) and value <= top

@@ -170,8 +170,10 @@ class LearnedServoController(LeafSystem):
         (:func:`~drake_mmimit.imitation.timing.lateral_lead_s`): read at their time, against the
         teacher heard on its beats, its fingertip was still moving across when the touch
         reference turned, and it played 9/25 at 60 beats a minute (15/25 with the lead:
-        docs/results.md). None in the slow task."""
-        return 0.0 if self._move_s is None else lateral_lead_s(1.0 / self.servo.gain_per_s, self._move_s)
+        docs/results.md). None in the slow task, or with ``visual_lead`` "none"."""
+        if self._move_s is None or self.servo.settings.visual_lead == "none":
+            return 0.0
+        return lateral_lead_s(1.0 / self.servo.gain_per_s, self._move_s)
 
     def _count(self, i: int):
         def calc(context, output):

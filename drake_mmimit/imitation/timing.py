@@ -156,9 +156,9 @@ def aim_where_pressed(values: np.ndarray, touch: np.ndarray, touch_led: np.ndarr
     coming down when the key sounds before the press's bottom (a teacher pressing through the
     sounding point, heard on its beat): 0.1-0.9 px off where it settles (Mary at 60 beats a minute,
     ``benchmarks/teacher_timing.py``; 0 for most presses at 8.5 mm), and aimed there DiffIK's
-    pad stalled short of sounding on the black keys (the black melody at 60 beats a minute, seed
-    0: 1/6 windows; aimed at the middle, 5/5 runs). Elsewhere, and with no press led early, the
-    same values."""
+    pad stalled short of sounding on the black keys (the black melody at 60 beats a minute: 0/5
+    runs, 4/30 windows; aimed at the middle, with its lateral lead, 5/5: docs/results.md).
+    Elsewhere, and with no press led early, the same values."""
     early = (touch_led[0] > 0.5) & (touch[0] <= 0.5)
     if not early.any():
         return values

@@ -144,8 +144,9 @@ def test_hearing_of_no_key_or_part_of_one_is_refused_in_one_line_by_both_learned
 def test_at_a_tempo_the_servo_reads_its_visual_references_ahead_by_its_lag_within_half_the_teachers_move():
     from drake_mmimit.errors import ConfigError
 
-    def make(move_s, period=0.05):
+    def make(move_s, period=0.05, visual_lead="lag"):
         search = Variant("learned_servo").search
+        search.servo.visual_lead = visual_lead
         return LearnedServoController(
             _dataset(), search, PACE, period=period, send_period=period, start=0.0, held=[2], move_s=move_s
         )
@@ -153,6 +154,9 @@ def test_at_a_tempo_the_servo_reads_its_visual_references_ahead_by_its_lag_withi
     assert make(None).lateral_lead_s() == 0.0  # the slow task: at their own time
     assert make(0.35).lateral_lead_s() == pytest.approx(0.1)  # 60 beats a minute: its 10/s loop's lag
     assert make(0.175, 0.04).lateral_lead_s() == pytest.approx(0.0875)  # 120: half the teacher's 0.175 s move
+    assert make(0.35, visual_lead="none").lateral_lead_s() == 0.0  # asked for none
+    with pytest.raises(ConfigError, match=r"visual_lead: expected one of \['none', 'lag'\], got 'far'"):
+        make(0.35, visual_lead="far")
     for bad in (0.0, -1.0, float("nan")):
         with pytest.raises(ConfigError, match=r"^move_s: expected the teacher's move between keys in s \(> 0\)"):
             make(bad)
